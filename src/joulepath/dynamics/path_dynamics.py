@@ -1,0 +1,135 @@
+"""Robot dynamics projected onto a fixed joint path (design §3)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from joulepath._validation import check_array
+from joulepath.errors import InvalidInput
+from joulepath.joint_path import JointPath
+from joulepath.profile import Profile
+from joulepath.robot.robot import Robot
+
+#: Speed scale standing in for 0 when friction is taken as the limit from the moving
+#: side; small enough that viscous terms vanish, non-zero so that sign() is defined.
+_CREEP_SPEED = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class PathDynamics:
+    r"""Coefficients of the rigid-body torque along a joint path.
+
+    Along q(s) with b = ṡ² and a = s̈:
+
+    .. math::
+        \tau(s) = m(s)\,a + c(s)\,b + g(s) + \tau_f(q'(s)\sqrt{b})
+
+    with m = M(q) q', c = M(q) q'' + C(q, q') q', g = G(q), each computed from one RNEA
+    call per grid point: g = rnea(q, 0, 0), m = rnea(q, 0, q') − g,
+    c = rnea(q, q', q'') − g.
+
+    Attributes:
+        robot: the robot (limits, friction, drives).
+        path: the joint path.
+        m: (N, dof) [N·m·s²/m].
+        c: (N, dof) [N·m·s²/m²].
+        g: (N, dof) [N·m].
+    """
+
+    robot: Robot
+    path: JointPath
+    m: np.ndarray = field(repr=False)
+    c: np.ndarray = field(repr=False)
+    g: np.ndarray = field(repr=False)
+
+    @classmethod
+    def from_joint_path(cls, robot: Robot, path: JointPath) -> PathDynamics:
+        """Compute m, c, g on every grid point of the path."""
+        if path.dof != robot.dof:
+            raise InvalidInput("path", f"a joint path for {robot.dof} joints", f"{path.dof}")
+        model = robot.model
+        data = model.createData()
+        zero = np.zeros(robot.dof)
+        n = path.n
+        m = np.empty((n, robot.dof))
+        c = np.empty_like(m)
+        g = np.empty_like(m)
+        for k in range(n):
+            q, dq, ddq = path.q[k], path.dq[k], path.ddq[k]
+            g[k] = pin.rnea(model, data, q, zero, zero)
+            m[k] = pin.rnea(model, data, q, zero, dq) - g[k]
+            c[k] = pin.rnea(model, data, q, dq, ddq) - g[k]
+        for arr in (m, c, g):
+            arr.setflags(write=False)
+        return cls(robot, path, m, c, g)
+
+    @property
+    def n(self) -> int:
+        """Number of grid points."""
+        return self.path.n
+
+    def _check(self, x: np.ndarray | float, name: str) -> np.ndarray:
+        return check_array(np.broadcast_to(np.asarray(x, dtype=float), (self.n,)), name,
+                           (self.n,))
+
+    def joint_velocity(self, b: np.ndarray) -> np.ndarray:
+        """q̇ = q' √b at the grid points, (N, dof) [rad/s]."""
+        return self.path.dq * np.sqrt(np.maximum(self._check(b, "b"), 0.0))[:, None]
+
+    def joint_acceleration(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """q̈ = q' a + q'' b at the grid points, (N, dof) [rad/s²]."""
+        a_, b_ = self._check(a, "a"), self._check(b, "b")
+        return self.path.dq * a_[:, None] + self.path.ddq * b_[:, None]
+
+    def rigid_torque(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """M a + c b + g at the grid points, (N, dof) [N·m] (no friction)."""
+        a_, b_ = self._check(a, "a"), self._check(b, "b")
+        return self.m * a_[:, None] + self.c * b_[:, None] + self.g
+
+    def torque(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Joint torques including friction at the grid points, (N, dof) [N·m].
+
+        Args:
+            a: path acceleration at each grid point, (N,) [m/s²].
+            b: squared path speed at each grid point, (N,) [m²/s²].
+        """
+        return self.rigid_torque(a, b) + self.robot.friction_torque(self.joint_velocity(b))
+
+    def _friction_one_sided(self, b: np.ndarray, side: int) -> np.ndarray:
+        """Friction torque at q̇ = q'√b, with the one-sided limit at standstill, (N, dof).
+
+        Where b = 0 (a rest-to-rest end) the limit from inside the adjacent interval is
+        used: ``side = +1`` for the interval after the node (direction of q̇ is that of
+        q'(s + 0) ≈ q' + q'' δ), ``side = -1`` for the interval before it. The drive must
+        break away from Coulomb/static friction to start, and is still overcoming it when
+        it stops; with sign(0) = 0 instead the quadrature would lose that friction work
+        at first order in Δs.
+        """
+        b_ = self._check(b, "b")
+        qd = self.joint_velocity(b_)
+        rest = b_ <= 0.0
+        if np.any(rest):
+            h = np.median(np.diff(self.path.s)) * 1e-6
+            direction = self.path.dq[rest] + side * h * self.path.ddq[rest]
+            qd[rest] = direction * _CREEP_SPEED
+        return self.robot.friction_torque(qd)
+
+    def interval_torques(self, profile: Profile) -> tuple[np.ndarray, np.ndarray]:
+        """Torques at the start and end of every interval, with that interval's a.
+
+        Returns:
+            (τ at s_k with a_k, τ at s_{k+1} with a_k), each (N−1, dof) [N·m].
+        """
+        self._same_grid(profile)
+        b = profile.b
+        tau_r = self.rigid_torque(profile.a_nodes("right"), b) + self._friction_one_sided(b, +1)
+        tau_l = self.rigid_torque(profile.a_nodes("left"), b) + self._friction_one_sided(b, -1)
+        return tau_r[:-1], tau_l[1:]
+
+    def _same_grid(self, profile: Profile) -> None:
+        if profile.n != self.n or not np.allclose(profile.s, self.path.s, rtol=0, atol=1e-12):
+            raise InvalidInput("profile", f"a profile on the path's grid of {self.n} points",
+                               f"a grid of {profile.n} points")

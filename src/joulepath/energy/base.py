@@ -1,0 +1,121 @@
+"""Energy models: how joint torques and velocities turn into energy drawn (design §3).
+
+A model has two pointwise maps,
+
+* :meth:`EnergyModel.joint_power`: per-joint power a drive draws, (M, dof) [W];
+* :meth:`EnergyModel.supply_power`: power drawn from the supply once the joints'
+  powers are combined (absolute values, clipping, a shared DC bus), (M,) [W];
+
+and two ways to integrate them:
+
+* :func:`profile_energy` along the path grid of a :class:`~joulepath.profile.Profile`
+  (the s-domain integral that time laws optimise), and
+* :func:`trajectory_energy` over a time-sampled trajectory (∫ P dt).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from joulepath.dynamics.path_dynamics import PathDynamics
+    from joulepath.profile import Profile
+    from joulepath.robot.robot import Robot
+    from joulepath.trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class EnergyResult:
+    """Energy of one motion under one model.
+
+    Attributes:
+        model: the model's name.
+        total: energy drawn from the supply [J].
+        per_joint: each joint's share, (dof,) [J]; for models that combine joints
+            before clipping (shared DC bus) the shares are the joints' net energies and
+            need not add up to ``total``.
+    """
+
+    model: str
+    total: float
+    per_joint: np.ndarray
+
+
+class EnergyModel(ABC):
+    """An energy model. Subclasses define the pointwise maps."""
+
+    #: Short name used in results and scenario files.
+    name: str = "energy"
+
+    #: Whether joint_power(τ, q̇) is positively homogeneous of degree 1 in q̇ with no
+    #: loss term, so the energy is an s-domain integral of τ·q' that needs no 1/ṡ
+    #: (true of the mechanical models).
+    mechanical: bool = True
+
+    @abstractmethod
+    def joint_power(self, tau: np.ndarray, qd: np.ndarray, robot: Robot) -> np.ndarray:
+        """Power each joint's drive draws, (M, dof) [W].
+
+        Args:
+            tau: joint torques, (M, dof) [N·m].
+            qd: joint velocities, (M, dof) [rad/s].
+            robot: the robot (drive data for electrical models).
+        """
+
+    @abstractmethod
+    def supply_power(self, joint_power: np.ndarray) -> np.ndarray:
+        """Power drawn from the supply, (M,) [W], from the joint powers (M, dof)."""
+
+    @abstractmethod
+    def joint_share(self, joint_power: np.ndarray) -> np.ndarray:
+        """Per-joint power that is reported as each joint's share, (M, dof) [W]."""
+
+
+def profile_energy(dyn: PathDynamics, profile: Profile, model: EnergyModel) -> EnergyResult:
+    """Energy of a time law along the path grid.
+
+    Inside each interval the torque is evaluated at both ends with that interval's
+    constant acceleration. Mechanical models are integrated in s with the trapezoid
+    rule, E = Σ_k Δs_k/2 (F(τ q')_k + F(τ q')_{k+1}) — this needs no 1/ṡ and is exact at
+    rest-to-rest ends; models with losses (copper, standby) are integrated in time
+    with the trapezoid rule on each interval's exact duration.
+
+    Args:
+        dyn: path dynamics on the profile's grid.
+        profile: the time law.
+        model: the energy model.
+    """
+    tau0, tau1 = dyn.interval_torques(profile)
+    dq = dyn.path.dq
+    robot = dyn.robot
+    if model.mechanical:
+        # P = τ q' ṡ and F is homogeneous of degree 1: integrate F(τ q') ds.
+        w0 = model.joint_power(tau0, dq[:-1], robot)
+        w1 = model.joint_power(tau1, dq[1:], robot)
+        h = 0.5 * profile.ds
+    else:
+        sd = profile.sd
+        w0 = model.joint_power(tau0, dq[:-1] * sd[:-1, None], robot)
+        w1 = model.joint_power(tau1, dq[1:] * sd[1:, None], robot)
+        h = 0.5 * profile.durations
+    total = float(np.sum(h * (model.supply_power(w0) + model.supply_power(w1))))
+    per_joint = np.sum(h[:, None] * (model.joint_share(w0) + model.joint_share(w1)), axis=0)
+    return EnergyResult(model.name, total, per_joint)
+
+
+def trajectory_energy(traj: Trajectory, model: EnergyModel, robot: Robot) -> EnergyResult:
+    """Energy of a time-sampled trajectory, ∫ P dt with the trapezoid rule.
+
+    Args:
+        traj: the trajectory (torques and velocities at sample times).
+        model: the energy model.
+        robot: the robot (drive data).
+    """
+    w = model.joint_power(traj.tau, traj.qd, robot)
+    total = float(np.trapezoid(model.supply_power(w), traj.t))
+    per_joint = np.trapezoid(model.joint_share(w), traj.t, axis=0)
+    return EnergyResult(model.name, total, per_joint)

@@ -1,0 +1,38 @@
+"""The frictionless joint."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from joulepath.friction.base import FloatArray, FrictionModel, Ops, register_friction
+
+
+@register_friction
+@dataclass(frozen=True)
+class NoFriction(FrictionModel):
+    """No friction: ``tau(qd) = 0`` for every velocity.
+
+    Useful as a reference case (the energy then is the rigid-body and motor-loss
+    part only) and as the default for joints without identified friction.
+
+    Example:
+        >>> float(NoFriction().torque(1.5))
+        0.0
+    """
+
+    type_name = "none"
+
+    def _torque(self, x: FloatArray) -> FloatArray:
+        return np.zeros_like(x)
+
+    def _torque_smooth(self, x: Any, eps: float, ops: Ops) -> Any:
+        return 0.0 * x
+
+    def _dtorque_smooth(self, x: FloatArray, eps: float) -> FloatArray:
+        return np.zeros_like(x)
+
+    def _limit(self, direction: int) -> float:
+        return 0.0

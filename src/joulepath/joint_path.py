@@ -1,0 +1,228 @@
+"""The joint path q(s) with exact derivatives q'(s) and q''(s) on a grid."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from joulepath._hermite import quintic_hermite
+from joulepath._validation import check_array
+from joulepath.errors import (
+    InvalidInput,
+    JoulepathError,
+    LimitViolation,
+    SingularityError,
+    UnreachablePoint,
+)
+
+if TYPE_CHECKING:
+    from joulepath.path import CartesianPath
+    from joulepath.robot.robot import Robot
+
+
+@dataclass(frozen=True)
+class SingularityLimits:
+    """When a pose counts as too close to a singularity along a path.
+
+    Attributes:
+        min_manipulability: Yoshikawa measure sqrt(det(J Jᵀ)) of the task Jacobian below
+            which the path is refused (units of J's product: m³ for 3-D position tasks).
+        max_condition: condition number of the task Jacobian above which it is refused.
+    """
+
+    min_manipulability: float = 1e-4
+    max_condition: float = 1e4
+
+
+@dataclass(frozen=True, eq=False)
+class JointPath:
+    """A path in joint space, sampled on a grid of the path coordinate s.
+
+    Attributes:
+        s: path coordinate, strictly increasing, (N,) [m] for Cartesian paths.
+        q: joint angles, (N, dof) [rad].
+        dq: q'(s) = dq/ds, (N, dof) [rad/m].
+        ddq: q''(s) = d²q/ds², (N, dof) [rad/m²].
+        cartesian: the Cartesian path it was made from, if any.
+    """
+
+    s: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    cartesian: CartesianPath | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        s = check_array(self.s, "s", (None,))
+        if s.shape[0] < 2 or np.any(np.diff(s) <= 0):
+            raise InvalidInput("s", "at least two strictly increasing values", f"{s.shape[0]} "
+                               "values, not strictly increasing" if s.shape[0] >= 2 else
+                               f"{s.shape[0]} value(s)")
+        n = s.shape[0]
+        q = check_array(self.q, "q", (n, None))
+        dof = q.shape[1]
+        for name, arr in (("s", s), ("q", q), ("dq", check_array(self.dq, "dq", (n, dof))),
+                          ("ddq", check_array(self.ddq, "ddq", (n, dof)))):
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @property
+    def n(self) -> int:
+        """Number of grid points N."""
+        return int(self.s.shape[0])
+
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+        return int(self.q.shape[1])
+
+    @property
+    def length(self) -> float:
+        """Length of the path coordinate range s[-1] − s[0]."""
+        return float(self.s[-1] - self.s[0])
+
+    def interpolate(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, q', q'' between grid points (C² quintic Hermite through the exact nodes).
+
+        Args:
+            s: query points in [s[0], s[-1]], (M,).
+
+        Returns:
+            q, q', q'' at s, each (M, dof).
+        """
+        sq = check_array(np.atleast_1d(s), "s", (None,))
+        if np.any(sq < self.s[0] - 1e-9) or np.any(sq > self.s[-1] + 1e-9):
+            raise InvalidInput("s", f"values in [{self.s[0]:.6g}, {self.s[-1]:.6g}]",
+                               f"range [{sq.min():.6g}, {sq.max():.6g}]")
+        sq = np.clip(sq, self.s[0], self.s[-1])
+        return quintic_hermite(self.s, self.q, self.dq, self.ddq, sq)
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_waypoints(cls, q_waypoints: Any, n: int = 200) -> JointPath:
+        """A joint-space path through waypoints (like MoveAbsJ with zone blending).
+
+        The path coordinate is the cumulative joint-space chord length [rad]; q(s) is a
+        C² cubic spline (not-a-knot) through the waypoints, sampled on n points, with
+        its exact derivatives.
+
+        Args:
+            q_waypoints: (K, dof) [rad], K ≥ 2, consecutive waypoints distinct.
+            n: number of grid points.
+        """
+        w = check_array(q_waypoints, "q_waypoints", (None, None))
+        if w.shape[0] < 2:
+            raise InvalidInput("q_waypoints", "at least two waypoints", f"{w.shape[0]}")
+        chord = np.linalg.norm(np.diff(w, axis=0), axis=1)
+        if np.any(chord <= 1e-12):
+            k = int(np.argmax(chord <= 1e-12))
+            raise InvalidInput("q_waypoints", "distinct consecutive waypoints",
+                               f"waypoints {k} and {k + 1} equal")
+        u = np.concatenate([[0.0], np.cumsum(chord)])
+        bc: Any = "not-a-knot" if w.shape[0] > 3 else "natural"
+        spline = CubicSpline(u, w, axis=0, bc_type=bc)
+        s = np.linspace(0.0, u[-1], int(n))
+        return cls(s, spline(s), spline(s, 1), spline(s, 2))
+
+    @classmethod
+    def from_cartesian(
+        cls,
+        robot: Robot,
+        path: CartesianPath,
+        n: int = 1000,
+        q_seed: Any = None,
+        *,
+        singularity: SingularityLimits | None = None,
+        max_joint_step: float = 0.2,
+    ) -> JointPath:
+        """Joint path that makes the TCP follow a Cartesian path.
+
+        IK is solved on ``n`` equally spaced arc lengths, each point seeded by a
+        second-order prediction from the previous one so that the robot stays on one
+        IK branch; the derivatives are exact, q' = J⁻¹ x' and q'' = J⁻¹ (x'' − J̇ q'),
+        with x = (p, orientation) for 6-D tasks and x = p for position-only robots.
+
+        Args:
+            robot: the robot (its TCP follows the path).
+            path: the Cartesian path.
+            n: number of grid points.
+            q_seed: joint angles (dof,) near which to start (picks the IK branch);
+                default the calibration pose.
+            singularity: thresholds for refusing near-singular poses.
+            max_joint_step: largest joint change between neighbours beyond its
+                prediction [rad] before the path is refused as a branch switch.
+
+        Raises:
+            UnreachablePoint: a point of the path is outside the workspace.
+            LimitViolation: the path drives a joint out of its range.
+            SingularityError: the path comes too close to a singularity.
+        """
+        if int(n) < 2:
+            raise InvalidInput("n", "at least 2 grid points", repr(n))
+        sing = singularity or SingularityLimits()
+        s = path.grid(int(n))
+        p, p1, p2 = path.position(s), path.d1(s), path.d2(s)
+        if robot.position_only:
+            targets: list[np.ndarray] = list(p)
+            x1, x2 = p1, p2
+        else:
+            rot = path.rotation(s)
+            t = np.zeros((s.shape[0], 4, 4))
+            t[:, :3, :3] = rot
+            t[:, :3, 3] = p
+            t[:, 3, 3] = 1.0
+            targets = list(t)
+            x1 = np.hstack([p1, path.omega(s)])
+            x2 = np.hstack([p2, path.omega_d(s)])
+        dof = robot.dof
+        q = np.zeros((s.shape[0], dof))
+        dq = np.zeros_like(q)
+        ddq = np.zeros_like(q)
+        seed = robot.q_home if q_seed is None else check_array(q_seed, "q_seed", (dof,))
+        for k in range(s.shape[0]):
+            if k == 0:
+                pred = seed
+            else:
+                h = s[k] - s[k - 1]
+                pred = q[k - 1] + dq[k - 1] * h + 0.5 * ddq[k - 1] * h * h
+            try:
+                qk = robot.ik(targets[k], seed=pred)
+            except UnreachablePoint as e:
+                raise UnreachablePoint(p[k], e.reason, s=float(s[k])) from e
+            if k > 0 and np.max(np.abs(qk - pred)) > max_joint_step:
+                cls._explain_jump(robot, pred, qk, float(s[k]), max_joint_step)
+            j = robot.task_jacobian(qk)
+            cls._check_singularity(j, float(s[k]), sing)
+            q[k] = qk
+            dq[k] = np.linalg.solve(j, x1[k])
+            ddq[k] = np.linalg.solve(j, x2[k] - robot.task_drift(qk, dq[k]))
+        return cls(s, q, dq, ddq, cartesian=path)
+
+    @staticmethod
+    def _check_singularity(j: np.ndarray, s: float, sing: SingularityLimits) -> None:
+        sv = np.linalg.svd(j, compute_uv=False)
+        manip = float(np.prod(sv))
+        if manip < sing.min_manipulability:
+            raise SingularityError(s, "manipulability", manip, sing.min_manipulability)
+        cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+        if cond > sing.max_condition:
+            raise SingularityError(s, "condition number", cond, sing.max_condition)
+
+    @staticmethod
+    def _explain_jump(robot: Robot, pred: np.ndarray, qk: np.ndarray, s: float,
+                      step: float) -> None:
+        lo, hi = robot.limits.q_min, robot.limits.q_max
+        out = (pred < lo) | (pred > hi)
+        if np.any(out):
+            j = int(np.argmax(out))
+            raise LimitViolation(robot.joint_names[j], "position", float(pred[j]),
+                                 (float(lo[j]), float(hi[j])), s)
+        j = int(np.argmax(np.abs(qk - pred)))
+        raise JoulepathError(
+            f"IK branch switch at s = {s:.6g} m: joint '{robot.joint_names[j]}' would jump by "
+            f"{abs(qk[j] - pred[j]):.3g} rad (> {step:.3g} rad) between grid points; the path "
+            "passes through or near a singularity, or needs more grid points"
+        )

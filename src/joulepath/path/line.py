@@ -1,0 +1,62 @@
+"""Straight line segment."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from joulepath._validation import check_array
+from joulepath.errors import InvalidInput
+from joulepath.path._types import FloatArray
+from joulepath.path.base import CartesianPath
+from joulepath.path.orientation import OrientationLaw
+
+MIN_LENGTH = 1e-9
+"""Shortest accepted segment [m]."""
+
+
+class Line(CartesianPath):
+    """Straight line from ``start`` to ``end`` (like ABB MoveL).
+
+    Args:
+        start: start point in the base frame [m], shape (3,).
+        end: end point in the base frame [m], shape (3,).
+        orientation: orientation law; default tool pointing down.
+
+    Raises:
+        InvalidInput: a point is not a finite (3,) vector, or the line is shorter than 1e-9 m.
+    """
+
+    def __init__(
+        self, start: ArrayLike, end: ArrayLike, orientation: OrientationLaw | None = None
+    ) -> None:
+        self.start = check_array(start, "start", (3,))
+        self.end = check_array(end, "end", (3,))
+        delta = self.end - self.start
+        self._length = float(np.linalg.norm(delta))
+        if self._length < MIN_LENGTH:
+            raise InvalidInput(
+                "end", f"a point at least {MIN_LENGTH:g} m from start (zero-length line)",
+                f"a distance of {self._length:.3g} m",
+            )
+        self._delta = delta
+        self.direction: FloatArray = delta / self._length
+        self._attach_orientation(orientation)
+
+    @property
+    def length(self) -> float:
+        """Distance from start to end [m]."""
+        return self._length
+
+    def _position(self, s: FloatArray) -> FloatArray:
+        out: FloatArray = self.start + (s / self._length)[:, None] * self._delta
+        return out
+
+    def _d1(self, s: FloatArray) -> FloatArray:
+        return np.broadcast_to(self.direction, (s.shape[0], 3)).copy()
+
+    def _d2(self, s: FloatArray) -> FloatArray:
+        return np.zeros((s.shape[0], 3))
+
+    def __repr__(self) -> str:
+        return f"Line(start={self.start.tolist()}, end={self.end.tolist()})"

@@ -1,0 +1,123 @@
+"""Joint limits and drive data of a robot."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from joulepath._validation import check_array
+from joulepath.errors import InvalidInput
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Per-joint limits, SI units, each of shape (dof,).
+
+    Attributes:
+        q_min: lower position limits [rad].
+        q_max: upper position limits [rad].
+        qd_max: velocity limits (symmetric) [rad/s].
+        qdd_max: acceleration limits (symmetric) [rad/s^2].
+        tau_max: torque limits (symmetric, arm side) [N·m].
+    """
+
+    q_min: np.ndarray
+    q_max: np.ndarray
+    qd_max: np.ndarray
+    qdd_max: np.ndarray
+    tau_max: np.ndarray
+
+    def __post_init__(self) -> None:
+        names = ("q_min", "q_max", "qd_max", "qdd_max", "tau_max")
+        arrays = [check_array(getattr(self, n), n, (None,), finite=False) for n in names]
+        dof = arrays[0].shape[0]
+        for n, a in zip(names, arrays, strict=True):
+            if a.shape != (dof,):
+                raise InvalidInput(n, f"shape ({dof},) like q_min", f"shape {a.shape}")
+            if np.any(np.isnan(a)):
+                raise InvalidInput(n, "numbers (inf allowed for 'no limit')", "NaN")
+            object.__setattr__(self, n, _frozen(a))
+        if np.any(self.q_min >= self.q_max):
+            j = int(np.argmax(self.q_min >= self.q_max))
+            raise InvalidInput(f"q_min[{j}]", "below q_max", f"{self.q_min[j]} >= {self.q_max[j]}")
+        for n in names[2:]:
+            a = getattr(self, n)
+            if np.any(a <= 0):
+                j = int(np.argmax(a <= 0))
+                raise InvalidInput(f"{n}[{j}]", "a positive limit", repr(float(a[j])))
+
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+        return int(self.q_min.shape[0])
+
+    @classmethod
+    def from_degrees(
+        cls,
+        q_range_deg: Sequence[tuple[float, float]],
+        qd_max_deg: Sequence[float],
+        qdd_max_deg: Sequence[float],
+        tau_max: Sequence[float],
+    ) -> JointLimits:
+        """Build limits from datasheet-style values in degrees.
+
+        Args:
+            q_range_deg: (lower, upper) per joint [deg].
+            qd_max_deg: velocity limits [deg/s].
+            qdd_max_deg: acceleration limits [deg/s^2].
+            tau_max: torque limits [N·m].
+        """
+        rng = np.radians(np.asarray(q_range_deg, dtype=float))
+        return cls(
+            q_min=rng[:, 0],
+            q_max=rng[:, 1],
+            qd_max=np.radians(qd_max_deg),
+            qdd_max=np.radians(qdd_max_deg),
+            tau_max=np.asarray(tau_max, dtype=float),
+        )
+
+    def select(self, idx: list[int]) -> JointLimits:
+        """Limits of a subset of joints (used when joints are locked)."""
+        return JointLimits(
+            self.q_min[idx], self.q_max[idx], self.qd_max[idx], self.qdd_max[idx],
+            self.tau_max[idx],
+        )
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Electrical data of one joint drive (motor + gearbox).
+
+    Attributes:
+        gear_ratio: motor turns per joint turn, n [-].
+        torque_constant: motor torque per ampere, k_t [N·m/A].
+        resistance: winding resistance per phase-equivalent, R [Ω] (copper loss R·i²).
+        constant_loss: drive losses independent of load [W] (electronics, idle).
+    """
+
+    gear_ratio: float
+    torque_constant: float
+    resistance: float
+    constant_loss: float = field(default=0.0)
+
+    def __post_init__(self) -> None:
+        for n in ("gear_ratio", "torque_constant"):
+            v = float(getattr(self, n))
+            if not np.isfinite(v) or v <= 0:
+                raise InvalidInput(n, "a positive number", repr(v))
+        for n in ("resistance", "constant_loss"):
+            v = float(getattr(self, n))
+            if not np.isfinite(v) or v < 0:
+                raise InvalidInput(n, "a non-negative number", repr(v))
+
+    def current(self, tau: np.ndarray) -> np.ndarray:
+        """Motor current i = τ / (k_t n) for an arm-side torque τ [N·m] -> [A]."""
+        return np.asarray(tau) / (self.torque_constant * self.gear_ratio)

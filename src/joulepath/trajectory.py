@@ -1,0 +1,82 @@
+"""Turn a time law along a joint path into a time-sampled trajectory."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from joulepath._validation import check_positive
+from joulepath.dynamics.path_dynamics import PathDynamics
+from joulepath.profile import Profile
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A trajectory sampled in time.
+
+    Attributes:
+        t: sample times, (M,) [s]: 0, dt, 2 dt, … and the cycle time as the last sample.
+        s: path coordinate, (M,) [m].
+        sd: path speed ṡ, (M,) [m/s].
+        sdd: path acceleration s̈, (M,) [m/s²].
+        q: joint angles, (M, dof) [rad].
+        qd: joint velocities, (M, dof) [rad/s].
+        qdd: joint accelerations, (M, dof) [rad/s²].
+        tau: joint torques including friction, (M, dof) [N·m].
+        power: mechanical joint power τ q̇, (M, dof) [W].
+    """
+
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    power: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """Cycle time [s]."""
+        return float(self.t[-1])
+
+
+def sample_trajectory(dyn: PathDynamics, profile: Profile, dt: float | None = None) -> Trajectory:
+    """Sample a time law at a fixed rate.
+
+    s(t) is exact under the profile's constant acceleration per interval (so b = 0 at
+    rest-to-rest ends needs no special care); q, q', q'' between grid points come from
+    the C² quintic Hermite interpolant through the exact grid values, q̇ = q' ṡ,
+    q̈ = q' s̈ + q'' ṡ²; torques come from Pinocchio's RNEA at each sample plus
+    friction, independently of the path coefficients m, c, g.
+
+    Args:
+        dyn: path dynamics (robot and joint path).
+        profile: the time law on the path's grid.
+        dt: sample time [s]; default the robot's controller sample time.
+
+    Returns:
+        The trajectory, with uniform samples and the exact end time as the last sample.
+    """
+    robot = dyn.robot
+    step = robot.sample_time if dt is None else check_positive(dt, "dt")
+    dyn._same_grid(profile)
+    total = profile.cycle_time
+    t = np.arange(0.0, total, step)
+    if total - t[-1] > 1e-12 * max(total, 1.0):
+        t = np.append(t, total)
+    else:
+        t[-1] = total
+    s, sd, sdd = profile.state_at(t)
+    q, dq, ddq = dyn.path.interpolate(s)
+    qd = dq * sd[:, None]
+    qdd = dq * sdd[:, None] + ddq * (sd**2)[:, None]
+    model, data = robot.model, robot.model.createData()
+    tau = np.empty_like(q)
+    for i in range(t.shape[0]):
+        tau[i] = pin.rnea(model, data, q[i], qd[i], qdd[i])
+    tau += robot.friction_torque(qd)
+    return Trajectory(t, s, sd, sdd, q, qd, qdd, tau, tau * qd)
