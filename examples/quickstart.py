@@ -1,4 +1,5 @@
 import numpy as np
+
 from joulepath import JointPath, PathDynamics, Profile, sample_trajectory
 from joulepath.energy import Absolute, profile_energy
 from joulepath.path import Circle
