@@ -11,6 +11,7 @@ import pytest
 
 from helpers import arm_urdf
 from joulepath.errors import InvalidInput, LimitViolation, ModelError, UnreachablePoint
+from joulepath.kinematics import Configuration
 from joulepath.robot import ImplausibleInertiaWarning, JointLimits, LinkInertial, Payload, Robot
 from joulepath.robots import irb1600
 from joulepath.robots.irb1600 import THESIS_COMS, THESIS_MASSES
@@ -147,6 +148,27 @@ def test_position_only_ik_round_trip(irb3: Robot) -> None:
 def test_ik_nearest_to_seed(irb6: Robot) -> None:
     q = np.array([0.3, 0.2, -0.4, 0.5, 0.6, -0.7])
     assert np.allclose(irb6.ik(irb6.fk(q), seed=q + 0.05), q, atol=1e-9)
+
+
+def test_named_configurations(irb6: Robot) -> None:
+    q = np.array([0.3, 0.2, -0.4, 0.5, 0.6, -0.7])
+    target = irb6.fk(q)
+    seen = set()
+    for front in (True, False):
+        for elbow_up in (True, False):
+            for flip in (True, False):
+                conf = Configuration(front=front, elbow_up=elbow_up, wrist_flip=flip)
+                try:
+                    sol = irb6.ik(target, configuration=conf)
+                except UnreachablePoint:
+                    continue  # that branch is outside the joint limits
+                assert np.linalg.norm(irb6.fk(sol)[:3, 3] - target[:3, 3]) < 1e-9
+                seen.add((front, elbow_up, flip))
+    assert (True, True, False) in seen and len(seen) >= 4
+    # Elbow down is the mirror image: its joint 3 differs from elbow up's.
+    up = irb6.ik(target, configuration=Configuration(True, True, False))
+    down = irb6.ik(target, configuration=Configuration(True, False, False))
+    assert abs(up[2] - down[2]) > 0.5
 
 
 def test_numeric_ik_without_closed_form(irb6: Robot) -> None:

@@ -19,6 +19,7 @@ from joulepath.errors import (
 )
 
 if TYPE_CHECKING:
+    from joulepath.kinematics.analytic_ik import Configuration
     from joulepath.path import CartesianPath
     from joulepath.robot.robot import Robot
 
@@ -135,6 +136,7 @@ class JointPath:
         n: int = 1000,
         q_seed: Any = None,
         *,
+        configuration: Configuration | None = None,
         singularity: SingularityLimits | None = None,
         max_joint_step: float = 0.2,
     ) -> JointPath:
@@ -151,6 +153,8 @@ class JointPath:
             n: number of grid points.
             q_seed: joint angles (dof,) near which to start (picks the IK branch);
                 default the calibration pose.
+            configuration: arm configuration of the first point (front/back, elbow
+                up/down, wrist flip); the path then stays on that branch.
             singularity: thresholds for refusing near-singular poses.
             max_joint_step: largest joint change between neighbours beyond its
                 prediction [rad] before the path is refused as a branch switch.
@@ -189,7 +193,8 @@ class JointPath:
                 h = s[k] - s[k - 1]
                 pred = q[k - 1] + dq[k - 1] * h + 0.5 * ddq[k - 1] * h * h
             try:
-                qk = robot.ik(targets[k], seed=pred)
+                qk = robot.ik(targets[k], seed=pred, configuration=configuration if k == 0
+                              else None)
             except UnreachablePoint as e:
                 raise UnreachablePoint(p[k], e.reason, s=float(s[k])) from e
             if k > 0 and np.max(np.abs(qk - pred)) > max_joint_step:

@@ -14,6 +14,7 @@ import pinocchio as pin
 from joulepath._validation import check_array, check_positive, check_transform
 from joulepath.errors import InvalidInput, LimitViolation, ModelError, UnreachablePoint
 from joulepath.friction import FrictionModel, NoFriction
+from joulepath.kinematics.analytic_ik import Configuration
 from joulepath.kinematics.dh import Convention, DHTable
 from joulepath.robot.dh_model import model_from_dh
 from joulepath.robot.inertia import LinkInertial, check_inertial
@@ -22,6 +23,9 @@ from joulepath.robot.limits import Drive, JointLimits
 #: Maps a flange pose (4, 4) — or a flange position (3,) for position-only robots —
 #: to all its joint solutions (K, dof) [rad], wrapped to (-π, π].
 AnalyticIK = Callable[[np.ndarray], np.ndarray]
+
+#: Like AnalyticIK, with each solution's arm configuration.
+LabelledIK = Callable[[np.ndarray], list[tuple[np.ndarray, Configuration]]]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -68,6 +72,7 @@ class Robot:
         position_only: the task is the TCP position only (3-DOF arms such as the thesis's
             simplified IRB 1600); orientation is then not controlled.
         analytic_ik: closed-form IK of the flange, if the arm has one.
+        analytic_ik_labelled: the same, with each solution's arm configuration.
         sources: where each group of parameters comes from (shown by ``joulepath robots``).
     """
 
@@ -82,6 +87,7 @@ class Robot:
     payload: Payload | None = None
     position_only: bool = False
     analytic_ik: AnalyticIK | None = None
+    analytic_ik_labelled: LabelledIK | None = None
     sources: dict[str, str] = field(default_factory=dict)
 
     # Derived in __post_init__ (not constructor arguments).
@@ -293,6 +299,7 @@ class Robot:
             drives=drives,
             position_only=len(keep) == 3,
             analytic_ik=analytic_ik,
+            analytic_ik_labelled=None,
             name=f"{self.name} (joints {', '.join(str(j + 1) for j in idx)} locked)",
         )
 
@@ -362,7 +369,7 @@ class Robot:
         return np.all((q >= self.limits.q_min - 1e-12) & (q <= self.limits.q_max + 1e-12), axis=1)
 
     # ------------------------------------------------------------------ inverse kinematics
-    def ik_all(self, target: Any) -> np.ndarray:
+    def ik_all(self, target: Any, configuration: Configuration | None = None) -> np.ndarray:
         """All closed-form IK solutions inside the joint limits, (K, dof) [rad].
 
         Joints whose range exceeds ±π (IRB 1600 axes 4 and 6) contribute every 2π
@@ -370,24 +377,22 @@ class Robot:
 
         Args:
             target: TCP pose (4, 4), or TCP position (3,) for position-only robots.
+            configuration: keep only solutions in this arm configuration.
 
         Raises:
-            JoulepathError: no closed-form solver for this robot and tool
-                (use :meth:`ik` with a seed), or the target is unreachable.
+            ModelError: no closed-form solver for this robot and tool (use :meth:`ik`
+                with a seed for the numerical solver).
+            UnreachablePoint: the target is unreachable, or every solution is outside
+                the joint limits.
         """
-        solver = self._flange_solver()
-        if solver is None:
-            raise ModelError(f"robot '{self.name}' with this tool has no closed-form IK; "
-                             "call ik() with a seed for the numerical solver")
-        flange_target = self._flange_target(target)
-        sols = solver(flange_target)
-        out = [v for q in sols for v in self._aliases(q)]
-        point = self._target_point(target)
+        out = [v for q in self._closed_form(target, configuration) for v in self._aliases(q)]
         if not out:
-            raise UnreachablePoint(point, "every IK solution is outside the joint limits")
+            raise UnreachablePoint(self._target_point(target),
+                                   "every IK solution is outside the joint limits")
         return np.array(out)
 
-    def ik(self, target: Any, seed: Any = None, *, tol: float = 1e-12) -> np.ndarray:
+    def ik(self, target: Any, seed: Any = None, *, configuration: Configuration | None = None,
+           tol: float = 1e-12) -> np.ndarray:
         """The IK solution nearest to ``seed`` (default: the calibration pose).
 
         Uses the closed-form solver when the robot has one, otherwise damped least
@@ -396,6 +401,8 @@ class Robot:
         Args:
             target: TCP pose (4, 4), or TCP position (3,) for position-only robots.
             seed: joint angles (dof,) [rad] to stay close to.
+            configuration: a named arm configuration (front/back, elbow up/down, wrist
+                flip) the solution must have; closed-form solvers only.
             tol: task-space tolerance of the numerical solver [m, rad].
 
         Returns:
@@ -405,10 +412,20 @@ class Robot:
             UnreachablePoint: no solution (outside the workspace or the joint limits).
         """
         seed_q = self.q_home if seed is None else self._q(seed)
-        if self._flange_solver() is not None:
-            sols = self.ik_all(target)
-            d = np.linalg.norm(sols - seed_q, axis=1)
-            return sols[int(np.argmin(d))].copy()
+        if self._has_closed_form():
+            best: np.ndarray | None = None
+            for q in self._closed_form(target, configuration):
+                cand = self._nearest_alias(q, seed_q)
+                if cand is not None and (best is None or np.linalg.norm(cand - seed_q)
+                                         < np.linalg.norm(best - seed_q)):
+                    best = cand
+            if best is None:
+                raise UnreachablePoint(self._target_point(target),
+                                       "every IK solution is outside the joint limits")
+            return best
+        if configuration is not None:
+            raise ModelError(f"robot '{self.name}' has no closed-form IK to choose a named "
+                             "configuration; give a seed in that configuration instead")
         from joulepath.kinematics.numeric_ik import ik_dls
 
         return ik_dls(self, target, seed_q, tol=tol)
@@ -417,12 +434,29 @@ class Robot:
         t = np.asarray(target, dtype=float)
         return t[:3, 3] if t.shape == (4, 4) else t.reshape(-1)[:3]
 
-    def _flange_solver(self) -> AnalyticIK | None:
+    def _has_closed_form(self) -> bool:
+        # A position-only arm's closed form solves for the flange point: with a TCP offset
+        # the point depends on the (unknown) orientation, so fall back to numerics.
         if self.analytic_ik is None:
-            return None
-        if self.position_only and not np.allclose(self.tool[:3, 3], 0.0):
-            return None
-        return self.analytic_ik
+            return False
+        return not (self.position_only and np.any(self.tool[:3, 3] != 0.0))
+
+    def _closed_form(self, target: Any, configuration: Configuration | None) -> np.ndarray:
+        """Closed-form solutions (K, dof), wrapped to (−π, π], before limit checks."""
+        if not self._has_closed_form():
+            raise ModelError(f"robot '{self.name}' with this tool has no closed-form IK; "
+                             "call ik() with a seed for the numerical solver")
+        flange = self._flange_target(target)
+        if configuration is None:
+            assert self.analytic_ik is not None
+            return np.atleast_2d(self.analytic_ik(flange))
+        if self.analytic_ik_labelled is None:
+            raise ModelError(f"robot '{self.name}' has no configuration labels for its IK")
+        sols = [q for q, c in self.analytic_ik_labelled(flange) if c == configuration]
+        if not sols:
+            raise UnreachablePoint(self._target_point(target),
+                                   f"no IK solution in configuration {configuration}")
+        return np.array(sols)
 
     def _flange_target(self, target: Any) -> np.ndarray:
         if self.position_only:
@@ -432,6 +466,22 @@ class Robot:
             return check_array(t, "target", (3,))
         t = check_transform(target, "target")
         return t @ np.linalg.inv(self.tool)
+
+    def _nearest_alias(self, q: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
+        """Q + 2πk per joint, nearest the seed inside the limits, or None if impossible.
+
+        The distance to the seed is separable per joint, so each joint picks its own k.
+        """
+        two_pi = 2.0 * math.pi
+        lo, hi = self.limits.q_min - 1e-12, self.limits.q_max + 1e-12
+        k = np.round((seed - q) / two_pi)
+        cand = q + two_pi * k
+        # Out of range after rounding: the next alias towards the range, if it fits.
+        cand = np.where(cand < lo, cand + two_pi, cand)
+        cand = np.where(cand > hi, cand - two_pi, cand)
+        if np.any(cand < lo) or np.any(cand > hi):
+            return None
+        return cand
 
     def _aliases(self, q: np.ndarray) -> list[np.ndarray]:
         """Every q + 2πk (per joint) inside the limits."""

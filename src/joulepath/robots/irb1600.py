@@ -15,7 +15,11 @@ import pinocchio as pin
 
 from joulepath.errors import InvalidInput
 from joulepath.friction import CoulombViscous, FrictionModel, Stribeck
-from joulepath.kinematics.analytic_ik import ik_position_3dof, ik_spherical_wrist
+from joulepath.kinematics.analytic_ik import (
+    ik_position_3dof,
+    ik_spherical_wrist,
+    ik_spherical_wrist_labelled,
+)
 from joulepath.kinematics.dh import IRB1600_DH, dh_transforms
 from joulepath.robot.dh_model import model_from_dh
 from joulepath.robot.inertia import LinkInertial
@@ -235,5 +239,6 @@ def irb1600(
         sample_time=SAMPLE_TIME,
         name="ABB IRB 1600-6/1.2",
         analytic_ik=lambda t: ik_spherical_wrist(DH, t),
+        analytic_ik_labelled=lambda t: ik_spherical_wrist_labelled(DH, t),
         sources=sources,
     )
