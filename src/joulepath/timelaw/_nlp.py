@@ -1,0 +1,326 @@
+"""The path-coordinate NLP shared by the energy-optimal and Fourier methods.
+
+Unknowns are the path speeds v_k = ṡ_k = √b_k at the grid points, given as CasADi
+expressions of the method's decision variables (v itself for collocation, Fourier
+coefficients for the thesis method). With b = v² and a_k = (b_{k+1} − b_k)/(2Δs_k),
+the torques at both ends of every interval are
+
+    τ⁺_k = m_k a_k + c_k b_k + g_k + τ_f(q'_k v_k)
+    τ⁻_{k+1} = m_{k+1} a_k + c_{k+1} b_{k+1} + g_{k+1} + τ_f(q'_{k+1} v_{k+1}),
+
+exactly the quantities :func:`joulepath.energy.profile_energy` integrates, so the NLP's
+objective is the reported energy. |x| and max(x, 0) are written with epigraph slacks
+(t ≥ x, t ≥ −x, minimise t): the NLP stays smooth and the optimum is exact.
+Friction is written along the direction of motion: for v ≥ 0, sign(q̇_j) = sign(q'_j),
+so Coulomb and Stribeck terms are smooth functions of the speed |q'_j| v — no tanh
+smoothing, and the same one-sided limit at rest as the evaluator.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from joulepath.energy import Absolute, Electrical, EnergyModel, NoRegen
+from joulepath.errors import InvalidInput
+from joulepath.friction import (
+    AsymmetricPolynomial,
+    CoulombViscous,
+    FrictionModel,
+    LowSpeedPenalty,
+    NoFriction,
+    Stribeck,
+)
+from joulepath.timelaw.problem import Problem
+from joulepath.timelaw.solution import Status
+
+
+def _magnitude(model: FrictionModel, w: Any, direction: float) -> Any:
+    """|τ_f| at joint speed w ≥ 0 (SX vector) moving in ``direction`` (±1)."""
+    if isinstance(model, NoFriction):
+        return 0.0 * w
+    if isinstance(model, CoulombViscous):
+        return model.fc + model.fv * w
+    if isinstance(model, Stribeck):
+        return (model.fc + (model.fs - model.fc) * ca.exp(-((w / model.vs) ** model.exponent))
+                + model.fv * w)
+    if isinstance(model, AsymmetricPolynomial):
+        coeffs = model.pos_coeffs if direction > 0 else model.neg_coeffs
+        x = direction * w
+        poly = 0.0 * w
+        for k, c in enumerate(coeffs):
+            poly = poly + float(c) * x**k
+        return direction * poly
+    if isinstance(model, LowSpeedPenalty):
+        return _magnitude(model.base, w, direction) + model.gain * ca.exp(-((w / model.v0) ** 2))
+    return direction * model.torque_smooth(direction * w)
+
+
+def friction_along(model: FrictionModel, speed: Any, dq: np.ndarray, direction: np.ndarray
+                   ) -> Any:
+    """Friction torque of one joint along the path, CasADi SX vector.
+
+    Args:
+        model: the joint's friction model.
+        speed: path speeds v ≥ 0 at the nodes, SX (M,).
+        dq: q'_j at the nodes, (M,).
+        direction: sign of q̇_j at the nodes as seen from the interval, (M,) in {−1, 0, 1}.
+
+    Exact for the built-in models (the sign is known, so no smoothing is needed).
+    """
+    w = speed * ca.DM(np.abs(dq))
+    out = 0.0 * w
+    for sgn in (1.0, -1.0):
+        mask = (direction == sgn).astype(float)
+        if mask.any():
+            out = out + ca.DM(sgn * mask) * _magnitude(model, w, sgn)
+    return out
+
+
+def _directions(problem: Problem, side: int) -> np.ndarray:
+    """sign(q̇) at the nodes as seen from the interval on ``side`` (+1 after, −1 before)."""
+    jp = problem.path
+    h = float(np.median(np.diff(jp.s))) * 1e-6
+    return np.sign(jp.dq + side * h * jp.ddq)
+
+
+def ipopt_status(return_status: str) -> tuple[Status, str]:
+    """Our status and reason for IPOPT's return status (before the independent check)."""
+    if return_status == "Solve_Succeeded":
+        return Status.OPTIMAL, ""
+    if return_status == "Solved_To_Acceptable_Level":
+        return Status.FEASIBLE, "IPOPT stopped at its acceptable tolerance"
+    return Status.FAILED, f"IPOPT: {return_status}"
+
+
+@dataclass
+class NLPResult:
+    """Raw NLP output."""
+
+    x: np.ndarray
+    v: np.ndarray
+    objective: float
+    return_status: str
+    success: bool
+    iterations: int
+    build_time: float
+    solve_time: float
+
+
+class PathNLP:
+    """Builds and solves the energy NLP for given speed expressions.
+
+    Args:
+        problem: the time-law problem (limits, boundary, cycle time, energy model).
+        x: decision variables of the method, CasADi SX column.
+        v: path speeds at the grid points as expressions of ``x``, SX (N,).
+        x_lb: lower bounds of x.
+        x_ub: upper bounds of x.
+        speed_bounds: enforce the box bounds on v (velocity caps, δ, boundary values)
+            as constraints on the expressions (needed when v is not x itself).
+        objective_extra: optional extra objective term (e.g. the thesis's penalty).
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        x: ca.SX,
+        v: ca.SX,
+        x_lb: np.ndarray,
+        x_ub: np.ndarray,
+        *,
+        speed_bounds: bool = True,
+        objective_extra: ca.SX | None = None,
+    ) -> None:
+        t0 = time.perf_counter()
+        self.problem = problem
+        dyn = problem.dynamics
+        jp = dyn.path
+        lim = problem.joint_limits
+        dof = jp.dof
+        ds = np.diff(jp.s)
+        b = v**2
+        a = (b[1:] - b[:-1]) / ca.DM(2.0 * ds)
+        dir_r, dir_l = _directions(problem, +1), _directions(problem, -1)
+        friction = problem.robot.friction
+
+        g_list: list[ca.SX] = []
+        lbg: list[np.ndarray] = []
+        ubg: list[np.ndarray] = []
+
+        def add(expr: ca.SX, lo: np.ndarray | float, hi: np.ndarray | float) -> None:
+            size = expr.shape[0]
+            g_list.append(expr)
+            lbg.append(np.broadcast_to(np.asarray(lo, dtype=float), (size,)).copy())
+            ubg.append(np.broadcast_to(np.asarray(hi, dtype=float), (size,)).copy())
+
+        # Torques and joint accelerations at both ends of every interval, per joint.
+        pi_r, pi_l, tau_r_all, tau_l_all, w_r, w_l = [], [], [], [], [], []
+        for j in range(dof):
+            dq, ddq = jp.dq[:, j], jp.ddq[:, j]
+            fr = friction_along(friction[j], v[:-1], dq[:-1], dir_r[:-1, j])
+            fl = friction_along(friction[j], v[1:], dq[1:], dir_l[1:, j])
+            tau_r = (ca.DM(dyn.m[:-1, j]) * a + ca.DM(dyn.c[:-1, j]) * b[:-1]
+                     + ca.DM(dyn.g[:-1, j]) + fr)
+            tau_l = (ca.DM(dyn.m[1:, j]) * a + ca.DM(dyn.c[1:, j]) * b[1:]
+                     + ca.DM(dyn.g[1:, j]) + fl)
+            add(tau_r, -lim.tau_max[j], lim.tau_max[j])
+            add(tau_l, -lim.tau_max[j], lim.tau_max[j])
+            if np.isfinite(lim.qdd_max[j]):
+                acc_r = ca.DM(dq[:-1]) * a + ca.DM(ddq[:-1]) * b[:-1]
+                acc_l = ca.DM(dq[1:]) * a + ca.DM(ddq[1:]) * b[1:]
+                add(acc_r, -lim.qdd_max[j], lim.qdd_max[j])
+                add(acc_l, -lim.qdd_max[j], lim.qdd_max[j])
+            pi_r.append(tau_r * ca.DM(dq[:-1]))
+            pi_l.append(tau_l * ca.DM(dq[1:]))
+            tau_r_all.append(tau_r)
+            tau_l_all.append(tau_l)
+            w_r.append(v[:-1] * ca.DM(dq[:-1]))
+            w_l.append(v[1:] * ca.DM(dq[1:]))
+
+        # Objective with epigraph slacks.
+        model = problem.energy_model
+        slacks, obj, slack_lb = self._objective(model, problem, v, ds, pi_r, pi_l, tau_r_all,
+                                                tau_l_all, w_r, w_l, add)
+        if objective_extra is not None:
+            obj = obj + objective_extra
+
+        # Speed bounds (velocity caps incl. friction range, δ, boundary), cyclic, time.
+        v_lo, v_hi = self.speed_box(problem)
+        if speed_bounds:
+            add(v, v_lo, v_hi)
+        if problem.boundary == "cyclic":
+            add(ca.vertcat(v[0] - v[-1], a[0] - a[-1]), 0.0, 0.0)
+        ct = problem.cycle_time
+        duration = ca.sum1(ca.DM(2.0 * ds) / (v[:-1] + v[1:]))
+        self.duration = duration
+        if ct.value is not None:
+            add(duration, ct.value if ct.kind == "fixed" else 0.0, ct.value)
+
+        self.x = x
+        self.n_x = x.shape[0]
+        self.slacks = slacks
+        self.v = v
+        self.w = ca.vertcat(x, slacks)
+        self.lbw = np.concatenate([x_lb, slack_lb])
+        self.ubw = np.concatenate([x_ub, np.full(slacks.shape[0], np.inf)])
+        self.g = ca.vertcat(*g_list)
+        self.lbg = np.concatenate(lbg)
+        self.ubg = np.concatenate(ubg)
+        self.objective = obj
+        self._v_fun = ca.Function("v", [x], [v])
+        self._slack_init = ca.Function("slack0", [x], [self._slack_start])
+        self.build_time = time.perf_counter() - t0
+
+    @staticmethod
+    def speed_box(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on v at the grid points from velocity caps, δ and the boundary, (N,) each."""
+        n = problem.path.n
+        hi = np.sqrt(problem.b_max_velocity())
+        lo = np.full(n, problem.min_speed)
+        if problem.boundary == "rest":
+            lo[[0, -1]] = 0.0
+            hi[[0, -1]] = 0.0
+        if np.any(lo > hi):
+            k = int(np.argmax(lo > hi))
+            raise InvalidInput("min_speed", f"a speed below the velocity cap {hi[k]:.4g} m/s "
+                               f"at s = {problem.s[k]:.4g} m", f"{lo[k]:.4g} m/s")
+        return lo, hi
+
+    def _objective(self, model: EnergyModel, problem: Problem, v: ca.SX, ds: np.ndarray,
+                   pi_r: list[ca.SX], pi_l: list[ca.SX], tau_r: list[ca.SX],
+                   tau_l: list[ca.SX], w_r: list[ca.SX], w_l: list[ca.SX],
+                   add: Any) -> tuple[ca.SX, ca.SX, np.ndarray]:
+        m = ds.shape[0]
+        half_ds = ca.DM(0.5 * ds)
+        slack_parts: list[ca.SX] = []
+        start_parts: list[ca.SX] = []
+        obj: ca.SX = ca.SX(0.0)
+        if isinstance(model, (Absolute, NoRegen)):
+            for pr, pl in zip(pi_r, pi_l, strict=True):
+                for term in (pr, pl):
+                    t = ca.SX.sym("t", m)
+                    slack_parts.append(t)
+                    add(t - term, 0.0, np.inf)
+                    if isinstance(model, Absolute):
+                        add(t + term, 0.0, np.inf)
+                        start_parts.append(ca.fabs(term))
+                    else:
+                        start_parts.append(ca.fmax(term, 0.0))
+                    obj = obj + ca.dot(half_ds, t)
+            self._slack_start = ca.vertcat(*start_parts)
+            return ca.vertcat(*slack_parts), obj, np.zeros(sum(p.shape[0] for p in slack_parts))
+        if isinstance(model, Electrical):
+            drives = problem.robot.drives
+            if drives is None:
+                raise InvalidInput("energy_model", "a robot with drive data for 'electrical'",
+                                   f"robot '{problem.robot.name}' without")
+            half_dt = ca.DM(ds) / (v[:-1] + v[1:])
+            ends = []
+            for taus, ws in ((tau_r, w_r), (tau_l, w_l)):
+                powers = []
+                for j, d in enumerate(drives):
+                    ratio = d.torque_constant * d.gear_ratio
+                    powers.append(taus[j] * ws[j] + d.resistance * (taus[j] / ratio) ** 2
+                                  + d.constant_loss)
+                ends.append(powers)
+            for powers in ends:
+                if model.regeneration == "brake_resistor":
+                    for p in powers:
+                        t = ca.SX.sym("t", m)
+                        slack_parts.append(t)
+                        add(t - p, 0.0, np.inf)
+                        start_parts.append(ca.fmax(p, 0.0))
+                        obj = obj + ca.dot(half_dt, t)
+                else:
+                    net = sum(powers[1:], powers[0])
+                    t = ca.SX.sym("t", m)
+                    slack_parts.append(t)
+                    add(t - net, 0.0, np.inf)
+                    start_parts.append(ca.fmax(net, 0.0))
+                    eta = model.efficiency if model.regeneration == "regen" else 0.0
+                    # P⁺ − η P⁻ = (1 − η) t + η P with t = P⁺ at the optimum.
+                    obj = obj + ca.dot(half_dt, (1.0 - eta) * t + eta * net)
+            self._slack_start = ca.vertcat(*start_parts)
+            return ca.vertcat(*slack_parts), obj, np.zeros(sum(p.shape[0] for p in slack_parts))
+        raise InvalidInput("energy_model", "absolute, no_regen or electrical", repr(model))
+
+    def solve(self, x0: np.ndarray, *, tol: float = 1e-8, max_iter: int = 3000,
+              print_level: int = 0) -> NLPResult:
+        """Solve with IPOPT from x0 (slacks initialised to their tight values)."""
+        t0 = time.perf_counter()
+        nlp = {"x": self.w, "f": self.objective, "g": self.g}
+        opts: dict[str, Any] = {
+            "ipopt.print_level": print_level,
+            "print_time": False,
+            "ipopt.tol": tol,
+            "ipopt.acceptable_tol": 1e-6,
+            "ipopt.max_iter": max_iter,
+            "ipopt.mu_strategy": "adaptive",
+            "ipopt.sb": "yes",
+        }
+        solver = ca.nlpsol("energy_nlp", "ipopt", nlp, opts)
+        self.build_time += time.perf_counter() - t0
+        t1 = time.perf_counter()
+        x0 = np.clip(np.asarray(x0, dtype=float), self.lbw[: self.n_x], self.ubw[: self.n_x])
+        s0 = np.array(self._slack_init(x0)).ravel() + 1e-6
+        res = solver(x0=np.concatenate([x0, s0]), lbx=self.lbw, ubx=self.ubw, lbg=self.lbg,
+                     ubg=self.ubg)
+        solve_time = time.perf_counter() - t1
+        stats = solver.stats()
+        w = np.array(res["x"]).ravel()
+        x = w[: self.n_x]
+        return NLPResult(
+            x=x,
+            v=np.array(self._v_fun(x)).ravel(),
+            objective=float(res["f"]),
+            return_status=str(stats.get("return_status", "")),
+            success=bool(stats.get("success", False)),
+            iterations=int(stats.get("iter_count", 0)),
+            build_time=self.build_time,
+            solve_time=solve_time,
+        )

@@ -1,0 +1,115 @@
+"""The energy-optimal time law: direct collocation in the path coordinate (CasADi + IPOPT).
+
+Unknowns are the path speeds v_k = ṡ at the N grid points (b = v², a linear in b per
+interval, design §3); the objective is the energy of the chosen model integrated exactly
+as :func:`joulepath.energy.profile_energy` does, with epigraph slacks for |·| and
+max(·, 0); viscous and Stribeck friction sit inside the torque, and every limit (joint
+velocity incl. the friction model's trusted range, acceleration, torque, path speed ≥ δ,
+cycle time, boundary) is a constraint at both ends of every interval. The result is
+re-checked by :func:`joulepath.timelaw.verify.verify` before it is returned.
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from joulepath.profile import Profile
+from joulepath.timelaw._nlp import PathNLP, ipopt_status
+from joulepath.timelaw.problem import Problem
+from joulepath.timelaw.solution import Solution, Status, evaluate, failed
+
+NAME = "energy_optimal"
+
+
+def initial_guess(problem: Problem) -> np.ndarray:
+    """A cheap starting speed profile (N,) [m/s]: constant speed with √-ramps at rest ends.
+
+    The speed meets a fixed/max cycle time if there is one (else 0.1 m/s), capped by the
+    velocity bounds; ramps take 10 % of the path at each rest end.
+    """
+    s = problem.s
+    length = float(s[-1] - s[0])
+    lo, hi = PathNLP.speed_box(problem)
+    ct = problem.cycle_time
+    if ct.value is not None:
+        # Ramps with b linear in s cost 4/3 of their length at the plateau speed.
+        stretch = 1.0 + (0.2 * (4.0 / 3.0 - 1.0) if problem.boundary == "rest" else 0.0)
+        v_plateau = stretch * length / ct.value
+    else:
+        v_plateau = 0.1
+    v = np.full(s.shape[0], v_plateau)
+    if problem.boundary == "rest":
+        ramp = 0.1 * length
+        x = np.minimum(s - s[0], s[-1] - s) / ramp
+        v = v_plateau * np.sqrt(np.clip(x, 0.0, 1.0))
+    return np.clip(v, lo, hi)
+
+
+def solve(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1e-8,
+          max_iter: int = 3000) -> Solution:
+    """Minimise the problem's energy model over all time laws on the grid.
+
+    Args:
+        problem: the problem.
+        warm_start: a profile on the same grid to start from (e.g. the time-optimal one
+            slowed to T); default :func:`initial_guess`.
+        tol: IPOPT tolerance.
+        max_iter: IPOPT iteration budget.
+
+    Returns:
+        The solution; status ``optimal`` when IPOPT converged and the independent check
+        passed, ``infeasible`` with a reason when no time law meets the requirements.
+    """
+    t_start = time.perf_counter()
+    n = problem.path.n
+    t_min = _time_optimal_minimum(problem)
+    ct = problem.cycle_time
+    if t_min is not None and ct.kind == "fixed" and ct.value is not None and \
+            ct.value < t_min * (1 - 1e-9):
+        return failed(NAME, Status.INFEASIBLE,
+                      f"cycle time {ct.value:.6g} s is below the time-optimal minimum "
+                      f"{t_min:.6g} s under these limits", time.perf_counter() - t_start)
+    if t_min is not None and ct.kind == "max" and ct.value is not None and \
+            ct.value < t_min * (1 - 1e-9):
+        return failed(NAME, Status.INFEASIBLE,
+                      f"cycle-time bound {ct.value:.6g} s is below the time-optimal minimum "
+                      f"{t_min:.6g} s under these limits", time.perf_counter() - t_start)
+    x = ca.SX.sym("v", n)
+    lo, hi = PathNLP.speed_box(problem)
+    nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False)
+    v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
+    res = nlp.solve(v0, tol=tol, max_iter=max_iter)
+    elapsed = time.perf_counter() - t_start
+    info = {"ipopt_status": res.return_status, "build_time_s": res.build_time,
+            "ipopt_time_s": res.solve_time, "t_min_s": t_min}
+    if res.return_status in ("Infeasible_Problem_Detected", "Restoration_Failed") and \
+            not res.success:
+        return failed(NAME, Status.INFEASIBLE, "IPOPT found no time law that meets every "
+                      f"limit ({res.return_status}); check torque limits against gravity "
+                      "and the cycle time", elapsed, res.iterations, **info)
+    v = np.maximum(res.v, 0.0)
+    if problem.boundary == "rest":
+        v[[0, -1]] = 0.0
+    try:
+        profile = Profile(problem.s, v**2)
+    except Exception as e:  # noqa: BLE001 - an unusable optimiser output is a failure
+        return failed(NAME, Status.FAILED, f"IPOPT returned an unusable profile: {e}",
+                      elapsed, res.iterations, **info)
+    status, reason = ipopt_status(res.return_status)
+    return evaluate(problem, profile, NAME, status, solve_time=elapsed,
+                    iterations=res.iterations, reason=reason, **info)
+
+
+def _time_optimal_minimum(problem: Problem) -> float | None:
+    """T_min from the time-optimal method, if it is available and succeeds."""
+    if problem.cycle_time.kind == "free":
+        return None
+    try:
+        from joulepath.timelaw import time_optimal
+    except ImportError:
+        return None
+    sol = time_optimal.solve(problem.with_(cycle_time=type(problem.cycle_time).free()))
+    return sol.cycle_time if sol.ok else None

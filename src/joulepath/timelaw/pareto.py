@@ -1,0 +1,75 @@
+"""Energy versus cycle time: the Pareto front of the energy-optimal method."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from joulepath.errors import InvalidInput
+from joulepath.timelaw import energy_optimal
+from joulepath.timelaw.problem import CycleTime, Problem
+from joulepath.timelaw.solution import Solution
+
+
+@dataclass(frozen=True)
+class ParetoFront:
+    """Energy-optimal solutions over a range of cycle times.
+
+    Attributes:
+        cycle_times: the requested cycle times, (K,) [s].
+        energies: energy of each point under the problem's model, (K,) [J] (NaN where
+            the solve did not succeed).
+        solutions: the solutions.
+        t_min: the time-optimal cycle time [s].
+        solve_time: total wall-clock time [s].
+    """
+
+    cycle_times: np.ndarray
+    energies: np.ndarray
+    solutions: list[Solution] = field(repr=False)
+    t_min: float
+    solve_time: float
+
+
+def pareto_front(problem: Problem, *, points: int = 8, max_factor: float = 4.0,
+                 t_min: float | None = None) -> ParetoFront:
+    """Energy-optimal points from T_min (time-optimal) to ``max_factor`` · T_min.
+
+    The cycle times are spaced geometrically (the front bends most near T_min); each
+    point is warm-started from its neighbour.
+
+    Args:
+        problem: the problem (its cycle-time field is replaced per point).
+        points: number of points K ≥ 2.
+        max_factor: the slowest point's cycle time relative to T_min (> 1).
+        t_min: the time-optimal cycle time, if already known.
+    """
+    if points < 2:
+        raise InvalidInput("points", "at least 2", repr(points))
+    if not max_factor > 1.0:
+        raise InvalidInput("max_factor", "a number above 1", repr(max_factor))
+    t0 = time.perf_counter()
+    if t_min is None:
+        from joulepath.timelaw import time_optimal
+
+        fastest = time_optimal.solve(problem.with_(cycle_time=CycleTime.free()))
+        if not fastest.ok:
+            raise InvalidInput("problem", "a path with a feasible time-optimal law",
+                               fastest.reason)
+        t_min = fastest.cycle_time
+    # The very first point sits a hair above T_min: at T_min itself the feasible set is
+    # a single profile, which IPOPT handles poorly.
+    times = t_min * np.geomspace(1.0 + 1e-3, max_factor, points)
+    sols: list[Solution] = []
+    warm = None
+    for i in range(points - 1, -1, -1):  # slow to fast: the slow end is the easier start
+        sol = energy_optimal.solve(problem.with_(cycle_time=CycleTime.fixed(float(times[i]))),
+                                   warm_start=warm)
+        sols.append(sol)
+        if sol.ok and sol.profile is not None and i > 0:
+            warm = sol.profile.scaled_to(float(times[i - 1]))
+    sols.reverse()
+    energies = np.array([s.energy if s.ok else np.nan for s in sols])
+    return ParetoFront(times, energies, sols, float(t_min), time.perf_counter() - t0)

@@ -1,0 +1,114 @@
+"""Independent re-check of a time law against every limit.
+
+This code shares nothing with the solvers' constraint formulations: it recomputes joint
+velocities, accelerations and torques with Pinocchio's RNEA — at every grid point (with
+the acceleration of both adjacent intervals) and on the trajectory sampled at the
+controller rate — and compares them with the limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from joulepath.profile import Profile
+from joulepath.timelaw.problem import Problem
+from joulepath.trajectory import sample_trajectory
+
+#: Relative slack on limits at the grid points (solver tolerance).
+NODE_TOL = 1e-6
+#: Relative slack between grid points: the trajectory there is an interpolation of the
+#: grid solution, and the limits hold exactly only where the solver enforced them.
+SAMPLE_TOL = 5e-3
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Outcome of the independent limit check.
+
+    Attributes:
+        passed: no limit violated beyond the tolerances.
+        violations: one line per violated limit (the worst place).
+        utilisation: peak |value| / limit per kind ("velocity", "acceleration", "torque",
+            and "jerk" when limited), each (dof,), over grid points and samples.
+    """
+
+    passed: bool
+    violations: list[str] = field(default_factory=list)
+    utilisation: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def verify(problem: Problem, profile: Profile) -> Verification:
+    """Check a profile against the problem's limits, boundary and cycle time."""
+    robot = problem.robot
+    lim = problem.joint_limits
+    jp = problem.path
+    names = robot.joint_names
+    bad: list[str] = []
+    util: dict[str, np.ndarray] = {}
+
+    # Grid points, both one-sided accelerations, torques by full RNEA + friction.
+    sd = np.sqrt(profile.b)
+    qd = jp.dq * sd[:, None]
+    node_qdd, node_tau = [], []
+    for a in (profile.a_nodes("right"), profile.a_nodes("left")):
+        qdd = jp.dq * a[:, None] + jp.ddq * profile.b[:, None]
+        node_qdd.append(qdd)
+        node_tau.append(np.array([robot.rnea(q, v, w) for q, v, w in zip(jp.q, qd, qdd,
+                                                                          strict=True)]))
+    # Friction as the drive sees it when moving (one-sided at rest: direction of q').
+    moving = np.where(sd[:, None] > 0, qd, jp.dq * 1e-12)
+    tau_f = robot.friction_torque(moving)
+    traj = sample_trajectory(problem.dynamics, profile)
+    checks = {
+        "velocity": (np.abs(qd), np.abs(traj.qd), problem.velocity_bounds()),
+        "acceleration": (np.max(np.abs(node_qdd), axis=0), np.abs(traj.qdd), lim.qdd_max),
+        "torque": (np.max(np.abs(np.array(node_tau) + tau_f), axis=0), np.abs(traj.tau),
+                   lim.tau_max),
+    }
+    if problem.jerk_max is not None and traj.t.shape[0] > 3:
+        jerk = np.abs(np.diff(traj.qdd, axis=0) / np.diff(traj.t)[:, None])
+        checks["jerk"] = (np.zeros((1, robot.dof)), jerk, problem.jerk_max)
+    for kind, (at_nodes, at_samples, limit) in checks.items():
+        u_nodes = np.max(at_nodes / limit, axis=0)
+        u_samples = np.max(at_samples / limit, axis=0)
+        util[kind] = np.maximum(u_nodes, u_samples)
+        for j in range(robot.dof):
+            if u_nodes[j] > 1 + NODE_TOL:
+                k = int(np.argmax(at_nodes[:, j]))
+                bad.append(f"{kind} of '{names[j]}' at {100 * u_nodes[j]:.2f} % of its limit "
+                           f"at s = {profile.s[k]:.4g} m")
+            elif u_samples[j] > 1 + SAMPLE_TOL:
+                i = int(np.argmax(at_samples[:, j]))
+                bad.append(f"{kind} of '{names[j]}' at {100 * u_samples[j]:.2f} % of its limit "
+                           f"at t = {traj.t[min(i, traj.t.shape[0] - 1)]:.4g} s")
+    out = (traj.q < lim.q_min - 1e-9) | (traj.q > lim.q_max + 1e-9)
+    if np.any(out):
+        j = int(np.argmax(out.any(axis=0)))
+        bad.append(f"position of '{names[j]}' leaves its range")
+
+    # Boundary, minimum speed, cycle time.
+    scale = max(float(profile.b.max()), 1e-12)
+    if problem.boundary == "rest":
+        if profile.b[0] > 1e-9 * scale or profile.b[-1] > 1e-9 * scale:
+            bad.append("boundary 'rest': path speed not zero at both ends")
+        inner = profile.b[1:-1]
+    else:
+        if abs(profile.b[0] - profile.b[-1]) > 1e-6 * scale:
+            bad.append("boundary 'cyclic': path speed differs at the two ends")
+        a = profile.a
+        if abs(a[0] - a[-1]) > max(1e-4 * float(np.abs(a).max()), 1e-7):
+            bad.append("boundary 'cyclic': path acceleration differs at the two ends")
+        inner = profile.b
+    if problem.min_speed > 0 and np.sqrt(inner.min()) < problem.min_speed * (1 - 1e-6):
+        bad.append(f"path speed {np.sqrt(inner.min()):.4g} m/s below δ = "
+                   f"{problem.min_speed:.4g} m/s inside the path")
+    ct = problem.cycle_time
+    if ct.value is not None:
+        t = profile.cycle_time
+        if ct.kind == "fixed" and abs(t - ct.value) > 1e-6 * ct.value:
+            bad.append(f"cycle time {t:.6g} s, required {ct.value:.6g} s")
+        if ct.kind == "max" and t > ct.value * (1 + 1e-6):
+            bad.append(f"cycle time {t:.6g} s above the bound {ct.value:.6g} s")
+    return Verification(not bad, bad, util)
