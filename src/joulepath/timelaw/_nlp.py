@@ -123,6 +123,10 @@ class PathNLP:
         speed_bounds: enforce the box bounds on v (velocity caps, δ, boundary values)
             as constraints on the expressions (needed when v is not x itself).
         objective_extra: optional extra objective term (e.g. the thesis's penalty).
+        limit_rows: which (kind, joint) limits to write as constraints, kind in
+            {"torque", "acceleration"}; default all. Leaving out limits that cannot
+            bind makes IPOPT's linear systems smaller; the caller must then check the
+            answer against the limits it left out (see energy_optimal.solve).
     """
 
     def __init__(
@@ -135,6 +139,7 @@ class PathNLP:
         *,
         speed_bounds: bool = True,
         objective_extra: ca.SX | None = None,
+        limit_rows: set[tuple[str, int]] | None = None,
     ) -> None:
         t0 = time.perf_counter()
         self.problem = problem
@@ -168,9 +173,11 @@ class PathNLP:
                      + ca.DM(dyn.g[:-1, j]) + fr)
             tau_l = (ca.DM(dyn.m[1:, j]) * a + ca.DM(dyn.c[1:, j]) * b[1:]
                      + ca.DM(dyn.g[1:, j]) + fl)
-            add(tau_r, -lim.tau_max[j], lim.tau_max[j])
-            add(tau_l, -lim.tau_max[j], lim.tau_max[j])
-            if np.isfinite(lim.qdd_max[j]):
+            if limit_rows is None or ("torque", j) in limit_rows:
+                add(tau_r, -lim.tau_max[j], lim.tau_max[j])
+                add(tau_l, -lim.tau_max[j], lim.tau_max[j])
+            if np.isfinite(lim.qdd_max[j]) and (limit_rows is None
+                                                or ("acceleration", j) in limit_rows):
                 acc_r = ca.DM(dq[:-1]) * a + ca.DM(ddq[:-1]) * b[:-1]
                 acc_l = ca.DM(dq[1:]) * a + ca.DM(ddq[1:]) * b[1:]
                 add(acc_r, -lim.qdd_max[j], lim.qdd_max[j])
@@ -241,17 +248,17 @@ class PathNLP:
         start_parts: list[ca.SX] = []
         obj: ca.SX = ca.SX(0.0)
         if isinstance(model, (Absolute, NoRegen)):
+            # term = p − n with p, n ≥ 0: one equality row per term (an epigraph would
+            # need two inequality rows, each with an IPOPT slack: a larger KKT system).
             for pr, pl in zip(pi_r, pi_l, strict=True):
                 for term in (pr, pl):
-                    t = ca.SX.sym("t", m)
-                    slack_parts.append(t)
-                    add(t - term, 0.0, np.inf)
+                    pos, neg = ca.SX.sym("p", m), ca.SX.sym("n", m)
+                    slack_parts += [pos, neg]
+                    add(term - pos + neg, 0.0, 0.0)
+                    start_parts += [ca.fmax(term, 0.0), ca.fmax(-term, 0.0)]
+                    obj = obj + ca.dot(half_ds, pos)
                     if isinstance(model, Absolute):
-                        add(t + term, 0.0, np.inf)
-                        start_parts.append(ca.fabs(term))
-                    else:
-                        start_parts.append(ca.fmax(term, 0.0))
-                    obj = obj + ca.dot(half_ds, t)
+                        obj = obj + ca.dot(half_ds, neg)
             self._slack_start = ca.vertcat(*start_parts)
             return ca.vertcat(*slack_parts), obj, np.zeros(sum(p.shape[0] for p in slack_parts))
         if isinstance(model, Electrical):

@@ -23,6 +23,10 @@ from joulepath.timelaw.solution import Solution, Status, evaluate, failed
 
 NAME = "energy_optimal"
 
+#: Limits used beyond this fraction at the start point (or at an intermediate optimum)
+#: are written into the NLP; the others cannot bind nearby and are only verified.
+SCREEN_UTILISATION = 0.5
+
 
 def initial_guess(problem: Problem) -> np.ndarray:
     """A cheap starting speed profile (N,) [m/s]: constant speed with √-ramps at rest ends.
@@ -79,12 +83,30 @@ def solve(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1
                       f"{t_min:.6g} s under these limits", time.perf_counter() - t_start)
     x = ca.SX.sym("v", n)
     lo, hi = PathNLP.speed_box(problem)
-    nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
-    res = nlp.solve(v0, tol=tol, max_iter=max_iter)
+    # Torque and acceleration limits that are far from binding at the start point are
+    # left out of the NLP (smaller KKT systems); any the optimum then comes close to are
+    # added and the NLP is solved again from there. The final answer is checked against
+    # every limit by verify() regardless.
+    rows = _screen(problem, v0, SCREEN_UTILISATION)
+    build = solve_t = 0.0
+    iterations = rounds = 0
+    while True:
+        rounds += 1
+        nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False, limit_rows=rows)
+        res = nlp.solve(v0, tol=tol, max_iter=max_iter)
+        build += res.build_time
+        solve_t += res.solve_time
+        iterations += res.iterations
+        missing = _screen(problem, np.maximum(res.v, 0.0), 1.0 - 1e-3) - rows
+        if not missing or rounds >= 4:
+            break
+        rows |= _screen(problem, np.maximum(res.v, 0.0), SCREEN_UTILISATION)
+        v0 = res.v
     elapsed = time.perf_counter() - t_start
-    info = {"ipopt_status": res.return_status, "build_time_s": res.build_time,
-            "ipopt_time_s": res.solve_time, "t_min_s": t_min}
+    info = {"ipopt_status": res.return_status, "build_time_s": build, "ipopt_time_s": solve_t,
+            "t_min_s": t_min, "nlp_rounds": rounds,
+            "limit_rows": sorted(f"{k}:{problem.robot.joint_names[j]}" for k, j in rows)}
     if res.return_status in ("Infeasible_Problem_Detected", "Restoration_Failed") and \
             not res.success:
         return failed(NAME, Status.INFEASIBLE, "IPOPT found no time law that meets every "
@@ -100,7 +122,27 @@ def solve(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1
                       elapsed, res.iterations, **info)
     status, reason = ipopt_status(res.return_status)
     return evaluate(problem, profile, NAME, status, solve_time=elapsed,
-                    iterations=res.iterations, reason=reason, **info)
+                    iterations=iterations, reason=reason, **info)
+
+
+def _screen(problem: Problem, v: np.ndarray, threshold: float) -> set[tuple[str, int]]:
+    """(kind, joint) of torque/acceleration limits used beyond ``threshold`` by speeds v."""
+    b = np.maximum(v, 0.0) ** 2
+    b[~np.isfinite(b)] = 0.0
+    dyn = problem.dynamics
+    lim = problem.joint_limits
+    ds = np.diff(problem.s)
+    a = np.diff(b) / (2.0 * ds)
+    a_r = np.concatenate([a, a[-1:]])
+    a_l = np.concatenate([a[:1], a])
+    out: set[tuple[str, int]] = set()
+    jp = problem.path
+    for a_n in (a_r, a_l):
+        tau = np.abs(dyn.torque(a_n, b)) / lim.tau_max
+        acc = np.abs(jp.dq * a_n[:, None] + jp.ddq * b[:, None]) / lim.qdd_max
+        out |= {("torque", j) for j in np.flatnonzero(tau.max(axis=0) > threshold)}
+        out |= {("acceleration", j) for j in np.flatnonzero(acc.max(axis=0) > threshold)}
+    return out
 
 
 def _time_optimal_minimum(problem: Problem) -> float | None:
