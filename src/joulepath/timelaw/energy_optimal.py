@@ -140,8 +140,8 @@ def _screen(problem: Problem, v: np.ndarray, threshold: float) -> set[tuple[str,
     for a_n in (a_r, a_l):
         tau = np.abs(dyn.torque(a_n, b)) / lim.tau_max
         acc = np.abs(jp.dq * a_n[:, None] + jp.ddq * b[:, None]) / lim.qdd_max
-        out |= {("torque", j) for j in np.flatnonzero(tau.max(axis=0) > threshold)}
-        out |= {("acceleration", j) for j in np.flatnonzero(acc.max(axis=0) > threshold)}
+        out |= {("torque", int(j)) for j in np.flatnonzero(tau.max(axis=0) > threshold)}
+        out |= {("acceleration", int(j)) for j in np.flatnonzero(acc.max(axis=0) > threshold)}
     return out
 
 
