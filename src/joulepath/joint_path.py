@@ -24,6 +24,36 @@ if TYPE_CHECKING:
     from joulepath.robot.robot import Robot
 
 
+def grid_with_breakpoints(s: np.ndarray, breakpoints: np.ndarray,
+                          width: float = 0.01) -> np.ndarray:
+    """A grid with a pair of close nodes around every interior breakpoint, (N + 2K,).
+
+    Where p'' jumps (a blend arc meeting a line), q'' jumps too. Every grid quantity is
+    one value per node, so a node on the jump would hand the wrong one-sided q'' to one
+    of its intervals. Instead the jump is bracketed by two nodes ``width`` grid spacings
+    apart (uniform nodes closer than that are dropped): each sees its own side's q'',
+    and the short interval between them carries the jump.
+
+    Args:
+        s: uniform grid, (N,) [m].
+        breakpoints: arc lengths where p'' or the orientation may jump [m].
+        width: half the bracket, as a fraction of the grid spacing.
+    """
+    s = np.asarray(s, dtype=float)
+    h = float(np.min(np.diff(s)))
+    eps = width * h
+    inner = [float(b) for b in np.asarray(breakpoints, dtype=float)
+             if s[0] + 2 * eps < b < s[-1] - 2 * eps]
+    if not inner:
+        return s
+    keep = np.ones(s.shape[0], dtype=bool)
+    for b in inner:
+        keep &= np.abs(s - b) > 2 * eps
+    keep[[0, -1]] = True
+    extra = [x for b in inner for x in (b - eps, b + eps)]
+    return np.unique(np.concatenate([s[keep], extra]))
+
+
 @dataclass(frozen=True)
 class SingularityLimits:
     """When a pose counts as too close to a singularity along a path.
@@ -142,7 +172,9 @@ class JointPath:
     ) -> JointPath:
         """Joint path that makes the TCP follow a Cartesian path.
 
-        IK is solved on ``n`` equally spaced arc lengths, each point seeded by a
+        IK is solved on ``n`` equally spaced arc lengths (plus a close pair of points
+        around every place where the path's curvature jumps, see
+        :func:`grid_with_breakpoints`), each point seeded by a
         second-order prediction from the previous one so that the robot stays on one
         IK branch; the derivatives are exact, q' = J⁻¹ x' and q'' = J⁻¹ (x'' − J̇ q'),
         with x = (p, orientation) for 6-D tasks and x = p for position-only robots.
@@ -167,7 +199,7 @@ class JointPath:
         if int(n) < 2:
             raise InvalidInput("n", "at least 2 grid points", repr(n))
         sing = singularity or SingularityLimits()
-        s = path.grid(int(n))
+        s = grid_with_breakpoints(path.grid(int(n)), path.breakpoints)
         p, p1, p2 = path.position(s), path.d1(s), path.d2(s)
         if robot.position_only:
             targets: list[np.ndarray] = list(p)
@@ -186,6 +218,7 @@ class JointPath:
         dq = np.zeros_like(q)
         ddq = np.zeros_like(q)
         seed = robot.q_home if q_seed is None else check_array(q_seed, "q_seed", (dof,))
+        det_prev = 0.0
         for k in range(s.shape[0]):
             if k == 0:
                 pred = seed
@@ -201,6 +234,13 @@ class JointPath:
                 cls._explain_jump(robot, pred, qk, float(s[k]), max_joint_step)
             j = robot.task_jacobian(qk)
             cls._check_singularity(j, float(s[k]), sing)
+            det = float(np.linalg.det(j))
+            if k > 0 and det * det_prev < 0:
+                # det J changed sign between two grid points: the path crosses a
+                # singularity there even if neither point is close to it.
+                raise SingularityError(float(0.5 * (s[k - 1] + s[k])), "sign change of det J",
+                                       0.0, sing.min_manipulability)
+            det_prev = det
             q[k] = qk
             dq[k] = np.linalg.solve(j, x1[k])
             ddq[k] = np.linalg.solve(j, x2[k] - robot.task_drift(qk, dq[k]))

@@ -2,6 +2,7 @@
 
 from joulepath.energy.absolute import Absolute
 from joulepath.energy.base import EnergyModel, EnergyResult, profile_energy, trajectory_energy
+from joulepath.energy.copper import CopperLoss
 from joulepath.energy.electrical import Electrical
 from joulepath.energy.no_regen import NoRegen
 from joulepath.errors import InvalidInput
@@ -18,6 +19,7 @@ def energy_model(name: str) -> EnergyModel:
 
 __all__ = [
     "Absolute",
+    "CopperLoss",
     "Electrical",
     "EnergyModel",
     "EnergyResult",

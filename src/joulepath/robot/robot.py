@@ -134,8 +134,9 @@ class Robot:
         flange = model.frames[fid]
         if self.payload is not None and self.payload.mass > 0:
             inertia = pin.Inertia(self.payload.mass, self.payload.com, self.payload.inertia)
+            # A point-mass payload is a legitimate model: hard checks only.
             check_inertial("payload", self.payload.mass, self.payload.com,
-                           self.payload.inertia + 1e-12 * np.eye(3))
+                           self.payload.inertia + 1e-12 * np.eye(3), plausibility=False)
             model.inertias[flange.parentJoint] += flange.placement.act(inertia)
         tcp = pin.Frame("tcp", flange.parentJoint, fid, flange.placement * pin.SE3(tool),
                         pin.FrameType.OP_FRAME)

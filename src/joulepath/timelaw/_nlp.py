@@ -25,7 +25,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from joulepath.energy import Absolute, Electrical, EnergyModel, NoRegen
+from joulepath.energy import Absolute, CopperLoss, Electrical, EnergyModel, NoRegen
 from joulepath.errors import InvalidInput
 from joulepath.friction import (
     AsymmetricPolynomial,
@@ -215,9 +215,9 @@ class PathNLP:
         self.w = ca.vertcat(x, slacks)
         self.lbw = np.concatenate([x_lb, slack_lb])
         self.ubw = np.concatenate([x_ub, np.full(slacks.shape[0], np.inf)])
-        self.g = ca.vertcat(*g_list)
-        self.lbg = np.concatenate(lbg)
-        self.ubg = np.concatenate(ubg)
+        self.g = ca.vertcat(*g_list) if g_list else ca.SX(0, 1)
+        self.lbg = np.concatenate(lbg) if lbg else np.zeros(0)
+        self.ubg = np.concatenate(ubg) if ubg else np.zeros(0)
         self.objective = obj
         self._v_fun = ca.Function("v", [x], [v])
         self._slack_init = ca.Function("slack0", [x], [self._slack_start])
@@ -294,7 +294,20 @@ class PathNLP:
                     obj = obj + ca.dot(half_dt, (1.0 - eta) * t + eta * net)
             self._slack_start = ca.vertcat(*start_parts)
             return ca.vertcat(*slack_parts), obj, np.zeros(sum(p.shape[0] for p in slack_parts))
-        raise InvalidInput("energy_model", "absolute, no_regen or electrical", repr(model))
+        if isinstance(model, CopperLoss):
+            drives = problem.robot.drives
+            if drives is None:
+                raise InvalidInput("energy_model", "a robot with drive data for 'copper'",
+                                   f"robot '{problem.robot.name}' without")
+            half_dt = ca.DM(ds) / (v[:-1] + v[1:])
+            for taus in (tau_r, tau_l):
+                loss = sum(d.resistance * (taus[j] / (d.torque_constant * d.gear_ratio)) ** 2
+                           for j, d in enumerate(drives))
+                obj = obj + ca.dot(half_dt, loss + model.time_weight)
+            self._slack_start = ca.SX(0, 1)
+            return ca.SX(0, 1), obj, np.zeros(0)
+        raise InvalidInput("energy_model", "absolute, no_regen, electrical or copper",
+                           repr(model))
 
     def solve(self, x0: np.ndarray, *, tol: float = 1e-8, max_iter: int = 3000,
               print_level: int = 0) -> NLPResult:
