@@ -146,8 +146,9 @@ class Problem:
         """Upper bound on b = ṡ² from joint velocity (and friction range), (N,) [m²/s²]."""
         vmax = self.velocity_bounds()
         dq = np.abs(self.path.dq)
-        with np.errstate(divide="ignore"):
-            caps = np.where(dq > 1e-12, (vmax / np.maximum(dq, 1e-300)) ** 2, np.inf)
+        moving = dq > 1e-12
+        caps = np.full(dq.shape, np.inf)
+        caps[moving] = (np.broadcast_to(vmax, dq.shape)[moving] / dq[moving]) ** 2
         return np.min(caps, axis=1)
 
     def with_(self, **changes: object) -> Problem:

@@ -1,0 +1,394 @@
+"""Certificates: the slow limit E∞, the energy floor and the DP optimum, against oracles.
+
+Oracles: brute-force enumeration of every path through the DP's level grid (priced by
+PathDynamics.interval_torques and profile_energy, not by the DP's vectorised code), a
+closed form for a frictionless horizontal joint, a constructed free swing of a pendulum
+and energy conservation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from joulepath import InfeasibleProblem, InvalidInput, JointPath, Profile, Robot
+from joulepath.energy import Absolute, Electrical, EnergyModel, NoRegen, profile_energy
+from joulepath.path import Circle, Line
+from joulepath.timelaw import CycleTime, Problem, Status, verify
+from joulepath.timelaw.certificate import (
+    certify,
+    dp_optimum,
+    energy_floor,
+    quasi_static_power,
+    slow_limit,
+    subsample,
+)
+
+# --------------------------------------------------------------------------- fixtures
+
+
+@pytest.fixture(scope="module")
+def circle(irb3: Robot, thesis_circle: Circle) -> Problem:
+    """Thesis scenario, 3-DOF IRB 1600, rest-to-rest (241 grid points)."""
+    return Problem.from_path(irb3, JointPath.from_cartesian(irb3, thesis_circle, 241))
+
+
+@pytest.fixture(scope="module")
+def tight(circle: Problem) -> Problem:
+    """The circle with acceleration and torque limits low enough to bind on a tiny grid."""
+    lim = circle.joint_limits
+    g_peak = np.max(np.abs(circle.dynamics.g), axis=0)
+    tau = np.maximum(1.4 * g_peak + 40.0, 60.0)
+    return circle.with_(limits=dataclasses.replace(lim, qdd_max=0.4 * lim.qdd_max, tau_max=tau))
+
+
+def _brute_force(problem: Problem, levels: tuple[np.ndarray, ...], cyclic: str = ""
+                 ) -> list[tuple[np.ndarray, float, float]]:
+    """Every feasible path through the level grid: (b (N,), energy [J], T [s]).
+
+    Independent of the DP code: limits from PathDynamics.interval_torques and the
+    joint-acceleration formula at both ends of every interval, energy from
+    profile_energy. ``cyclic``: "" (rest to rest), "free" (b_0 = b_{N−1}) or "flat"
+    (also b_1 = b_0 = b_{N−2}).
+    """
+    dyn = problem.dynamics
+    lim = problem.joint_limits
+    dq, ddq = dyn.path.dq, dyn.path.ddq
+    vmax = problem.velocity_bounds()
+    n = len(levels)
+    free = {"": range(1, n - 1), "free": range(n - 1), "flat": [0, *range(2, n - 2)]}[cyclic]
+    out = []
+    for combo in itertools.product(*(range(levels[k].size) for k in free)):
+        if cyclic == "flat":
+            idx = [combo[0], *combo, combo[0], combo[0]]
+        else:
+            idx = [*combo, combo[0]] if cyclic else [0, *combo, 0]
+        b = np.array([levels[k][i] for k, i in enumerate(idx)])
+        if np.any((b[:-1] <= 0) & (b[1:] <= 0)):
+            continue
+        prof = Profile(dyn.path.s, b)
+        a = prof.a
+        t0, t1 = dyn.interval_torques(prof)
+        acc0 = dq[:-1] * a[:, None] + ddq[:-1] * b[:-1, None]
+        acc1 = dq[1:] * a[:, None] + ddq[1:] * b[1:, None]
+        ok = (np.all(np.abs(t0) <= lim.tau_max) and np.all(np.abs(t1) <= lim.tau_max)
+              and np.all(np.abs(acc0) <= lim.qdd_max) and np.all(np.abs(acc1) <= lim.qdd_max)
+              and np.all(np.abs(dq) * np.sqrt(b)[:, None] <= vmax * (1 + 1e-12)))
+        if ok:
+            out.append((b, profile_energy(dyn, prof, problem.energy_model).total,
+                        prof.cycle_time))
+    return out
+
+
+# --------------------------------------------------------------------------- subsample
+
+
+def test_subsample_keeps_exact_grid_points(circle: Problem) -> None:
+    sub = subsample(circle, 25)  # 240 intervals / 24: exactly every 10th point
+    idx = np.arange(0, 241, 10)
+    assert sub.dynamics.n == 25
+    for name in ("s", "q", "dq", "ddq"):
+        np.testing.assert_array_equal(getattr(sub.path, name), getattr(circle.path, name)[idx])
+    for name in ("m", "c", "g"):
+        np.testing.assert_array_equal(getattr(sub.dynamics, name),
+                                      getattr(circle.dynamics, name)[idx])
+    odd = subsample(circle, 7)
+    assert odd.s[0] == circle.s[0] and odd.s[-1] == circle.s[-1] and odd.dynamics.n == 7
+    assert subsample(circle, 1000) is circle
+    assert sub.cycle_time == circle.cycle_time and sub.energy_model is circle.energy_model
+    with pytest.raises(InvalidInput):
+        subsample(circle, 1)
+
+
+# --------------------------------------------------------------------------- DP vs brute force
+
+
+class _AbsoluteAgain(Absolute):
+    """Same maps, another class: takes the DP's generic (model-agnostic) route."""
+
+
+@pytest.mark.parametrize("model", [Absolute(), NoRegen(), Electrical("dc_bus"), _AbsoluteAgain()],
+                         ids=["absolute", "no_regen", "electrical", "generic"])
+def test_dp_equals_brute_force_rest(tight: Problem, model: EnergyModel) -> None:
+    problem = tight.with_(energy_model=model)
+    dp = dp_optimum(problem, n_s=6, n_b=8)
+    paths = _brute_force(dp.problem, dp.levels)
+    assert 100 < len(paths) < 8**4  # some paths infeasible: the limits bind
+    energies = np.array([e for _, e, _ in paths])
+    k = int(np.argmin(energies))
+    assert dp.energy == pytest.approx(energies[k], rel=1e-12)
+    np.testing.assert_array_equal(dp.profile.b, paths[k][0])
+    assert dp.dual_bound == pytest.approx(dp.energy, rel=1e-12)
+    assert dp.solution.info["dp_energy"] == pytest.approx(dp.energy, rel=1e-12)
+    # Limits hold at the nodes; on this coarse grid (Δs ≈ 0.19 m) the sampled trajectory
+    # may exceed them between nodes, which no node-based discretisation can prevent.
+    verification = dp.solution.verification
+    assert verification is not None
+    assert all(" at t = " in v for v in verification.violations), verification.violations
+    assert dp.solution.status == (Status.OPTIMAL if verification.passed else Status.FAILED)
+
+
+@pytest.mark.parametrize(("junction", "n_s"), [("free", 5), ("flat", 7)])
+def test_dp_equals_brute_force_cyclic(tight: Problem, junction: str, n_s: int) -> None:
+    problem = tight.with_(boundary="cyclic")
+    dp = dp_optimum(problem, n_s=n_s, n_b=8, cyclic_starts=None,  # every start: exact
+                    cyclic_junction=junction)  # type: ignore[arg-type]
+    paths = _brute_force(dp.problem, dp.levels, cyclic=junction)
+    energies = np.array([e for _, e, _ in paths])
+    k = int(np.argmin(energies))
+    assert dp.profile.b[0] == dp.profile.b[-1]
+    assert dp.energy == pytest.approx(energies[k], rel=1e-12)
+    np.testing.assert_array_equal(dp.profile.b, paths[k][0])
+    if junction == "flat":
+        assert dp.profile.a[0] == 0.0 and dp.profile.a[-1] == 0.0
+        assert dp.solution.ok, dp.solution.reason
+    # With a few start levels and the local search the answer is no better than exact.
+    few = dp_optimum(problem, n_s=n_s, n_b=8, cyclic_starts=3,
+                     cyclic_junction=junction)  # type: ignore[arg-type]
+    assert few.energy >= dp.energy - 1e-12
+
+
+def test_dp_with_cycle_time_against_brute_force(tight: Problem) -> None:
+    free = dp_optimum(tight, n_s=6, n_b=8)
+    t_max = 0.6 * free.cycle_time
+    dp = dp_optimum(tight.with_(cycle_time=CycleTime.at_most(t_max)), n_s=6, n_b=8)
+    paths = _brute_force(dp.problem, dp.levels)
+    e = np.array([x[1] for x in paths])
+    t = np.array([x[2] for x in paths])
+    constrained = float(np.min(e[t <= t_max]))
+    assert dp.lam > 0
+    assert dp.cycle_time <= t_max
+    assert dp.dual_bound <= constrained + 1e-12  # a valid lower bound on the grid problem
+    assert constrained <= dp.energy + 1e-12  # the DP path is feasible
+    # The returned path minimises the Lagrangian E + λ T over every path of the grid.
+    assert dp.objective == pytest.approx(float(np.min(e + dp.lam * t)), rel=1e-12)
+    assert dp.objective == pytest.approx(dp.energy + dp.lam * dp.cycle_time, rel=1e-12)
+
+
+def test_dp_energy_non_increasing_on_nested_level_grids(circle: Problem) -> None:
+    problem = circle.with_(cycle_time=CycleTime.free())
+    results = [dp_optimum(problem, n_s=30, n_b=n_b) for n_b in (5, 9, 17, 33, 65)]
+    for coarse, fine in itertools.pairwise(results):
+        for k in range(30):  # every coarse level is a fine level
+            np.testing.assert_allclose(fine.levels[k][::2], coarse.levels[k], rtol=1e-12)
+    energies = [r.energy for r in results]
+    assert np.all(np.diff(energies) <= 1e-12), energies
+
+
+# --------------------------------------------------------------------------- DP on real grids
+
+
+def test_dp_profile_is_verified_and_priced_exactly(circle: Problem) -> None:
+    problem = circle.with_(cycle_time=CycleTime.at_most(6.0))
+    dp = dp_optimum(problem, n_s=60, n_b=120)
+    assert dp.solution.ok, dp.solution.reason
+    assert verify(dp.problem, dp.profile).passed
+    assert dp.n_s == 60 and dp.profile.n == 60 and dp.n_b == 120
+    assert dp.cycle_time <= 6.0 and dp.cycle_time > 5.5  # T binds (the free optimum is slow)
+    assert dp.dual_bound <= dp.energy
+    assert (dp.energy - dp.dual_bound) / dp.energy < 1e-3
+    assert dp.energy == pytest.approx(
+        profile_energy(dp.problem.dynamics, dp.profile, Absolute()).total, rel=1e-12)
+    assert dp.solution.energy == pytest.approx(dp.energy, rel=1e-12)
+    assert dp.solve_time > 0 and dp.sweeps > 2
+    # A tighter cycle time costs more.
+    fast = dp_optimum(circle.with_(cycle_time=CycleTime.at_most(3.0)), n_s=60, n_b=120)
+    assert fast.energy > dp.energy and fast.lam > dp.lam
+
+
+def test_dp_fixed_cycle_time_is_checked_as_at_most(circle: Problem) -> None:
+    dp = dp_optimum(circle.with_(cycle_time=CycleTime.fixed(6.0)), n_s=40, n_b=80)
+    assert dp.cycle_time <= 6.0
+    assert dp.solution.ok, dp.solution.reason
+    assert dp.dual_bound <= dp.energy
+
+
+def test_dp_cyclic_on_circle(circle: Problem) -> None:
+    problem = circle.with_(boundary="cyclic", cycle_time=CycleTime.at_most(6.0), min_speed=0.02)
+    dp = dp_optimum(problem, n_s=40, n_b=60, cyclic_starts=8)
+    assert dp.solution.ok, dp.solution.reason  # flat junction: a(0) = a(L) = 0
+    assert dp.profile.b[0] == dp.profile.b[-1] == dp.profile.b[1] == dp.profile.b[-2]
+    assert np.sqrt(dp.profile.b.min()) >= 0.02 * (1 - 1e-12)
+    assert dp.cycle_time <= 6.0 and dp.dual_bound <= dp.energy
+    assert dp.start_levels is not None and dp.start_levels.size >= 8
+    # The free junction relaxes a(0) = a(L): only that check can fail.
+    free = dp_optimum(problem, n_s=40, n_b=60, cyclic_starts=8, cyclic_junction="free")
+    if not free.solution.ok:
+        assert free.solution.verification is not None
+        assert free.solution.verification.violations == [
+            "boundary 'cyclic': path acceleration differs at the two ends"]
+
+
+def test_dp_infeasible_cycle_time(circle: Problem) -> None:
+    with pytest.raises(InfeasibleProblem, match="fastest"):
+        dp_optimum(circle.with_(cycle_time=CycleTime.at_most(0.05)), n_s=20, n_b=20)
+    with pytest.raises(InfeasibleProblem, match="minimum path speed"):
+        dp_optimum(circle.with_(min_speed=10.0), n_s=20, n_b=20)
+    with pytest.raises(InvalidInput):
+        dp_optimum(circle, n_s=20, n_b=1)
+
+
+def test_dp_closed_form_frictionless_horizontal_joint(urdf_arm: Robot) -> None:
+    """Yaw joint alone, no gravity, no friction: τ = I a, so under the discretisation
+    E_abs = Σ_k I |a_k| Δs = (I/2) Σ |Δb| = I · max b for a unimodal rest-to-rest b
+    (= 2 · ½ I v_peak²). At T ≤ T_max the optimum has the least peak B* whose fastest
+    profile b_k = min(B, 2 A s_k, 2 A (L − s_k)) (bang–coast–bang) makes T_max."""
+    assert all(f.type_name == "none" for f in urdf_arm.friction)
+    jp = JointPath.from_waypoints([[0.0, 0.3, -0.5], [1.5, 0.3, -0.5]], n=61)
+    acc = 4.0
+    lim = dataclasses.replace(urdf_arm.limits, qdd_max=np.array([acc, 50.0, 50.0]))
+    t_max = 1.6
+    problem = Problem.from_path(urdf_arm, jp, limits=lim, cycle_time=CycleTime.at_most(t_max))
+    dyn = problem.dynamics
+    np.testing.assert_allclose(dyn.g[:, 0], 0.0, atol=1e-9)
+    np.testing.assert_allclose(dyn.c[:, 0], 0.0, atol=1e-9)
+    inertia = float(dyn.m[0, 0])
+    np.testing.assert_allclose(dyn.m[:, 0], inertia, rtol=1e-12)
+    s, length = jp.s, jp.length
+
+    def fastest(peak: float) -> Profile:
+        return Profile(s, np.minimum(peak, np.minimum(2 * acc * s, 2 * acc * (length - s))))
+
+    peak = brentq(lambda p: fastest(p).cycle_time - t_max, 1e-3, acc * length)
+    closed = inertia * peak
+    best = fastest(peak)
+    assert profile_energy(dyn, best, Absolute()).total == pytest.approx(closed, rel=1e-9)
+    assert verify(problem, best).passed
+    errors = []
+    for n_b in (51, 201):  # levels uniform in √b up to 1.5 B*: the DP is optimal on them
+        dp = dp_optimum(problem, n_s=61, n_b=n_b, b_cap=1.5 * peak)
+        assert dp.solution.ok, dp.solution.reason
+        assert dp.cycle_time <= t_max
+        assert dp.energy == pytest.approx(inertia * dp.profile.b.max(), rel=1e-9)
+        assert dp.energy >= closed * (1 - 1e-12)  # the grid restricts, never helps
+        errors.append(dp.energy / closed - 1)
+    assert errors[1] < errors[0] and errors[1] < 0.03  # O(1/n_b): peak and ramps on levels
+
+
+# --------------------------------------------------------------------------- slow limit
+
+
+def test_slow_limit_is_the_limit_of_slow_profiles(circle: Problem) -> None:
+    dyn = circle.dynamics
+    s = circle.s
+    shape = np.sin(np.pi * (s - s[0]) / circle.path.length)
+    shape[[0, -1]] = 0.0
+    e_inf = slow_limit(circle)
+    gaps = []
+    for v in (0.3, 0.1, 0.03, 0.01, 0.001):
+        energy = profile_energy(dyn, Profile(s, v**2 * shape), Absolute()).total
+        gaps.append(energy - e_inf)
+    assert np.all(np.array(gaps) > 0)
+    assert np.all(np.diff(gaps) < 0)
+    assert gaps[-1] < 1e-3 * e_inf
+    assert slow_limit(circle, NoRegen()) < e_inf
+    assert slow_limit(circle.with_(energy_model=Electrical())) == np.inf
+    assert slow_limit(circle, Electrical("regen")) == np.inf
+    x = quasi_static_power(circle)
+    assert x.shape == (circle.dynamics.n, 3)
+    e_trap = np.sum(0.5 * np.diff(s) * (np.abs(x).sum(1)[:-1] + np.abs(x).sum(1)[1:]))
+    assert e_inf == pytest.approx(e_trap, rel=1e-14)
+
+
+def test_no_profile_below_slow_limit_on_thesis_circle(circle: Problem) -> None:
+    """Evidence, not proof: on the thesis circle no random time law and no DP optimum
+    (the global optimum of the grid problem, at free and at short cycle times) has less
+    absolute energy than E∞."""
+    rng = np.random.default_rng(7)
+    dyn = circle.dynamics
+    s = circle.s
+    u = (s - s[0]) / circle.path.length
+    e_inf = slow_limit(circle)
+    lowest = np.inf
+    for _ in range(300):
+        k = np.arange(1, 7)
+        coef = rng.normal(size=6) / k ** rng.uniform(0.5, 2.0)
+        wiggle = np.exp(np.sin(np.pi * np.outer(u, k)) @ coef)
+        b = np.sin(np.pi * u) ** rng.uniform(0.3, 2.0) * wiggle
+        b[[0, -1]] = 0.0
+        prof = Profile(s, b).scaled_to(rng.uniform(0.8, 200.0))
+        lowest = min(lowest, profile_energy(dyn, prof, Absolute()).total)
+    assert lowest >= e_inf
+    for ct in (CycleTime.free(), CycleTime.at_most(2.0)):
+        dp = dp_optimum(circle.with_(cycle_time=ct), n_s=40, n_b=80)
+        assert dp.energy >= slow_limit(dp.problem)
+
+
+def test_free_swing_beats_slow_limit(urdf_arm: Robot) -> None:
+    """Counterexample: a pendulum swing. Joint 2 swings the (straight) arm through its
+    hanging position, from rest at −0.6 rad to rest at +0.6 rad about it. Letting gravity
+    do the work — b(s) = 2 (V(0) − V(s)) / (q'ᵀ M q') — costs almost nothing, while E∞
+    pays for braking the way down and lifting the way up."""
+    down = np.pi / 2  # link_2 points along x; +90° about y points it down
+    jp = JointPath.from_waypoints([[0.0, down - 0.6, 0.0], [0.0, down + 0.6, 0.0]], n=401)
+    problem = Problem.from_path(urdf_arm, jp)
+    dyn = problem.dynamics
+    s = jp.s
+    power = np.sum(dyn.g * jp.dq, axis=1)  # dV/ds
+    v = np.concatenate([[0.0], np.cumsum(0.5 * np.diff(s) * (power[:-1] + power[1:]))])
+    e_kin = np.sum(dyn.m * jp.dq, axis=1)  # q'ᵀ M q'
+    b = np.maximum(2.0 * (v[0] - v) / e_kin, 0.0)
+    b[[0, -1]] = 0.0
+    swing = Profile(s, b)
+    energy = profile_energy(dyn, swing, Absolute()).total
+    e_inf = slow_limit(problem)
+    assert e_inf > 5.0
+    assert energy < 0.01 * e_inf
+    assert verify(problem, swing).passed
+    assert energy_floor(problem) <= energy + 1e-9
+    # The DP finds a time law below E∞ as well.
+    dp = dp_optimum(problem, n_s=41, n_b=60)
+    assert dp.solution.ok
+    assert dp.energy < 0.7 * slow_limit(dp.problem)
+
+
+def test_viscous_braking_beats_slow_limit_on_irb(irb3: Robot) -> None:
+    """Counterexample on the IRB 1600 with its default friction: along a line that goes
+    down, gravity outweighs Coulomb friction on joint 2, the drive brakes, and viscous
+    friction at speed does part of the braking. The DP optimum (a verified time law)
+    lies below E∞."""
+    jp = JointPath.from_cartesian(irb3, Line((0.6, 0.25, 0.7), (0.7, -0.2, 0.3)), n=241)
+    problem = Problem.from_path(irb3, jp)
+    dp = dp_optimum(problem, n_s=61, n_b=129)
+    assert dp.solution.ok, dp.solution.reason
+    assert dp.energy < slow_limit(dp.problem) - 0.02
+    assert energy_floor(dp.problem) <= dp.energy
+
+
+def test_energy_floor_is_below_every_energy(circle: Problem) -> None:
+    s = circle.s
+    shape = np.sin(np.pi * (s - s[0]) / circle.path.length)
+    shape[[0, -1]] = 0.0
+    for model in (Absolute(), NoRegen(), Electrical("brake_resistor"), Electrical("dc_bus"),
+                  Electrical("regen", 0.7)):
+        floor = energy_floor(circle, model)
+        assert 0 < floor <= slow_limit(circle, Absolute())
+        for v in (1.0, 0.3, 0.05):
+            prof = Profile(s, v**2 * shape)
+            assert profile_energy(circle.dynamics, prof, model).total >= floor
+    cyclic = circle.with_(boundary="cyclic")
+    b = np.full(s.shape, 0.04)
+    assert energy_floor(cyclic) <= profile_energy(circle.dynamics, Profile(s, b), Absolute()).total
+    with pytest.raises(InvalidInput):
+        energy_floor(circle, object())  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------------------- certificate
+
+
+def test_certify_reports_the_gap(circle: Problem) -> None:
+    problem = circle.with_(cycle_time=CycleTime.at_most(6.0))
+    dp = dp_optimum(problem, n_s=40, n_b=60)
+    cert = certify(problem, dp.energy * 0.99, dp=dp)
+    assert cert.gap_pct == pytest.approx(-1.0)
+    assert cert.dp_optimum_J == dp.energy and cert.dp_cycle_time_s == dp.cycle_time
+    assert cert.dp_dual_bound_J == dp.dual_bound
+    assert cert.slow_limit_J == slow_limit(problem)
+    assert cert.energy_floor_J == energy_floor(problem)
+    assert (cert.n_s, cert.n_b) == (40, 60)
+    none = certify(problem, None, n_s=20, n_b=20)
+    assert none.nlp_J is None and none.gap_pct is None and none.dp.n_s == 20
