@@ -1,10 +1,11 @@
-# The two commands a newcomer needs: `make test` and (once the CLI lands) `make demo`.
+# The two commands a newcomer needs: `make demo` and `make test`.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+OUT    ?= out/demo
 
-.PHONY: test lint typecheck pytest clean
+.PHONY: demo test lint typecheck pytest bench chromium clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -14,16 +15,32 @@ $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# The thesis scenario end to end (3-DOF and 6-DOF IRB 1600), with its report.
+demo: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/joulepath demo --out $(OUT)
+
+# The report test renders report.html in headless Chromium (Debian's package).
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq chromium >/dev/null; \
+	  else echo "report tests need Chromium: sudo apt-get install chromium"; exit 1; fi; }
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
-pytest: $(STAMP)
+pytest: $(STAMP) chromium
 	MPLBACKEND=Agg $(BIN)/pytest -q
 
 test: lint typecheck pytest
+
+# Benchmarks print tables and write bench/results/*.json (minutes; not part of test).
+bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[dev,bench]'
+	MPLBACKEND=Agg $(BIN)/python bench/bench_timelaws.py
+	MPLBACKEND=Agg $(BIN)/python bench/bench_copp.py
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info

@@ -18,10 +18,18 @@ import numpy as np
 
 from joulepath.profile import Profile
 from joulepath.timelaw._nlp import PathNLP, ipopt_status
-from joulepath.timelaw.problem import Problem
+from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solution import Solution, Status, evaluate, failed
 
 NAME = "energy_optimal"
+
+#: Weight of a small penalty on changes of path acceleration between intervals. Without
+#: it the optimiser can trade kinetic energy between joints at grid scale — speed that
+#: chatters from interval to interval — which the grid's energy quadrature prices
+#: slightly lower than the continuous motion costs (0.1 % on the thesis circle, while
+#: the sampled trajectory says the chatter costs more). A real controller could not
+#: follow it either. On smooth profiles the penalty is ~1e-7 J.
+SMOOTHING = 1e-3
 
 #: Limits used beyond this fraction at the start point (or at an intermediate optimum)
 #: are written into the NLP; the others cannot bind nearby and are only verified.
@@ -53,7 +61,7 @@ def initial_guess(problem: Problem) -> np.ndarray:
 
 
 def solve(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1e-8,
-          max_iter: int = 3000) -> Solution:
+          max_iter: int = 3000, smoothing: float = SMOOTHING) -> Solution:
     """Minimise the problem's energy model over all time laws on the grid.
 
     Args:
@@ -62,6 +70,8 @@ def solve(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1
             slowed to T); default :func:`initial_guess`.
         tol: IPOPT tolerance.
         max_iter: IPOPT iteration budget.
+        smoothing: weight w of the regulariser w Σ_k (a_{k+1} − a_k)² [J s⁴/m²]; see
+            :data:`SMOOTHING`. The reported energy never includes it.
 
     Returns:
         The solution; status ``optimal`` when IPOPT converged and the independent check
@@ -93,7 +103,8 @@ def solve(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1
     iterations = rounds = 0
     while True:
         rounds += 1
-        nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False, limit_rows=rows)
+        nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False, limit_rows=rows,
+                      objective_extra=_smoothing(problem, x, smoothing))
         res = nlp.solve(v0, tol=tol, max_iter=max_iter)
         build += res.build_time
         solve_t += res.solve_time
@@ -125,6 +136,17 @@ def solve(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1
                     iterations=iterations, reason=reason, **info)
 
 
+def _smoothing(problem: Problem, v: ca.SX, weight: float) -> ca.SX | None:
+    """The regulariser w Σ (a_{k+1} − a_k)², a_k = (v_{k+1}² − v_k²) / (2 Δs_k)."""
+    if weight <= 0:
+        return None
+    ds = np.diff(problem.s)
+    b = v**2
+    a = (b[1:] - b[:-1]) / ca.DM(2.0 * ds)
+    da = a[1:] - a[:-1]
+    return weight * ca.sumsqr(da)
+
+
 def _screen(problem: Problem, v: np.ndarray, threshold: float) -> set[tuple[str, int]]:
     """(kind, joint) of torque/acceleration limits used beyond ``threshold`` by speeds v."""
     b = np.maximum(v, 0.0) ** 2
@@ -149,9 +171,13 @@ def _time_optimal_minimum(problem: Problem) -> float | None:
     """T_min from the time-optimal method, if it is available and succeeds."""
     if problem.cycle_time.kind == "free":
         return None
-    try:
-        from joulepath.timelaw import time_optimal
-    except ImportError:
-        return None
-    sol = time_optimal.solve(problem.with_(cycle_time=type(problem.cycle_time).free()))
-    return sol.cycle_time if sol.ok else None
+    # Our own TOPP-RA pass models the full friction (toppra only Coulomb) and is faster;
+    # toppra stands behind it.
+    from joulepath.timelaw import time_optimal, topp
+
+    free = problem.with_(cycle_time=CycleTime.free())
+    for method in (topp, time_optimal):
+        sol = method.solve(free)
+        if sol.ok:
+            return sol.cycle_time
+    return None

@@ -52,9 +52,9 @@ def pareto_front(problem: Problem, *, points: int = 8, max_factor: float = 4.0,
         raise InvalidInput("max_factor", "a number above 1", repr(max_factor))
     t0 = time.perf_counter()
     if t_min is None:
-        from joulepath.timelaw import time_optimal
+        from joulepath.timelaw import topp
 
-        fastest = time_optimal.solve(problem.with_(cycle_time=CycleTime.free()))
+        fastest = topp.solve(problem.with_(cycle_time=CycleTime.free()))
         if not fastest.ok:
             raise InvalidInput("problem", "a path with a feasible time-optimal law",
                                fastest.reason)

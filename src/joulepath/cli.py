@@ -1,0 +1,245 @@
+"""The ``joulepath`` command line: demo, optimize, pareto, check, robots, schema."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+import traceback
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from joulepath import __version__
+from joulepath.errors import InfeasibleProblem, JoulepathError
+
+EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_INFEASIBLE = 0, 1, 2, 3
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Energy-optimal time laws along fixed robot paths.")
+out_console = Console(width=None if sys.stdout.isatty() else 150)
+err_console = Console(stderr=True, soft_wrap=True)
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+
+
+class _State:
+    quiet = False
+    debug = False
+
+
+def _fail(code: int, message: str) -> None:
+    err_console.print(f"[bold red]error:[/] {message}", highlight=False)
+    raise typer.Exit(code)
+
+
+@contextmanager
+def _errors() -> Iterator[None]:
+    """Map exceptions to exit codes: 2 bad input, 3 infeasible, 1 internal."""
+    try:
+        yield
+    except typer.Exit:
+        raise
+    except InfeasibleProblem as e:
+        _fail(EXIT_INFEASIBLE, str(e))
+    except JoulepathError as e:
+        _fail(EXIT_INPUT, str(e))
+    except FileNotFoundError as e:
+        _fail(EXIT_INPUT, f"file not found: {e.filename}")
+    except Exception as e:  # noqa: BLE001 - anything else is our bug, said as such
+        if _State.debug:
+            traceback.print_exc()
+        _fail(EXIT_INTERNAL, f"internal error ({type(e).__name__}: {e}); rerun with --debug "
+              "and report it")
+
+
+@contextmanager
+def _progress(title: str) -> Iterator[Callable[[str], None]]:
+    if _State.quiet:
+        yield lambda _: None
+        return
+    t0 = time.perf_counter()
+    with err_console.status(title) as status:
+        def update(step: str) -> None:
+            status.update(f"{title}: {step} ({time.perf_counter() - t0:.0f} s)")
+        yield update
+
+
+@app.callback()
+def main(
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="print nothing but errors")] = False,
+    debug: Annotated[bool, typer.Option(help="print tracebacks of internal errors")] = False,
+) -> None:
+    """joulepath: the time law along a fixed path that uses the least energy."""
+    _State.quiet = quiet
+    _State.debug = debug
+
+
+def _table(summary: dict[str, Any], title: str) -> Table:
+    t = Table(title=title, title_justify="left")
+    for col in ("method", "status", "T [s]", "E [J]", "vs industrial", "absolute",
+                "no_regen", "electrical", "peak [W]", "solve [s]", "verified"):
+        t.add_column(col, justify="left" if col in ("method", "status") else "right",
+                     no_wrap=True)
+    savings = summary.get("savings_vs_industrial_pct", {})
+
+    def f(x: float | None, fmt: str = ".3f") -> str:
+        return "—" if x is None else format(x, fmt)
+
+    for name, m in summary["methods"].items():
+        e = m["energies_J"]
+        s = savings.get(name)
+        t.add_row(name, m["status"], f(m["cycle_time_s"]), f(m["energy_J"]),
+                  "—" if s is None else f"{s:+.2f} %", f(e.get("absolute")),
+                  f(e.get("no_regen")), f(e.get("electrical")), f(m["peak_power_W"], ".1f"),
+                  f(m["solve_time_s"], ".2f"), "yes" if m["verified"] else "no")
+    return t
+
+
+def _print_summary(summary: dict[str, Any], title: str) -> None:
+    if _State.quiet:
+        return
+    out_console.print(_table(summary, title))
+    cert = summary.get("certificate")
+    if cert:
+        def j(x: float | None) -> str:
+            return "—" if x is None else f"{x:.4f}"
+
+        gap = cert["gap_pct"]
+        out_console.print(
+            f"certificate: DP optimum {j(cert['dp_optimum_J'])} J on a {cert['dp_grid'][0]}×"
+            f"{cert['dp_grid'][1]} (s, b) grid; energy-optimal on that grid "
+            f"{j(cert['nlp_J'])} J, gap {'—' if gap is None else f'{gap:+.4f}'} %; "
+            f"slow-motion limit E∞ {j(cert['slow_limit_J'])} J", highlight=False)
+
+
+def run_file(scenario: Path, out: Path | None, *, json_out: bool = False,
+             pareto: bool | None = None, report: bool = True) -> dict[str, Any]:
+    """Load, plan and write one scenario; returns the summary."""
+    from joulepath.output import write_outputs
+    from joulepath.scenario import build, load_scenario, run_scenario
+    from joulepath.summary import build_summary
+
+    sc = load_scenario(scenario)
+    if pareto is not None:
+        sc = sc.model_copy(update={"pareto": sc.pareto.model_copy(update={"enabled": pareto})})
+    with _progress(f"planning {sc.name}") as progress:
+        progress("joint path")
+        built = build(sc, scenario.parent)
+        result = run_scenario(built, progress)
+        for key in ("industrial", "energy_optimal"):
+            run = result.methods.get(key)
+            if run is not None and run.solution.status.value == "infeasible":
+                raise InfeasibleProblem(f"{key}: {run.solution.reason}")
+        summary = build_summary(result, __version__)
+        if out is not None:
+            progress("writing outputs")
+            write_outputs(result, out, summary, report=report)
+            summary = json.loads((out / "summary.json").read_text())
+    infeasible = [f"{k}: {m['reason']}" for k, m in summary["methods"].items()
+                  if m["status"] == "infeasible"]
+    if json_out:
+        sys.stdout.write(json.dumps(summary, indent=2) + "\n")
+    else:
+        _print_summary(summary, f"{sc.name} — {summary['energy_model']} energy, "
+                       f"T = {summary['cycle_time_s']:.3f} s, boundary {summary['boundary']}")
+        if out is not None and not _State.quiet:
+            out_console.print(f"wrote {out}/ (summary.json, trajectories/, report.html)")
+    if infeasible:
+        raise InfeasibleProblem("; ".join(infeasible))
+    return summary
+
+
+ScenarioArg = Annotated[Path, typer.Argument(help="scenario YAML file", show_default=False)]
+OutOpt = Annotated[Path, typer.Option("--out", "-o", help="output folder")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="print the summary as JSON on stdout")]
+
+
+@app.command()
+def optimize(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = False) -> None:
+    """Plan every method of a scenario at equal cycle time and write the output folder."""
+    with _errors():
+        run_file(scenario, out, json_out=json_)
+
+
+@app.command("pareto")
+def pareto_cmd(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = False) -> None:
+    """Like optimize, with the energy/cycle-time front always computed."""
+    with _errors():
+        run_file(scenario, out, json_out=json_, pareto=True)
+
+
+@app.command()
+def demo(out: OutOpt = Path("out/demo"), json_: JsonOpt = False) -> None:
+    """The thesis scenario end to end: IRB 1600 3-DOF and 6-DOF on the thesis circle."""
+    with _errors():
+        summaries = {}
+        for name in ("irb1600_circle", "irb1600_circle_6dof"):
+            summaries[name] = run_file(SCENARIO_DIR / f"{name}.yaml", out / name,
+                                       json_out=False if json_ else json_)
+        if json_:
+            sys.stdout.write(json.dumps(summaries, indent=2) + "\n")
+        elif not _State.quiet:
+            out_console.print(f"report: {(out / 'irb1600_circle' / 'report.html').resolve()}")
+
+
+@app.command()
+def check(scenario: ScenarioArg) -> None:
+    """Validate a scenario and check it is feasible, without optimising."""
+    from joulepath.scenario import build, load_scenario
+    from joulepath.scenario.runner import comparison_problem
+
+    with _errors():
+        sc = load_scenario(scenario)
+        built = build(sc, scenario.parent)
+        problem, ind = comparison_problem(built)
+        if not ind.ok:
+            raise InfeasibleProblem(f"industrial baseline: {ind.reason}")
+        from joulepath.timelaw import time_optimal
+        from joulepath.timelaw.problem import CycleTime
+
+        fastest = time_optimal.solve(problem.with_(cycle_time=CycleTime.free()))
+        if not fastest.ok:
+            raise InfeasibleProblem(f"no time law is feasible: {fastest.reason}")
+        t = problem.cycle_time.value
+        if t is not None and t < fastest.cycle_time * (1 - 1e-9):
+            raise InfeasibleProblem(f"cycle time {t:.4g} s below the time-optimal minimum "
+                                    f"{fastest.cycle_time:.4g} s")
+        if not _State.quiet:
+            out_console.print(
+                f"{sc.name}: ok — {built.robot.name}, path {built.joint_path.length:.4f} m on "
+                f"{built.joint_path.n} points, time-optimal {fastest.cycle_time:.3f} s, "
+                f"industrial {ind.cycle_time:.3f} s", highlight=False)
+
+
+@app.command()
+def robots() -> None:
+    """List the built-in robots and where their data come from."""
+    from joulepath.robots import irb1600
+
+    with _errors():
+        for r in (irb1600(), irb1600(simplified=True)):
+            t = Table(title=f"{r.name} — {r.dof} joints", title_justify="left")
+            t.add_column("data")
+            t.add_column("source")
+            for k, v in r.sources.items():
+                t.add_row(k, v)
+            out_console.print(t)
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON schema of scenario files."""
+    from joulepath.scenario.schema import Scenario
+
+    sys.stdout.write(json.dumps(Scenario.model_json_schema(), indent=2) + "\n")
+
+
+def entry() -> None:
+    """Console-script entry point."""
+    app()

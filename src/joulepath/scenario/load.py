@@ -1,0 +1,177 @@
+"""Read a scenario file and turn it into a robot, a path and a time-law problem."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import yaml
+from pydantic import ValidationError
+
+from joulepath.energy import Absolute, Electrical, EnergyModel, NoRegen
+from joulepath.errors import InvalidInput
+from joulepath.friction import load_friction_yaml
+from joulepath.joint_path import JointPath
+from joulepath.path import (
+    TOOL_DOWN,
+    Arc,
+    CartesianPath,
+    Circle,
+    Composite,
+    ConstantOrientation,
+    Line,
+    Polyline,
+    Spline,
+    from_csv,
+)
+from joulepath.robot.limits import JointLimits
+from joulepath.robot.robot import Payload, Robot
+from joulepath.robots import irb1600
+from joulepath.scenario.schema import Scenario
+from joulepath.timelaw.problem import CycleTime, Problem
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario YAML file.
+
+    Raises:
+        InvalidInput: missing file, malformed YAML, unknown keys, wrong types or units;
+            the message names the file and the field.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InvalidInput("scenario", "an existing YAML file", f"'{p}' (not found)")
+    try:
+        raw = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as e:
+        raise InvalidInput(f"{p.name}", "valid YAML", str(e).replace("\n", " ")) from e
+    if not isinstance(raw, dict):
+        raise InvalidInput(f"{p.name}", "a mapping of scenario fields",
+                           type(raw).__name__ if raw is not None else "an empty file")
+    return parse_scenario(raw, p.name)
+
+
+def parse_scenario(raw: dict[str, Any], source: str = "scenario") -> Scenario:
+    """Validate scenario data (already parsed YAML/JSON).
+
+    Raises:
+        InvalidInput: the first validation error, naming the field.
+    """
+    try:
+        return Scenario.model_validate(raw)
+    except ValidationError as e:
+        err = e.errors()[0]
+        where = ".".join(str(x) for x in err["loc"]) or "(top level)"
+        msg = err["msg"].removeprefix("Value error, ")
+        got = repr(err.get("input"))[:60]
+        raise InvalidInput(f"{source}: {where}", msg, got) from e
+
+
+@dataclass
+class Built:
+    """What a scenario describes, ready for planning."""
+
+    scenario: Scenario
+    robot: Robot
+    cartesian_path: CartesianPath
+    joint_path: JointPath
+    problem: Problem
+
+
+def build_robot(sc: Scenario, base_dir: Path) -> Robot:
+    """The robot with tool, payload, friction file and limit scaling applied."""
+    spec = sc.robot
+    if spec.builtin is not None:
+        robot = irb1600(simplified=spec.simplified, friction=spec.friction)
+    else:
+        assert spec.urdf is not None
+        sidecar = base_dir / spec.sidecar if spec.sidecar else None
+        robot = Robot.from_urdf(base_dir / spec.urdf, tcp_frame=spec.tcp_frame, sidecar=sidecar)
+    if spec.friction_file:
+        models = load_friction_yaml(base_dir / spec.friction_file)
+        missing = [n for n in robot.joint_names if n not in models]
+        if missing:
+            raise InvalidInput("robot.friction_file", f"a model for every joint "
+                               f"({', '.join(robot.joint_names)})", f"missing {', '.join(missing)}")
+        robot = dataclasses.replace(robot, friction=tuple(models[n] for n in robot.joint_names))
+    tool = np.eye(4)
+    tool[:3, 3] = sc.tool.offset
+    payload = Payload(sc.tool.payload_mass, np.array(sc.tool.payload_com)) \
+        if sc.tool.payload_mass > 0 else None
+    robot = robot.with_tool(tool, payload)
+    lim = robot.limits
+    scale = sc.limits
+    if (scale.velocity, scale.acceleration, scale.torque) != (1.0, 1.0, 1.0):
+        robot = dataclasses.replace(robot, limits=JointLimits(
+            lim.q_min, lim.q_max, lim.qd_max * scale.velocity, lim.qdd_max * scale.acceleration,
+            lim.tau_max * scale.torque))
+    return robot
+
+
+def build_path(sc: Scenario, base_dir: Path) -> CartesianPath:
+    """The TCP path with its orientation law."""
+    o = sc.path.orientation
+    if o.rpy is not None:
+        rot = pin.rpy.rpyToMatrix(*o.rpy)
+    else:
+        rot = pin.utils.rotate("y", o.tilt) @ TOOL_DOWN
+    orientation = ConstantOrientation(rot)
+    parts: list[CartesianPath] = []
+    for seg in sc.path.segments:
+        if seg.line is not None:
+            parts.append(Line(seg.line.start, seg.line.end, orientation=orientation))
+        elif seg.circle is not None:
+            c = seg.circle
+            parts.append(Circle(c.center, c.radius, normal=c.normal, start=c.start,
+                                direction=c.direction, revolutions=c.revolutions,
+                                orientation=orientation))
+        elif seg.arc is not None:
+            parts.append(Arc(seg.arc.start, seg.arc.via, seg.arc.end, orientation=orientation))
+        elif seg.polyline is not None:
+            parts.append(Polyline(seg.polyline.points, blend_radius=seg.polyline.blend_radius,
+                                  orientation=orientation))
+        elif seg.spline is not None:
+            parts.append(Spline(seg.spline.points, orientation=orientation))
+        elif seg.csv is not None:
+            parts.append(from_csv(base_dir / seg.csv.file, kind=seg.csv.kind,
+                                  blend_radius=seg.csv.blend_radius, units=seg.csv.units,
+                                  orientation=orientation))
+    return parts[0] if len(parts) == 1 else Composite(parts)
+
+
+def energy_model_of(sc: Scenario) -> EnergyModel:
+    """The scenario's energy model."""
+    if sc.energy_model == "absolute":
+        return Absolute()
+    if sc.energy_model == "no_regen":
+        return NoRegen()
+    return Electrical(sc.electrical.regeneration, sc.electrical.efficiency)
+
+
+def build(sc: Scenario, base_dir: str | Path = ".") -> Built:
+    """Robot, paths and problem of a scenario.
+
+    The problem's cycle time is the scenario's, except for ``kind: industrial`` where it
+    is left free (the caller sets it from the industrial baseline).
+
+    Raises:
+        JoulepathError: unreachable path, joint limit crossed, singularity, bad files.
+    """
+    base = Path(base_dir)
+    robot = build_robot(sc, base)
+    path = build_path(sc, base)
+    jp = JointPath.from_cartesian(robot, path, n=sc.grid)
+    ct = sc.cycle_time
+    if ct.kind == "fixed":
+        cycle = CycleTime.fixed(float(ct.value))  # type: ignore[arg-type]
+    elif ct.kind == "max":
+        cycle = CycleTime.at_most(float(ct.value))  # type: ignore[arg-type]
+    else:
+        cycle = CycleTime.free()
+    problem = Problem.from_path(robot, jp, energy_model=energy_model_of(sc), cycle_time=cycle,
+                                boundary=sc.boundary, min_speed=sc.min_speed)
+    return Built(sc, robot, path, jp, problem)

@@ -1,0 +1,107 @@
+"""Run a scenario: every method at the comparison cycle time, certificate, Pareto front."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from joulepath.errors import InfeasibleProblem
+from joulepath.run import MethodRun, RunResult
+from joulepath.scenario.load import Built
+from joulepath.timelaw import energy_optimal, fourier, industrial
+from joulepath.timelaw.problem import CycleTime, Problem
+from joulepath.timelaw.solution import Solution, evaluate
+from joulepath.trajectory import sample_trajectory
+
+Progress = Callable[[str], None]
+
+
+def _noop(_: str) -> None:
+    pass
+
+
+def comparison_problem(built: Built, progress: Progress = _noop) -> tuple[Problem, Solution]:
+    """The problem at the comparison cycle time, and the industrial baseline there.
+
+    With ``cycle_time: industrial`` the baseline at its programmed speed sets T; with a
+    fixed or bounded T the baseline picks the constant speed that meets it.
+
+    Raises:
+        InfeasibleProblem: the baseline cannot meet the requirements (the reason says
+            which limit, or the fastest achievable cycle time).
+    """
+    sc = built.scenario
+    problem = built.problem
+    progress("industrial")
+    if sc.cycle_time.kind == "industrial":
+        ind = industrial.solve(problem, speed=sc.industrial.speed, ramp=sc.industrial.ramp)
+        if not ind.ok or ind.profile is None:
+            raise InfeasibleProblem(f"industrial baseline: {ind.reason}")
+        problem = problem.with_(cycle_time=CycleTime.fixed(ind.cycle_time))
+        ind = evaluate(problem, ind.profile, "industrial", ind.status,
+                       solve_time=ind.solve_time, **ind.info)
+    else:
+        ind = industrial.solve(problem, speed=None, ramp=sc.industrial.ramp)
+    return problem, ind
+
+
+def run_scenario(built: Built, progress: Progress = _noop) -> RunResult:
+    """Plan every method of the scenario and, if enabled, certify and sweep cycle times."""
+    sc = built.scenario
+    problem, ind = comparison_problem(built, progress)
+    runs: dict[str, MethodRun] = {}
+    for name in sc.methods:
+        if name == "industrial":
+            sol = ind
+        else:
+            progress(name)
+            sol = _solve(name, problem, built)
+        traj = sample_trajectory(problem.dynamics, sol.profile) \
+            if sol.ok and sol.profile is not None else None
+        runs[name] = MethodRun(sol, traj)
+    result = RunResult(
+        name=sc.name,
+        scenario=sc.model_dump(mode="json"),
+        robot=built.robot,
+        cartesian_path=built.cartesian_path,
+        joint_path=built.joint_path,
+        problem=problem,
+        methods=runs,
+    )
+    best = runs.get("energy_optimal")
+    if sc.certificate.enabled and best is not None and best.solution.ok:
+        progress("certificate")
+        result.certificate = _certificate(problem, sc.certificate.n_s, sc.certificate.n_b)
+    if sc.pareto.enabled and "energy_optimal" in sc.methods:
+        progress("pareto")
+        from joulepath.timelaw.pareto import pareto_front
+
+        t_min = None
+        if "time_optimal" in runs and runs["time_optimal"].solution.ok:
+            t_min = runs["time_optimal"].solution.info.get("t_min")
+        result.pareto = pareto_front(problem, points=sc.pareto.points,
+                                     max_factor=sc.pareto.max_factor, t_min=t_min)
+    return result
+
+
+def _solve(name: str, problem: Problem, built: Built) -> Solution:
+    sc = built.scenario
+    if name == "energy_optimal":
+        return energy_optimal.solve(problem)
+    if name == "fourier":
+        return fourier.solve(problem, order=sc.fourier.order,
+                             low_speed_penalty=sc.fourier.low_speed_penalty)
+    if name == "time_optimal":
+        from joulepath.timelaw import time_optimal
+
+        return time_optimal.solve(problem)
+    raise ValueError(f"unknown method {name!r}")
+
+
+def _certificate(problem: Problem, n_s: int, n_b: int) -> object:
+    """DP certificate on a subsampled grid, with the NLP solved on the same grid."""
+    from joulepath.timelaw import certificate
+
+    sub = certificate.subsample(problem, n_s)
+    dp = certificate.dp_optimum(problem, n_s=n_s, n_b=n_b)
+    nlp = energy_optimal.solve(sub)
+    return certificate.certify(problem, nlp.energy if nlp.ok else None, dp=dp)

@@ -1,0 +1,93 @@
+"""The JSON summary of a run (``summary.json``); its schema is documented in the README."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from joulepath.run import RunResult
+from joulepath.timelaw.solution import Solution
+
+
+def _num(x: float | None) -> float | None:
+    """JSON has no NaN/inf: map them to null."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def method_summary(sol: Solution) -> dict[str, Any]:
+    """One method's entry of ``methods``."""
+    util = {k: _num(float(np.max(v))) for k, v in sol.utilisation.items()}
+    return {
+        "status": sol.status.value,
+        "reason": sol.reason,
+        "energy_J": _num(sol.energy),
+        "energies_J": {k: _num(v.total) for k, v in sol.energies.items()},
+        "energy_per_joint_J": {k: [_num(x) for x in v.per_joint] for k, v in
+                               sol.energies.items()},
+        "cycle_time_s": _num(sol.cycle_time),
+        "solve_time_s": _num(sol.solve_time),
+        "iterations": sol.iterations,
+        "peak_power_W": _num(sol.peak_power),
+        "max_limit_utilisation": util,
+        "verified": bool(sol.verification is not None and sol.verification.passed),
+    }
+
+
+def build_summary(result: RunResult, version: str) -> dict[str, Any]:
+    """The summary dictionary (JSON-able)."""
+    methods = {name: method_summary(m.solution) for name, m in result.methods.items()}
+    savings: dict[str, float | None] = {}
+    ind = result.methods.get("industrial")
+    if ind is not None and ind.solution.ok:
+        base = ind.solution.energy
+        for name, m in result.methods.items():
+            if m.solution.ok:
+                savings[name] = _num(100.0 * (base - m.solution.energy) / base)
+    robot = result.robot
+    out: dict[str, Any] = {
+        "joulepath_version": version,
+        "scenario": result.scenario,
+        "robot": {"name": robot.name, "dof": robot.dof, "joint_names": robot.joint_names,
+                  "sources": robot.sources},
+        "energy_model": result.problem.energy_model.name,
+        "boundary": result.problem.boundary,
+        "cycle_time_s": _num(result.problem.cycle_time.value),
+        "grid_points": result.joint_path.n,
+        "path_length_m": _num(result.joint_path.length),
+        "methods": methods,
+        "savings_vs_industrial_pct": savings,
+    }
+    cert = result.certificate
+    if cert is not None:
+        out["certificate"] = {
+            "slow_limit_J": _num(getattr(cert, "slow_limit_J", None)),
+            "dp_optimum_J": _num(getattr(cert, "dp_optimum_J", None)),
+            "nlp_J": _num(getattr(cert, "nlp_J", None)),
+            "gap_pct": _num(getattr(cert, "gap_pct", None)),
+            "dp_grid": [getattr(cert, "n_s", None), getattr(cert, "n_b", None)],
+        }
+    front = result.pareto
+    if front is not None:
+        out["pareto"] = {"t_min_s": _num(front.t_min),
+                         "cycle_times_s": [_num(t) for t in front.cycle_times],
+                         "energies_J": [_num(e) for e in front.energies]}
+    sims = {name: m.simulation for name, m in result.methods.items() if m.simulation is not None}
+    if sims:
+        out["simulation"] = {name: _simulation_summary(s) for name, s in sims.items()}
+    for key, value in result.extra.items():
+        if isinstance(value, dict):
+            out[key] = value
+    return out
+
+
+def _simulation_summary(sim: Any) -> dict[str, Any]:
+    fields = ("energy_J", "path_error_max_m", "path_error_rms_m", "cycle_time_s",
+              "saturation_events")
+    if isinstance(sim, dict):
+        return {k: sim.get(k) for k in fields if k in sim}
+    return {k: getattr(sim, k) for k in fields if hasattr(sim, k)}

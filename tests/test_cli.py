@@ -1,0 +1,192 @@
+"""The command line: bad input gets a clear message, exit 2 (3 if infeasible), no output."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from helpers import arm_urdf
+from joulepath.cli import app
+
+runner = CliRunner()
+
+THESIS = """
+name: t
+robot: {builtin: irb1600, simplified: true}
+path:
+  segments:
+    - circle: {center: [0.60, 0.0, 0.13], radius: 0.15, start: [0.75, 0.0, 0.13]}
+grid: 60
+boundary: cyclic
+methods: [industrial, energy_optimal]
+certificate: {enabled: false}
+pareto: {enabled: false}
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+def _run(args: list[str]) -> tuple[int, str]:
+    res = runner.invoke(app, args)
+    return res.exit_code, res.output
+
+
+def _replace(text: str, old: str, new: str) -> str:
+    assert old in text
+    return text.replace(old, new)
+
+
+CIRCLE = "circle: {center: [0.60, 0.0, 0.13], radius: 0.15, start: [0.75, 0.0, 0.13]}"
+
+BAD_SCENARIOS = {
+    "malformed_yaml": ("name: [unclosed\n", r"s\.yaml: expected valid YAML"),
+    "not_a_mapping": ("- 1\n- 2\n", r"s\.yaml: expected a mapping"),
+    "unknown_key": (THESIS + "speed_factor: 2\n", r"speed_factor.*Extra inputs"),
+    "wrong_unit": (_replace(THESIS, "radius: 0.15", "radius: 150 kg"),
+                   r"path\.segments\.0\.circle\.radius.*'kg' is not a length unit"),
+    "negative_radius": (_replace(THESIS, "radius: 0.15", "radius: -0.15"),
+                        r"circle\.radius.*greater than 0"),
+    "nan": (_replace(THESIS, "radius: 0.15", "radius: .nan"), r"circle\.radius"),
+    "inf": (_replace(THESIS, "grid: 60", "min_speed: .inf\ngrid: 60"), r"min_speed.*finite"),
+    "two_kinds_in_segment": (_replace(THESIS, CIRCLE, "{" + CIRCLE
+                                      + ", line: {start: [0,0,0], end: [1,0,0]}}"),
+                             r"segments\.0.*exactly one of"),
+    "fixed_without_value": (THESIS + "cycle_time: {kind: fixed}\n", r"needs a value"),
+    "grid_too_small": (_replace(THESIS, "grid: 60", "grid: 3"), r"grid.*greater than or equal"),
+    "unknown_method": (_replace(THESIS, "methods: [industrial, energy_optimal]",
+                                "methods: [industrial, magic]"), r"methods\.1"),
+    "unknown_robot": (_replace(THESIS, "builtin: irb1600", "builtin: kr6"), r"robot\.builtin"),
+    "negative_payload": (THESIS + "tool: {payload_mass: -1}\n", r"tool\.payload_mass"),
+    "outside_workspace": (_replace(THESIS, "center: [0.60, 0.0, 0.13]", "center: [2.60, 0.0, 0.13]")
+                          .replace("start: [0.75, 0.0, 0.13]", "start: [2.75, 0.0, 0.13]"),
+                          r"at s = 0 m is unreachable"),
+    "singularity": (_replace(THESIS, "builtin: irb1600, simplified: true", "builtin: irb1600"),
+                    r"singularity at s = 0\.\d+ m"),
+    "joint_limit_mid_path": (_replace(THESIS, "builtin: irb1600, simplified: true",
+                                      "builtin: irb1600") + "tool: {offset: [0, 0, 0.2]}\n",
+                             r"joint 'joint_3' position .* at s = 0\.\d+ m"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
+def test_bad_scenario_exit_2(case: str, tmp_path: Path) -> None:
+    text, pattern = BAD_SCENARIOS[case]
+    scenario = _write(tmp_path, text)
+    out = tmp_path / "out"
+    code, output = _run(["optimize", str(scenario), "--out", str(out)])
+    assert code == 2, output
+    assert "Traceback" not in output
+    import re
+
+    assert re.search(pattern, " ".join(output.split())), output
+    assert not out.exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]
+
+
+def test_missing_scenario_file(tmp_path: Path) -> None:
+    code, output = _run(["check", str(tmp_path / "nope.yaml")])
+    assert code == 2 and "nope.yaml" in output and "not found" in output
+
+
+def test_cycle_time_below_minimum_exit_3(tmp_path: Path) -> None:
+    scenario = _write(tmp_path, THESIS + "cycle_time: {kind: fixed, value: 0.2 s}\n")
+    out = tmp_path / "out"
+    code, output = _run(["optimize", str(scenario), "--out", str(out)])
+    assert code == 3, output
+    assert "fastest achievable cycle time" in " ".join(output.split())
+    assert not out.exists()
+
+
+def test_torque_limits_too_low_exit_3(tmp_path: Path) -> None:
+    scenario = _write(tmp_path, THESIS + "limits: {torque: 0.1}\n")
+    code, output = _run(["check", str(scenario)])
+    assert code == 3, output
+    assert "torque" in output
+
+
+def _urdf_scenario(tmp_path: Path, urdf_text: str, tcp: str = "tool0") -> Path:
+    (tmp_path / "arm.urdf").write_text(urdf_text)
+    return _write(tmp_path, f"""
+    name: u
+    robot: {{urdf: arm.urdf, tcp_frame: {tcp}}}
+    path:
+      segments:
+        - line: {{start: [0.5, -0.1, 0.4], end: [0.5, 0.1, 0.4]}}
+    grid: 40
+    methods: [industrial]
+    certificate: {{enabled: false}}
+    pareto: {{enabled: false}}
+    """)
+
+
+def test_urdf_missing(tmp_path: Path) -> None:
+    scenario = _write(tmp_path, THESIS.replace("{builtin: irb1600, simplified: true}",
+                                               "{urdf: missing.urdf}"))
+    code, output = _run(["check", str(scenario)])
+    assert code == 2 and "missing.urdf" in output and "not found" in output
+
+
+def test_urdf_without_inertials(tmp_path: Path) -> None:
+    code, output = _run(["check", str(_urdf_scenario(tmp_path,
+                                                      arm_urdf(with_inertials=False)))])
+    assert code == 2 and "moves no mass" in " ".join(output.split())
+
+
+def test_tcp_frame_not_in_urdf(tmp_path: Path) -> None:
+    code, output = _run(["check", str(_urdf_scenario(tmp_path, arm_urdf(), tcp="gripper"))])
+    assert code == 2 and "frame 'gripper' is not in the URDF" in " ".join(output.split())
+
+
+def test_non_physical_inertia_in_urdf(tmp_path: Path) -> None:
+    text = arm_urdf().replace('ixx="0.002" ixy="0" ixz="0" iyy="0.017"',
+                              'ixx="0.002" ixy="0" ixz="0" iyy="0.1"')
+    code, output = _run(["check", str(_urdf_scenario(tmp_path, text))])
+    assert code == 2 and "triangle inequality" in " ".join(output.split()), output
+
+
+def test_empty_csv_path(tmp_path: Path) -> None:
+    (tmp_path / "seam.csv").write_text("")
+    scenario = _write(tmp_path, THESIS.replace(CIRCLE, "csv: {file: seam.csv}"))
+    code, output = _run(["check", str(scenario)])
+    assert code == 2 and "seam.csv" in output
+
+
+def test_friction_file_missing_a_joint(tmp_path: Path) -> None:
+    (tmp_path / "f.yaml").write_text("joint_1: {type: coulomb_viscous, fc: 1.0, fv: 1.0}\n")
+    scenario = _write(tmp_path, THESIS.replace("simplified: true}",
+                                               "simplified: true, friction_file: f.yaml}"))
+    code, output = _run(["check", str(scenario)])
+    assert code == 2 and "friction_file" in output and "joint_2" in output
+
+
+def test_check_ok_and_json_summary(tmp_path: Path) -> None:
+    scenario = _write(tmp_path, THESIS)
+    code, output = _run(["check", str(scenario)])
+    assert code == 0 and "time-optimal" in output
+    code, output = _run(["--quiet", "optimize", str(scenario), "--out", str(tmp_path / "o"),
+                         "--json"])
+    assert code == 0, output
+    summary = json.loads(output)
+    assert set(summary["methods"]) == {"industrial", "energy_optimal"}
+    eo, ind = summary["methods"]["energy_optimal"], summary["methods"]["industrial"]
+    assert eo["verified"] and ind["verified"]
+    assert eo["cycle_time_s"] == pytest.approx(ind["cycle_time_s"], rel=1e-6)
+    assert eo["energy_J"] <= ind["energy_J"]
+    assert json.loads((tmp_path / "o" / "summary.json").read_text()) == summary
+    csv = (tmp_path / "o" / "trajectories" / "energy_optimal.csv").read_text().splitlines()
+    assert csv[0].startswith("t,q1,q2,q3,qd1")
+
+
+def test_schema_and_robots() -> None:
+    code, output = _run(["schema"])
+    assert code == 0 and json.loads(output)["title"] == "Scenario"
+    code, output = _run(["robots"])
+    assert code == 0 and "thesis table 3.2" in output

@@ -1,0 +1,337 @@
+"""Time-optimal time laws: toppra against our own TOPP-RA pass and closed forms."""
+
+from __future__ import annotations
+
+import dataclasses
+from types import ModuleType
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from joulepath import JointPath
+from joulepath.errors import InvalidInput
+from joulepath.friction import CoulombViscous, NoFriction
+from joulepath.path import Circle
+from joulepath.profile import Profile
+from joulepath.robot import Robot
+from joulepath.timelaw import CycleTime, Problem, Solution, Status, time_optimal, topp, verify
+
+METHODS = [time_optimal, topp]
+#: Closed-form accuracy: exact for the own pass; toppra's forward pass lowers every ṡ² by
+#: up to 1e-8 m²/s² against numerical trouble, which adds up along a path.
+CLOSED_FORM_RTOL = {time_optimal: 1e-6, topp: 1e-10}
+
+
+def coulomb_only(robot: Robot) -> Robot:
+    """The robot with its viscous friction removed (all toppra can model)."""
+    return dataclasses.replace(robot, friction=tuple(
+        CoulombViscous(f.coulomb(1), 0.0) for f in robot.friction))
+
+
+def frictionless(robot: Robot) -> Robot:
+    return dataclasses.replace(robot, friction=tuple(NoFriction() for _ in robot.friction))
+
+
+def with_limits(robot: Robot, **scale: float) -> Robot:
+    """Scale some limits: ``with_limits(r, tau_max=0.5)``."""
+    lim = robot.limits
+    return dataclasses.replace(robot, limits=dataclasses.replace(
+        lim, **{k: getattr(lim, k) * v for k, v in scale.items()}))
+
+
+def both(problem: Problem) -> tuple[Solution, Solution]:
+    return time_optimal.solve(problem), topp.solve(problem)
+
+
+def assert_verified(sol: Solution) -> None:
+    assert sol.ok, sol.reason
+    assert sol.profile is not None
+    assert sol.verification is not None and sol.verification.passed
+
+
+@pytest.fixture(scope="module")
+def circle_path(irb3: Robot, thesis_circle: Circle) -> JointPath:
+    return JointPath.from_cartesian(irb3, thesis_circle, 300)
+
+
+# ----------------------------------------------------------------- independent node check
+
+
+def raised_utilisation(problem: Problem, b: np.ndarray, eps: float) -> np.ndarray:
+    """Worst |value|/limit on the two intervals next to node k when b_k alone is raised
+    by a factor (1 + eps) (eps = 0: the profile as it is), for every inner node, (N−2,).
+
+    Recomputed from the joint path and Pinocchio's RNEA (plus friction), at both ends of
+    each interval with that interval's acceleration.
+    """
+    jp, robot, lim = problem.path, problem.robot, problem.joint_limits
+    vmax = problem.velocity_bounds()
+    ds = np.diff(jp.s)
+    k = np.arange(1, jp.n - 1)
+    bk = b[k] * (1.0 + eps)
+    a_before = (bk - b[k - 1]) / (2 * ds[k - 1])
+    a_after = (b[k + 1] - bk) / (2 * ds[k])
+    worst = np.zeros(k.shape)
+    for node, bn, a in ((k - 1, b[k - 1], a_before), (k, bk, a_before), (k, bk, a_after),
+                        (k + 1, b[k + 1], a_after)):
+        qd = jp.dq[node] * np.sqrt(bn)[:, None]
+        qdd = jp.dq[node] * a[:, None] + jp.ddq[node] * bn[:, None]
+        moving = np.where(bn[:, None] > 0, qd, jp.dq[node] * 1e-12)
+        tau = np.array([robot.rnea(q, v, w) for q, v, w in zip(jp.q[node], qd, qdd,
+                                                                strict=True)])
+        tau += robot.friction_torque(moving)
+        for val, limit in ((np.abs(qd), vmax), (np.abs(qdd), lim.qdd_max),
+                           (np.abs(tau), lim.tau_max)):
+            worst = np.maximum(worst, np.max(val / limit, axis=1))
+    return worst
+
+
+# ----------------------------------------------------------------- toppra vs own pass
+
+
+def test_toppra_and_own_pass_agree_on_thesis_circle(irb3: Robot,
+                                                    circle_path: JointPath) -> None:
+    problem = Problem.from_path(coulomb_only(irb3), circle_path)
+    a, b = both(problem)
+    for sol in (a, b):
+        assert_verified(sol)
+        assert sol.status is Status.OPTIMAL
+        assert sol.info["t_min"] == pytest.approx(sol.cycle_time, rel=1e-12)
+    assert a.method == "time_optimal" and b.method == "topp_own"
+    assert a.cycle_time == pytest.approx(b.cycle_time, rel=1e-5)
+    assert b.profile is not None and a.profile is not None
+    np.testing.assert_allclose(a.profile.b, b.profile.b, rtol=1e-4, atol=1e-6)
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    offsets=st.lists(st.tuples(*[st.floats(-0.6, 0.6)] * 3), min_size=2, max_size=5),
+    coulomb=st.booleans(),
+)
+def test_toppra_and_own_pass_agree_on_random_joint_paths(
+        irb3: Robot, offsets: list[tuple[float, float, float]], coulomb: bool) -> None:
+    lim = irb3.limits
+    w = 0.5 * (lim.q_min + lim.q_max) + np.array(offsets)
+    if np.any(np.linalg.norm(np.diff(w, axis=0), axis=1) < 0.05):
+        return  # waypoints too close for a meaningful path
+    robot = coulomb_only(irb3) if coulomb else frictionless(irb3)
+    problem = Problem.from_path(robot, JointPath.from_waypoints(w, n=400))
+    a, b = both(problem)
+    assert_verified(a)
+    assert_verified(b)
+    assert a.cycle_time == pytest.approx(b.cycle_time, rel=1e-5)
+
+
+def test_agreement_on_tilted_circle_6dof(irb6: Robot, tilted_circle: Circle) -> None:
+    path = JointPath.from_cartesian(irb6, tilted_circle, 200)
+    a, b = both(Problem.from_path(coulomb_only(irb6), path))
+    assert_verified(a)
+    assert_verified(b)
+    assert a.cycle_time == pytest.approx(b.cycle_time, rel=1e-5)
+
+
+# ----------------------------------------------------------------- closed forms
+
+
+def one_axis_problem(irb3: Robot, qd_max: float, qdd_max: float, n: int = 201) -> Problem:
+    """Joint 1 turns by 1 rad on a straight joint-space line; only its limits can bind."""
+    lim = irb3.limits
+    limits = dataclasses.replace(
+        lim, qd_max=np.array([qd_max, 1e3, 1e3]), qdd_max=np.array([qdd_max, 1e3, 1e3]),
+        tau_max=np.full(3, 1e7))
+    robot = dataclasses.replace(frictionless(irb3), limits=limits)
+    q0 = np.array([-0.5, 0.2, -0.3])
+    path = JointPath.from_waypoints([q0, q0 + [1.0, 0.0, 0.0]], n=n)
+    return Problem.from_path(robot, path)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_pure_acceleration_limit_is_bang_bang(irb3: Robot, method: ModuleType) -> None:
+    a_max, length = 2.0, 1.0
+    sol = method.solve(one_axis_problem(irb3, qd_max=1e3, qdd_max=a_max))
+    assert_verified(sol)
+    rtol = CLOSED_FORM_RTOL[method]
+    assert sol.cycle_time == pytest.approx(2.0 * np.sqrt(length / a_max), rel=rtol)
+    assert sol.info["active"] == [(0.0, pytest.approx(length), "joint_1", "acceleration")]
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_velocity_cap_gives_trapezoid(irb3: Robot, method: ModuleType) -> None:
+    v, a_max, length = 1.0, 2.0, 1.0  # accelerates over 0.25 rad: kinks on grid nodes
+    sol = method.solve(one_axis_problem(irb3, qd_max=v, qdd_max=a_max))
+    assert_verified(sol)
+    rtol = CLOSED_FORM_RTOL[method]
+    assert sol.cycle_time == pytest.approx(length / v + v / a_max, rel=rtol)
+    assert sol.profile is not None
+    assert np.max(sol.profile.sd) == pytest.approx(v, rel=rtol)
+    kinds = {(name, kind) for _, _, name, kind in sol.info["active"]}
+    assert kinds == {("joint_1", "acceleration"), ("joint_1", "velocity")}
+
+
+# ----------------------------------------------------------------- time-optimality
+
+
+@pytest.mark.parametrize("scale", [{}, {"tau_max": 0.45, "qdd_max": 3.0}],
+                         ids=["acceleration-limited", "torque-limited"])
+@pytest.mark.parametrize("method", METHODS)
+def test_no_node_can_go_faster(irb3: Robot, circle_path: JointPath, method: ModuleType,
+                               scale: dict[str, float]) -> None:
+    """Time-optimality on the grid: every grid point rides on a limit — raising ṡ at any
+    single node breaks some constraint on an interval next to it."""
+    problem = Problem.from_path(with_limits(frictionless(irb3), **scale), circle_path)
+    sol = method.solve(problem)
+    assert_verified(sol)
+    assert sol.profile is not None
+    b = sol.profile.b
+    assert np.max(raised_utilisation(problem, b, 0.0)) <= 1.0 + 1e-6
+    assert np.min(raised_utilisation(problem, b, 1e-5)) > 1.0 + 1e-7
+    if scale:
+        assert any(kind == "torque" for *_, kind in sol.info["active"])
+
+
+def test_full_friction_profiles_pass_verification(irb3: Robot,
+                                                  circle_path: JointPath) -> None:
+    """Viscous friction on a torque-limited path: toppra (Coulomb only) is derated until
+    the exact check passes; the own pass uses the exact friction and is no slower."""
+    problem = Problem.from_path(with_limits(irb3, tau_max=0.45, qdd_max=3.0), circle_path)
+    a, b = both(problem)
+    assert_verified(a)
+    assert_verified(b)
+    assert a.info["derating"]  # some joint's toppra limit had to be lowered
+    assert b.cycle_time <= a.cycle_time * (1 + 1e-9)
+
+
+# ----------------------------------------------------------------- cycle time, boundary
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_slowed_to_fixed_cycle_time(irb3: Robot, circle_path: JointPath,
+                                    method: ModuleType) -> None:
+    base = Problem.from_path(irb3, circle_path)
+    t_min = method.solve(base).cycle_time
+    sol = method.solve(base.with_(cycle_time=CycleTime.fixed(1.7 * t_min)))
+    assert_verified(sol)
+    assert sol.status is Status.FEASIBLE
+    assert sol.cycle_time == pytest.approx(1.7 * t_min, rel=1e-12)
+    assert sol.info["t_min"] == pytest.approx(t_min, rel=1e-9)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_cycle_time_bound_above_minimum_keeps_time_optimal(irb3: Robot,
+                                                           circle_path: JointPath,
+                                                           method: ModuleType) -> None:
+    base = Problem.from_path(irb3, circle_path)
+    t_min = method.solve(base).cycle_time
+    sol = method.solve(base.with_(cycle_time=CycleTime.at_most(2 * t_min)))
+    assert sol.status is Status.OPTIMAL
+    assert sol.cycle_time == pytest.approx(t_min, rel=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["fixed", "max"])
+@pytest.mark.parametrize("method", METHODS)
+def test_cycle_time_below_minimum_is_infeasible(irb3: Robot, circle_path: JointPath,
+                                                method: ModuleType, kind: str) -> None:
+    base = Problem.from_path(irb3, circle_path)
+    t_min = method.solve(base).cycle_time
+    sol = method.solve(base.with_(cycle_time=CycleTime(kind, 0.8 * t_min)))  # type: ignore[arg-type]
+    assert sol.status is Status.INFEASIBLE
+    assert sol.profile is None
+    assert "below the time-optimal minimum" in sol.reason
+    assert f"{t_min:.6g} s" in sol.reason
+    with pytest.raises(AssertionError, match="infeasible"):
+        assert_verified(sol)
+
+
+def test_cyclic_motion_repeats(irb3: Robot, circle_path: JointPath) -> None:
+    a, b = both(Problem.from_path(coulomb_only(irb3), circle_path, boundary="cyclic"))
+    for sol in (a, b):
+        assert_verified(sol)
+        assert sol.profile is not None
+        prof: Profile = sol.profile
+        assert prof.b[0] == prof.b[-1] > 0
+        # a = 0 on the seam intervals (toppra's forward pass leaves ~1e-8 in ṡ² there).
+        assert max(abs(prof.a[0]), abs(prof.a[-1])) <= 1e-5 * np.max(np.abs(prof.a))
+        assert "seam" in sol.info
+    assert a.cycle_time == pytest.approx(b.cycle_time, rel=1e-5)
+    rest = topp.solve(Problem.from_path(coulomb_only(irb3), circle_path))
+    assert b.cycle_time < rest.cycle_time  # no start and stop
+
+
+# ----------------------------------------------------------------- infeasible problems
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_torque_below_gravity_is_infeasible(irb3: Robot, circle_path: JointPath,
+                                            method: ModuleType) -> None:
+    tau = irb3.limits.tau_max.copy()
+    g2 = float(np.max(np.abs(Problem.from_path(irb3, circle_path).dynamics.g[:, 1])))
+    tau[1] = 0.5 * g2
+    robot = dataclasses.replace(irb3, limits=dataclasses.replace(irb3.limits, tau_max=tau))
+    sol = method.solve(Problem.from_path(robot, circle_path))
+    assert sol.status is Status.INFEASIBLE
+    assert sol.profile is None
+    assert "'joint_2'" in sol.reason and "holds the robot" in sol.reason
+    assert "s in [" in sol.reason or "s = " in sol.reason
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_unreachable_min_speed_is_infeasible(irb3: Robot, circle_path: JointPath,
+                                             method: ModuleType) -> None:
+    sol = method.solve(Problem.from_path(irb3, circle_path, min_speed=0.5))
+    assert sol.status is Status.INFEASIBLE
+    assert "min_speed 0.5 m/s cannot be reached" in sol.reason
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_inactive_min_speed_changes_nothing(irb3: Robot, circle_path: JointPath,
+                                            method: ModuleType) -> None:
+    free = method.solve(Problem.from_path(irb3, circle_path))
+    slow = method.solve(Problem.from_path(irb3, circle_path, min_speed=0.05))
+    assert_verified(slow)
+    assert slow.cycle_time == pytest.approx(free.cycle_time, rel=1e-9)
+    assert slow.profile is not None and np.min(slow.profile.sd[1:-1]) >= 0.05
+
+
+# ----------------------------------------------------------------- API
+
+
+def test_own_pass_between_given_end_speeds(irb3: Robot, circle_path: JointPath) -> None:
+    problem = Problem.from_path(irb3, circle_path)
+    prof, why = topp.topp(problem, b_start=0.04, b_end=0.01)
+    assert why == "" and prof is not None
+    assert prof.b[0] == 0.04 and prof.b[-1] == 0.01
+    check = verify(problem.with_(boundary="cyclic"), prof)  # no rest ends to check
+    assert not [v for v in check.violations if v.split()[0] in ("velocity", "acceleration",
+                                                                "torque")]
+    with pytest.raises(InvalidInput, match="b_start"):
+        topp.topp(problem, b_start=-1.0)
+
+
+def test_unknown_scheme_is_refused(irb3: Robot, circle_path: JointPath) -> None:
+    with pytest.raises(InvalidInput, match="scheme"):
+        time_optimal.solve(Problem.from_path(irb3, circle_path), scheme="spline")
+
+
+def test_active_constraint_report(irb3: Robot, circle_path: JointPath) -> None:
+    problem = Problem.from_path(irb3, circle_path)
+    sol = topp.solve(problem)
+    assert sol.profile is not None
+    runs = sol.info["active"]
+    assert runs == time_optimal.active_constraints(problem, sol.profile)
+    for s0, s1, name, kind in runs:
+        assert problem.s[0] <= s0 <= s1 <= problem.s[-1]
+        assert name in irb3.joint_names and kind in ("velocity", "acceleration", "torque")
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_min_speed_above_fastest_profile_is_infeasible(irb3: Robot, circle_path: JointPath,
+                                                       method: ModuleType) -> None:
+    cyclic = Problem.from_path(irb3, circle_path, boundary="cyclic")
+    fastest = method.solve(cyclic)
+    assert fastest.profile is not None
+    delta = 1.1 * float(np.min(fastest.profile.sd))  # the time-optimal is fastest everywhere
+    sol = method.solve(cyclic.with_(min_speed=delta))
+    assert sol.status is Status.INFEASIBLE
+    assert f"min_speed {delta:.4g} m/s is above the fastest possible path speed" in sol.reason
