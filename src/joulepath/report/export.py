@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, TextIO
 
 import numpy as np
 
-from joulepath.errors import InvalidInput
+from joulepath.errors import InvalidInput, JoulepathError
 from joulepath.report.recheck import findings, require_within_limits
 from joulepath.robot.robot import Robot
 from joulepath.trajectory import Trajectory
@@ -713,10 +713,17 @@ def _rapid_text(traj: Trajectory, robot: Robot, plan: RapidPlan, mod: str, tool:
 
 
 # ---------------------------------------------------------------------------- all
-def write_exports(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
+def write_exports(result: RunResult, out_dir: str | Path,
+                  refused: dict[str, str] | None = None) -> dict[str, Path]:
     """Every export for every method that has a trajectory, under ``out_dir/trajectories``.
 
     Writes ``<method>.csv``, ``<method>.joint_trajectory.yaml`` and ``<method>.mod``.
+
+    Args:
+        result: the run.
+        out_dir: the output folder.
+        refused: if given, a method whose trajectory fails the re-check is skipped (none
+            of its files are left) and the reason is stored here instead of raising.
 
     Returns:
         Written files by ``"<method>.<kind>"`` (kind ``csv``, ``ros``, ``rapid``).
@@ -735,9 +742,19 @@ def write_exports(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
         sol = run.solution
         note = (f"{result.name}: method {name}, cycle time {sol.cycle_time:.4f} s, "
                 f"energy {sol.energy:.3f} J ({result.problem.energy_model.name})")
-        out[f"{name}.csv"] = write_csv(traj, robot, folder / f"{name}.csv")
-        out[f"{name}.ros"] = write_ros_yaml(traj, robot, folder / f"{name}.joint_trajectory.yaml",
-                                            comment=note)
-        out[f"{name}.rapid"] = write_rapid(traj, robot, folder / f"{name}.mod",
-                                           module=f"Jp_{name}", title=note)
+        files = {f"{name}.csv": folder / f"{name}.csv",
+                 f"{name}.ros": folder / f"{name}.joint_trajectory.yaml",
+                 f"{name}.rapid": folder / f"{name}.mod"}
+        try:
+            write_csv(traj, robot, files[f"{name}.csv"])
+            write_ros_yaml(traj, robot, files[f"{name}.ros"], comment=note)
+            write_rapid(traj, robot, files[f"{name}.rapid"], module=f"Jp_{name}", title=note)
+        except JoulepathError as e:
+            for f in files.values():
+                f.unlink(missing_ok=True)
+            if refused is None:
+                raise
+            refused[name] = str(e)
+            continue
+        out.update(files)
     return out
