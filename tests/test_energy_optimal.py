@@ -6,12 +6,23 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from joulepath import JointPath, PathDynamics, Profile
 from joulepath.energy import Absolute, Electrical, EnergyModel, NoRegen, profile_energy
 from joulepath.path import Circle
 from joulepath.robot import JointLimits, LinkInertial, Robot
-from joulepath.timelaw import CycleTime, Problem, Status, energy_optimal, evaluate, fourier
+from joulepath.timelaw import (
+    CycleTime,
+    Problem,
+    Status,
+    energy_optimal,
+    evaluate,
+    fourier,
+    industrial,
+    time_optimal,
+)
 
 
 def turntable(inertia: float, acc: float) -> Robot:
@@ -132,3 +143,31 @@ def test_objective_is_the_reported_energy(circle_problem: Problem) -> None:
     assert sol.energy == pytest.approx(again, rel=1e-12)
     dyn = PathDynamics.from_joint_path(circle_problem.robot, circle_problem.path)
     assert profile_energy(dyn, sol.profile, Absolute()).total == pytest.approx(sol.energy)
+
+
+@settings(max_examples=6, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 10_000), factor=st.floats(1.3, 3.0))
+def test_not_worse_than_any_baseline_on_random_paths(irb3: Robot, seed: int,
+                                                     factor: float) -> None:
+    rng = np.random.default_rng(seed)
+    home = np.array([0.0, 0.9, 0.3])
+    waypoints = home + rng.uniform(-0.4, 0.4, size=(3, 3))
+    jp = JointPath.from_waypoints(waypoints, n=120)
+    base = Problem.from_path(irb3, jp, min_speed=0.0)
+    fastest = time_optimal.solve(base)
+    assert fastest.ok, fastest.reason
+    problem = base.with_(cycle_time=CycleTime.fixed(factor * fastest.cycle_time))
+    best = energy_optimal.solve(problem)
+    assert best.status is Status.OPTIMAL, best.reason
+    for other in (industrial.solve(problem, speed=None), time_optimal.solve(problem)):
+        if other.ok:
+            assert best.energy <= other.energy * (1 + 1e-7), (other.method, other.energy)
+
+
+def test_cycle_time_below_minimum_is_infeasible(circle_problem: Problem) -> None:
+    fastest = time_optimal.solve(circle_problem.with_(cycle_time=CycleTime.free()))
+    sol = energy_optimal.solve(circle_problem.with_(
+        cycle_time=CycleTime.fixed(0.5 * fastest.cycle_time)))
+    assert sol.status is Status.INFEASIBLE and sol.profile is None
+    assert "below the time-optimal minimum" in sol.reason
