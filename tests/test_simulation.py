@@ -1,0 +1,261 @@
+"""Closed-loop simulation: plant, controller, path progress, mismatch — against oracles."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from joulepath import JointPath, Payload, Profile
+from joulepath.errors import InvalidInput
+from joulepath.friction import CoulombViscous, NoFriction, Stribeck
+from joulepath.path import Circle
+from joulepath.robot import JointLimits, LinkInertial, Robot
+from joulepath.robots import irb1600
+from joulepath.simulation import (
+    ControllerConfig,
+    PathReference,
+    Plant,
+    SensorNoise,
+    TimeReference,
+    perturbed_robot,
+    simulate,
+)
+from joulepath.timelaw import CycleTime, Problem, Solution, industrial
+
+
+def turntable(inertia: float, friction: object) -> Robot:
+    """One revolute joint about the vertical (no gravity torque), inertia ``inertia``."""
+    limits = JointLimits(np.array([-50.0]), np.array([50.0]), np.array([20.0]),
+                         np.array([50.0]), np.array([1e4]))
+    m = 3.0 * inertia / 0.25  # slender rod of 0.5 m about its end: I = m l² / 3
+    link = LinkInertial(m, [-0.25, 0.0, 0.0], np.diag([1e-9, m * 0.25 / 12, m * 0.25 / 12]))
+    return Robot.from_dh([(0.5, 0.0, 0.0, 0.0)], [link], limits, friction=(friction,))
+
+
+@pytest.fixture(scope="module")
+def circle_path(irb3: Robot, thesis_circle: Circle) -> JointPath:
+    return JointPath.from_cartesian(irb3, thesis_circle, n=250)
+
+
+@pytest.fixture(scope="module")
+def rest10(irb3: Robot, circle_path: JointPath) -> tuple[Problem, Solution]:
+    problem = Problem.from_path(irb3, circle_path, cycle_time=CycleTime.fixed(10.0),
+                                min_speed=0.01)
+    sol = industrial.solve(problem)
+    assert sol.ok, sol.reason
+    return problem, sol
+
+
+@pytest.fixture(scope="module")
+def rest_ref(rest10: tuple[Problem, Solution]) -> PathReference:
+    return PathReference.from_solution(*rest10)
+
+
+# ------------------------------------------------------------------------------ plant
+
+
+@pytest.mark.parametrize("substeps", [2, 4])
+def test_frictionless_plant_conserves_energy(irb3: Robot, substeps: int) -> None:
+    # No friction, no torque: the arm falls and swings; kinetic + potential energy is
+    # constant up to RK4's error, which falls by ~2⁴ when the step halves.
+    robot = dataclasses.replace(irb3, friction=(NoFriction(),) * 3)
+    def drift(n: int) -> float:
+        plant = Plant(robot, robot.sample_time, n)
+        q, v = np.array([0.2, 0.3, -0.4]), np.array([0.5, -0.2, 0.3])
+        e0 = plant.mechanical_energy(q, v)
+        worst = 0.0
+        for _ in range(500):  # 2 s
+            q, v, _ = plant.advance(q, v, np.zeros(3))
+            worst = max(worst, abs(plant.mechanical_energy(q, v) - e0))
+        return worst
+    coarse, fine = drift(substeps), drift(2 * substeps)
+    assert coarse < 1e-5  # J, for swings with several J of kinetic energy
+    assert coarse / fine > 10.0  # fourth order: 16 in the limit
+
+
+def test_coulomb_viscous_spin_up_matches_closed_form() -> None:
+    # I v̇ = τ − fc − fv v from rest: v(t) = (τ − fc)/fv · (1 − exp(−fv t / I)).
+    inertia, fc, fv, tau = 0.8, 2.0, 0.5, 5.0
+    robot = turntable(inertia, CoulombViscous(fc, fv))
+    plant = Plant(robot, robot.sample_time, 4)
+    q, v = np.zeros(1), np.zeros(1)
+    t = 0.0
+    while t < 1.0 - 1e-12:
+        q, v, _ = plant.advance(q, v, np.array([tau]))
+        t += robot.sample_time
+    exact = (tau - fc) / fv * (1.0 - math.exp(-fv * t / inertia))
+    assert v[0] == pytest.approx(exact, rel=2e-3)
+
+
+def test_coast_down_stops_and_sticks() -> None:
+    # From v0 with no torque: v(t) = (v0 + fc/fv) e^{−fv t / I} − fc/fv until it stops at
+    # t* = I/fv ln(1 + fv v0 / fc); then static friction holds it at exactly zero speed.
+    inertia, fc, fv, v0 = 0.8, 2.0, 0.5, 3.0
+    robot = turntable(inertia, Stribeck(fc, 1.5 * fc, 0.05, fv))
+    plant = Plant(robot, robot.sample_time, 2)
+    t_stop = inertia / fv * math.log(1.0 + fv * v0 / fc)
+    q, v = np.zeros(1), np.array([v0])
+    ts = robot.sample_time
+    speeds = []
+    for _ in range(int(1.5 * t_stop / ts)):
+        q, v, _ = plant.advance(q, v, np.zeros(1))
+        speeds.append(v[0])
+    stopped = int(np.argmax(np.array(speeds) == 0.0))
+    assert abs((stopped + 1) * ts - t_stop) < 2 * ts
+    assert np.all(np.array(speeds[stopped:]) == 0.0)
+    # A torque inside the breakaway band does not move it; one above it does.
+    q1, v1, _ = plant.advance(q, np.zeros(1), np.array([2.9]))
+    assert v1[0] == 0.0 and q1[0] == q[0]
+    _, v2, _ = plant.advance(q, np.zeros(1), np.array([3.1]))
+    assert v2[0] > 0.0
+
+
+# ------------------------------------------------------------------------------ controller
+
+
+def test_tracks_exactly_when_plant_is_the_model(irb3: Robot, rest_ref: PathReference,
+                                                rest10: tuple[Problem, Solution]) -> None:
+    # No delay, no noise, plant = model (incl. friction, fed forward): after the ramp the
+    # only error left is the zero-order hold of the torque, which vanishes as Ts → 0.
+    _, sol = rest10
+    q0 = rest_ref.state(0.0)[0] + np.array([0.02, -0.01, 0.015])
+    ctrl = ControllerConfig(delay=0)
+    res = simulate(rest_ref, irb3, controller=ctrl, q0=q0)
+    assert res.completed and res.ramp_time == pytest.approx(0.5, abs=irb3.sample_time)
+    after = res.tracking & (res.t > res.ramp_time + 0.5)
+    assert np.max(res.path_error[after]) < 5e-6
+    assert np.max(np.abs(res.joint_error[after])) < 1e-5
+    assert res.cycle_time == pytest.approx(sol.cycle_time, abs=2e-3)
+    for name, planned in sol.energies.items():
+        assert res.energies[name].total == pytest.approx(planned.total, rel=2e-3), name
+    # What is left is discretisation: without friction (whose sign switch at a joint
+    # reversal falls between samples) it shrinks like Ts² when the controller runs faster.
+    smooth = dataclasses.replace(irb3, friction=(NoFriction(),) * 3)
+    errs = []
+    for div in (1, 4):
+        fast = dataclasses.replace(smooth, sample_time=irb3.sample_time / div)
+        r = simulate(PathReference(fast, rest_ref.path, rest_ref.profile), fast,
+                     controller=ctrl)
+        errs.append(float(np.median(r.path_error[r.tracking])))
+    assert errs[1] < errs[0] / 8
+
+
+def test_delay_compensation_helps(irb3: Robot, rest_ref: PathReference) -> None:
+    errs = {}
+    for mode in ("none", "kinematic", "model"):
+        res = simulate(rest_ref, irb3, controller=ControllerConfig(delay=3, prediction=mode))
+        assert res.completed
+        errs[mode] = float(np.max(np.abs(res.joint_error[res.tracking])))
+    assert errs["kinematic"] < errs["none"] / 3
+    assert errs["model"] < errs["none"] / 3
+
+
+def test_feedforward_reduces_path_error(irb3: Robot, rest_ref: PathReference) -> None:
+    # The true robot has stiction the planning model lacks; feeding the model's friction
+    # forward still removes most of the path error.
+    plant = irb1600(simplified=True, friction="stribeck")
+    err = {}
+    for ff in ("none", "model"):
+        res = simulate(rest_ref, irb3, plant=plant, substeps=1,
+                       controller=ControllerConfig(friction_ff=ff, indexing="time"))
+        assert res.completed
+        err[ff] = res.path_error_rms
+    assert err["model"] < 0.5 * err["none"]
+    # Path-progress indexing: without feed-forward friction slows the robot down along
+    # the path instead of dragging it behind the reference (the cycle time grows).
+    slow = simulate(rest_ref, irb3, controller=ControllerConfig(friction_ff="none"),
+                    substeps=1)
+    assert slow.cycle_time > 12.0 and slow.path_error_max > 100 * 4e-6
+
+
+def test_cyclic_reference_repeats(irb3: Robot, circle_path: JointPath) -> None:
+    problem = Problem.from_path(irb3, circle_path, cycle_time=CycleTime.fixed(10.0),
+                                boundary="cyclic", min_speed=0.01)
+    sol = industrial.solve(problem)
+    assert sol.ok, sol.reason
+    ref = PathReference.from_solution(problem, sol)
+    assert ref.cyclic
+    res = simulate(ref, irb3, cycles=2, substeps=1)
+    assert res.completed and res.ramp_time > 0
+    assert res.cycle_times.shape == (2,)
+    assert res.cycle_times[-1] == pytest.approx(10.0, abs=0.02)
+    assert res.cycle_energies["absolute"][-1] == pytest.approx(sol.energy, rel=5e-3)
+    # The path coordinate from atan2 keeps counting over the revolutions.
+    assert res.s[-1] == pytest.approx(2 * ref.length, abs=1e-3)
+
+
+def test_general_path_uses_nearest_point(irb3: Robot) -> None:
+    # A joint-space path has no Cartesian twin: the reference TCP path is the FK of q(s)
+    # and the path coordinate is found by a local nearest-point search.
+    jp = JointPath.from_waypoints([[0.0, 0.3, 0.2], [0.4, 0.5, 0.0], [0.6, 0.2, 0.3]], n=120)
+    b = 0.05 * np.sin(np.pi * jp.s / jp.length) ** 2 + 0.0
+    b[0] = b[-1] = 0.0
+    ref = PathReference(irb3, jp, Profile(jp.s, b))
+    res = simulate(ref, irb3, substeps=1)
+    assert res.completed
+    assert res.path_error_max < 1e-4
+    assert np.max(np.abs(res.s[res.tracking] - res.s_ctrl[res.tracking])) < 0.05
+
+
+def test_single_joint_sine_with_feedforward(irb3: Robot) -> None:
+    plant = irb1600(simplified=True, friction="stribeck")
+    ref = TimeReference.joint_sine(irb3, 1, 0.5, pose=[0.0, 0.3, 0.2], period=4.0, periods=1)
+    err = {}
+    for ff in ("none", "model"):
+        res = simulate(ref, irb3, plant=plant, substeps=1,
+                       controller=ControllerConfig(friction_ff=ff))
+        assert res.completed
+        err[ff] = res.tcp_error_rms
+    assert err["model"] < 0.6 * err["none"]
+
+
+def test_mismatch_and_saturation(irb3: Robot, rest_ref: PathReference) -> None:
+    heavy = perturbed_robot(irb3, mass_scale=[1.1, 0.9, 1.1], friction_scale=1.2, stiction=1.5,
+                            payload=Payload(2.0))
+    masses = [irb3.bare_model.inertias[j].mass for j in (1, 2, 3)]
+    assert heavy.total_mass() == pytest.approx(1.1 * masses[0] + 0.9 * masses[1]
+                                               + 1.1 * masses[2] + 2.0)
+    f0, f1 = irb3.friction[0], heavy.friction[0]
+    assert isinstance(f0, CoulombViscous) and isinstance(f1, Stribeck)
+    assert (f1.fc, f1.fs, f1.fv) == pytest.approx((1.2 * f0.fc, 1.8 * f0.fc, 1.2 * f0.fv))
+    # A torque limit below what joint 2 needs against gravity saturates every sample.
+    weak = dataclasses.replace(irb3, limits=dataclasses.replace(
+        irb3.limits, tau_max=np.array([600.0, 150.0, 450.0])))
+    res = simulate(rest_ref, irb3, plant=weak, max_time=1.0, substeps=1)
+    assert res.saturation is not None and res.saturation.per_joint[1] == res.t.shape[0]
+    assert np.all(np.abs(res.tau[:, 1]) <= 150.0 + 1e-12)
+    assert not res.completed and "not finished" in res.reason
+
+
+def test_noise_is_measured_not_simulated(irb3: Robot, rest_ref: PathReference) -> None:
+    noise = SensorNoise(encoder=1e-5, velocity=1e-3, torque=0.5, seed=1)
+    res = simulate(rest_ref, irb3, noise=noise, substeps=1)
+    assert res.completed
+    assert np.std(res.q_meas - res.q) == pytest.approx(1e-5, rel=0.1)
+    assert np.std(res.tau_meas - res.tau) == pytest.approx(0.5, rel=0.1)
+    assert res.path_error_max < 1e-3
+
+
+def test_bad_inputs_are_refused(irb3: Robot, irb6: Robot, rest_ref: PathReference,
+                                circle_path: JointPath) -> None:
+    with pytest.raises(InvalidInput, match="cycles"):
+        simulate(rest_ref, irb3, cycles=2)
+    with pytest.raises(InvalidInput, match="plant"):
+        simulate(rest_ref, irb3, plant=irb6)
+    with pytest.raises(InvalidInput, match="delay"):
+        ControllerConfig(delay=-1)
+    with pytest.raises(InvalidInput, match="prediction"):
+        ControllerConfig(prediction="smith")  # type: ignore[arg-type]
+    with pytest.raises(InvalidInput, match="friction_ff"):
+        simulate(rest_ref, irb3, controller=ControllerConfig(friction_ff=(NoFriction(),)))
+    with pytest.raises(InvalidInput, match="mass_scale"):
+        perturbed_robot(irb3, mass_scale=[1.0, 2.0])
+    with pytest.raises(InvalidInput, match="profile"):
+        PathReference(irb3, circle_path, Profile(circle_path.s[:10], np.ones(10)))
+    with pytest.raises(InvalidInput, match="peak_velocity"):
+        TimeReference.joint_sine(irb3, 1, 5.0, period=10.0)
+    with pytest.raises(InvalidInput, match="noise.encoder"):
+        SensorNoise(encoder=-1.0)
