@@ -129,8 +129,10 @@ def certificate_rows(name: str, base: Problem, t: float, n_s: int, n_b: int) -> 
            "gap_pct": cert.gap_pct, "slow_limit_J": cert.slow_limit_J,
            "energy_optimal_full_J": full.energy,
            "ratio_to_slow_limit": full.energy / cert.slow_limit_J, "dp_time_s": dp_time}
+    nlp_txt = "failed: " + nlp.reason[:80] if cert.nlp_J is None else f"{cert.nlp_J:.4f} J"
+    gap_txt = "—" if cert.gap_pct is None else f"{cert.gap_pct:+.4f} %"
     print(f"{name:12} T={t:7.3f} DP {cert.dp_optimum_J:.4f} J (dual {cert.dp_dual_bound_J:.4f})"
-          f" NLP(sub) {cert.nlp_J:.4f} J gap {cert.gap_pct:+.4f} %  E∞ {cert.slow_limit_J:.4f}"
+          f" NLP(sub) {nlp_txt} gap {gap_txt}  E∞ {cert.slow_limit_J:.4f}"
           f" J  E_opt/E∞ {row['ratio_to_slow_limit']:.4f}  DP {dp_time:.1f} s", flush=True)
     return row
 

@@ -162,6 +162,11 @@ GEAR_RATIO = [120.0, 120.0, 100.0, 80.0, 80.0, 50.0]
 TORQUE_CONSTANT = [0.55, 0.55, 0.45, 0.30, 0.30, 0.25]
 RESISTANCE = [1.2, 1.2, 1.6, 3.0, 3.0, 4.0]
 
+#: Estimate: motor rotor inertias J_m [kg·m²] of servo motors in this class; the arm sees
+#: n² J_m (Pinocchio's ``armature``). Without it the light wrist links are unrealistically
+#: easy to accelerate and a simulated wrist under friction mismatch is unstable.
+ROTOR_INERTIA = [3e-4, 3e-4, 1.5e-4, 5e-5, 5e-5, 3e-5]
+
 #: Thesis §6.4.1: the IRC5 axis-computer cycle [s].
 SAMPLE_TIME = 0.004032
 
@@ -173,6 +178,7 @@ SOURCES = {
     "acceleration/torque limits": "estimate (not published by ABB)",
     "friction": "estimate from IRB 2400 identification, Obal & Gierlak 2025",
     "drives": "estimate (not published by ABB)",
+    "rotor inertia": "estimate: n² J_m per axis (not published by ABB)",
 }
 
 
@@ -191,6 +197,7 @@ def irb1600(
     *,
     inertias: Literal["estimate", "thesis"] = "estimate",
     friction: Literal["coulomb_viscous", "stribeck"] = "coulomb_viscous",
+    rotor_inertia: bool = True,
 ) -> Robot:
     """The ABB IRB 1600-6/1.2 of the thesis.
 
@@ -200,6 +207,8 @@ def irb1600(
         inertias: ``"estimate"`` (default, documented primitives) or ``"thesis"`` (eq.
             3.12–3.14 as printed; only with ``simplified=True``; warns as implausible).
         friction: default friction model family (Coulomb + viscous, or Stribeck).
+        rotor_inertia: add the motors' reflected inertia n² J_m (an estimate, see
+            :data:`ROTOR_INERTIA`); ``False`` gives the thesis's rigid-body model only.
 
     Returns:
         The robot, with no tool (TCP = flange) and no payload.
@@ -211,11 +220,15 @@ def irb1600(
                            "inertias of links 1, 2 and the lumped 3–6 only)", "'thesis'")
     bare = model_from_dh(DH, _link_inertials(inertias), JOINT_NAMES)
     bare.name = "abb_irb1600_6_12"
+    sources = dict(SOURCES)
+    if rotor_inertia:
+        bare.armature = np.array(GEAR_RATIO) ** 2 * np.array(ROTOR_INERTIA)
+    else:
+        sources["rotor inertia"] = "none (rigid links only, as the thesis)"
     limits = JointLimits.from_degrees(Q_RANGE_DEG, QD_MAX_DEG, QDD_MAX_DEG, TAU_MAX)
     fric = _friction(friction)
     drives = tuple(Drive(n, kt, r) for n, kt, r in zip(GEAR_RATIO, TORQUE_CONSTANT, RESISTANCE,
                                                         strict=True))
-    sources = dict(SOURCES)
     if inertias == "thesis":
         sources["inertias"] = "thesis eq. 3.12–3.14 as printed (implausible; see warning)"
     if simplified:

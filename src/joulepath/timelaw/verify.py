@@ -101,7 +101,9 @@ def verify(problem: Problem, profile: Profile) -> Verification:
         if abs(a[0] - a[-1]) > max(1e-4 * float(np.abs(a).max()), 1e-7):
             bad.append("boundary 'cyclic': path acceleration differs at the two ends")
         inner = profile.b
-    if problem.min_speed > 0 and np.sqrt(inner.min()) < problem.min_speed * (1 - 1e-6):
+    # 1e-5 relative: IPOPT relaxes bounds by ~1e-8 absolute, far below any controller's
+    # speed resolution.
+    if problem.min_speed > 0 and np.sqrt(inner.min()) < problem.min_speed * (1 - 1e-5):
         bad.append(f"path speed {np.sqrt(inner.min()):.4g} m/s below δ = "
                    f"{problem.min_speed:.4g} m/s inside the path")
     ct = problem.cycle_time
