@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from helpers import arm_urdf
 from joulepath.cli import app
+from joulepath.robot import Robot
 
 runner = CliRunner()
 
@@ -190,3 +191,38 @@ def test_schema_and_robots() -> None:
     assert code == 0 and json.loads(output)["title"] == "Scenario"
     code, output = _run(["robots"])
     assert code == 0 and "thesis table 3.2" in output
+
+
+def test_identify_friction_from_a_simulated_log(irb3: Robot, tmp_path: Path) -> None:
+    from joulepath.friction import CoulombViscous, load_friction_yaml
+    from joulepath.identification import design_experiments, simulate_experiments
+
+    plan = design_experiments(irb3, [0], [0.2, 0.4, 0.8], pose=[0.0, 0.9, 0.3], travel=0.8)
+    log = simulate_experiments(plan, irb3, include_qd=False)
+    log.write_csv(tmp_path / "log.csv")
+    out = tmp_path / "friction.yaml"
+    code, output = _run(["identify-friction", str(tmp_path / "log.csv"), "--out", str(out),
+                         "--plot", str(tmp_path / "map.png")])
+    assert code == 0, output
+    model = load_friction_yaml(out)["joint_1"]
+    true = irb3.friction[0]
+    assert isinstance(model, CoulombViscous) and isinstance(true, CoulombViscous)
+    assert model.fc == pytest.approx(true.fc, rel=0.05)
+    assert model.fv == pytest.approx(true.fv, rel=0.05)
+    assert (tmp_path / "map.png").stat().st_size > 0
+
+
+def test_friction_log_without_constant_velocity_windows(tmp_path: Path) -> None:
+    import numpy as np
+
+    t = np.arange(0.0, 2.0, 0.004)
+    q = 0.3 * np.sin(2 * np.pi * t)  # never at constant speed
+    tau = 5.0 * np.cos(2 * np.pi * t)
+    data = np.column_stack([t, q, q, q, tau, tau, tau])
+    np.savetxt(tmp_path / "log.csv", data, delimiter=",", comments="",
+               header="t,q1,q2,q3,tau1,tau2,tau3")
+    out = tmp_path / "friction.yaml"
+    code, output = _run(["identify-friction", str(tmp_path / "log.csv"), "--out", str(out)])
+    assert code == 2, output
+    assert "constant-velocity" in output and "Traceback" not in output
+    assert not out.exists()

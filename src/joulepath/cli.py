@@ -175,6 +175,80 @@ def pareto_cmd(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt 
 
 
 @app.command()
+def simulate(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = False) -> None:
+    """Like optimize, and simulate every planned law closed loop on the true robot."""
+    from joulepath.scenario import load_scenario
+
+    with _errors():
+        sc = load_scenario(scenario)
+        if not sc.simulation.enabled:
+            # Same file, simulation switched on (mismatch as the file states it).
+            import tempfile
+
+            import yaml
+
+            raw = sc.model_dump(mode="json")
+            raw["simulation"]["enabled"] = True
+            with tempfile.NamedTemporaryFile("w", suffix=".yaml", dir=scenario.parent,
+                                             delete=False) as f:
+                yaml.safe_dump(raw, f)
+                tmp = Path(f.name)
+            try:
+                run_file(tmp, out, json_out=json_)
+            finally:
+                tmp.unlink(missing_ok=True)
+        else:
+            run_file(scenario, out, json_out=json_)
+
+
+KINDS = ("coulomb_viscous", "stribeck", "polynomial")
+
+
+@app.command("identify-friction")
+def identify_friction_cmd(
+    logs: Annotated[list[Path], typer.Argument(help="CSV logs t,q1..,[qd1..],tau1..")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="friction YAML to write")] = Path(
+        "friction.yaml"),
+    model: Annotated[str, typer.Option(help="model written: coulomb_viscous, stribeck or "
+                                       "polynomial")] = "coulomb_viscous",
+    order: Annotated[int, typer.Option(help="polynomial order per direction")] = 5,
+    gravity: Annotated[str, typer.Option(help="symmetric (eq. 4.8), model or none")] =
+        "symmetric",
+    plot: Annotated[Path | None, typer.Option(help="also write the friction map PNG")] = None,
+    json_: JsonOpt = False,
+) -> None:
+    """Identify joint friction from constant-velocity logs (thesis ch. 4)."""
+    from joulepath.errors import InvalidInput
+    from joulepath.identification import identify_friction, read_log_csv
+
+    with _errors():
+        if model not in KINDS:
+            raise InvalidInput("--model", " or ".join(KINDS), repr(model))
+        if gravity not in ("symmetric", "model", "none"):
+            raise InvalidInput("--gravity", "symmetric, model or none", repr(gravity))
+        robot = None
+        if gravity == "model":
+            from joulepath.robots import irb1600
+
+            robot = irb1600()
+        log = read_log_csv(logs)
+        ident = identify_friction(log, robot, gravity=gravity, order=order)  # type: ignore[arg-type]
+        tmp = out.with_name(f".{out.name}.tmp")
+        ident.write_yaml(tmp, model)  # type: ignore[arg-type]
+        tmp.replace(out)
+        if plot is not None:
+            from joulepath.identification.plots import plot_friction_map
+
+            plot_friction_map(ident, plot)
+        summary = ident.summary()
+        if json_:
+            sys.stdout.write(json.dumps(summary, indent=2, default=float) + "\n")
+        elif not _State.quiet:
+            out_console.print(f"identified {len(summary)} joint(s) from {len(logs)} log(s); "
+                              f"wrote {out}")
+
+
+@app.command()
 def demo(out: OutOpt = Path("out/demo"), json_: JsonOpt = False) -> None:
     """The thesis scenario end to end: IRB 1600 3-DOF and 6-DOF on the thesis circle."""
     with _errors():

@@ -86,8 +86,17 @@ def build_summary(result: RunResult, version: str) -> dict[str, Any]:
 
 
 def _simulation_summary(sim: Any) -> dict[str, Any]:
-    fields = ("energy_J", "path_error_max_m", "path_error_rms_m", "cycle_time_s",
-              "saturation_events")
-    if isinstance(sim, dict):
-        return {k: sim.get(k) for k in fields if k in sim}
-    return {k: getattr(sim, k) for k in fields if hasattr(sim, k)}
+    """The closed-loop figures of one method (NaN/inf mapped to null)."""
+    if not isinstance(sim, dict):
+        sim = sim.summary()
+
+    def clean(v: Any) -> Any:
+        if isinstance(v, float):
+            return _num(v)
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [clean(x) for x in v]
+        return v
+
+    return {k: clean(v) for k, v in sim.items()}

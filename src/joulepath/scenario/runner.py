@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 from joulepath.errors import InfeasibleProblem
 from joulepath.run import MethodRun, RunResult
 from joulepath.scenario.load import Built
+from joulepath.scenario.schema import Scenario
 from joulepath.timelaw import energy_optimal, fourier, industrial
 from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solution import Solution, evaluate
@@ -67,6 +69,11 @@ def run_scenario(built: Built, progress: Progress = _noop) -> RunResult:
         problem=problem,
         methods=runs,
     )
+    if sc.simulation.enabled:
+        progress("closed-loop simulation")
+        for run in runs.values():
+            if run.solution.ok:
+                run.simulation = simulate_solution(problem, run.solution, sc)
     best = runs.get("energy_optimal")
     if sc.certificate.enabled and best is not None and best.solution.ok:
         progress("certificate")
@@ -105,3 +112,33 @@ def _certificate(problem: Problem, n_s: int, n_b: int) -> object:
     dp = certificate.dp_optimum(problem, n_s=n_s, n_b=n_b)
     nlp = energy_optimal.solve(sub)
     return certificate.certify(problem, nlp.energy if nlp.ok else None, dp=dp)
+
+
+def simulate_solution(problem: Problem, solution: Solution, sc: Scenario) -> dict[str, Any]:
+    """Closed-loop simulation of one planned law on the scenario's true robot.
+
+    The plant differs from the planning model by the scenario's mass and friction
+    scales; the controller is the inverse-dynamics PD+ with path-progress indexing,
+    3-sample delay compensation and the chosen friction feed-forward. Cyclic laws run two
+    cycles and report the second (steady) one.
+    """
+    from joulepath.simulation import ControllerConfig, PathReference, perturbed_robot, simulate
+
+    spec = sc.simulation
+    plant = perturbed_robot(problem.robot, mass_scale=spec.mass_scale,
+                            friction_scale=spec.friction_scale)
+    cyclic = problem.boundary == "cyclic"
+    res = simulate(PathReference.from_solution(problem, solution), problem.robot, plant=plant,
+                   controller=ControllerConfig(friction_ff=spec.friction_feedforward),
+                   cycles=2 if cyclic else 1)
+    model = problem.energy_model.name
+    if cyclic and model in res.cycle_energies and len(res.cycle_energies[model]) >= 2:
+        energy = float(res.cycle_energies[model][-1])
+    else:
+        energy = float(res.energies[model].total) if model in res.energies else float("nan")
+    out = res.summary()
+    out.update({"energy_J": energy, "planned_energy_J": solution.energy,
+                "energy_vs_plan_pct": 100.0 * (energy - solution.energy) / solution.energy,
+                "mass_scale": spec.mass_scale, "friction_scale": spec.friction_scale,
+                "friction_feedforward": spec.friction_feedforward})
+    return out

@@ -22,3 +22,4 @@ methods: [industrial, time_optimal, fourier, energy_optimal]
 fourier: {order: 7}
 certificate: {n_s: 80, n_b: 160}
 pareto: {points: 5, max_factor: 4.0}
+simulation: {enabled: true, mass_scale: 1.1, friction_scale: 1.2, friction_feedforward: model}  # true robot: +10 % mass, +20 % friction

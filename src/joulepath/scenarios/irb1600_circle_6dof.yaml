@@ -22,3 +22,4 @@ grid: 400
 methods: [industrial, time_optimal, fourier, energy_optimal]
 certificate: {n_s: 60, n_b: 120}
 pareto: {points: 4, max_factor: 4.0}
+simulation: {enabled: true, mass_scale: 1.1, friction_scale: 1.2, friction_feedforward: model}  # true robot: +10 % mass, +20 % friction
