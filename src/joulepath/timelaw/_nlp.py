@@ -35,6 +35,7 @@ from joulepath.friction import (
     NoFriction,
     Stribeck,
 )
+from joulepath.robot.limits import Drive
 from joulepath.timelaw.problem import Problem
 from joulepath.timelaw.solution import Status
 
@@ -79,6 +80,20 @@ def friction_along(model: FrictionModel, speed: Any, dq: np.ndarray, direction: 
         if mask.any():
             out = out + ca.DM(sgn * mask) * _magnitude(model, w, sgn)
     return out
+
+
+def _drives(problem: Problem, model: str) -> tuple[Drive, ...]:
+    """The robot's drive data, required by the electrical and copper-loss models."""
+    drives = problem.robot.drives
+    if drives is None:
+        raise InvalidInput("energy_model", f"a robot with drive data for '{model}'",
+                           f"robot '{problem.robot.name}' without")
+    return drives
+
+
+def _copper(drive: Drive, tau: Any) -> Any:
+    """Copper loss R i² of one drive at arm torque τ, i = τ / (k_t n)."""
+    return drive.resistance * (tau / (drive.torque_constant * drive.gear_ratio)) ** 2
 
 
 def _directions(problem: Problem, side: int) -> np.ndarray:
@@ -262,19 +277,11 @@ class PathNLP:
             self._slack_start = ca.vertcat(*start_parts)
             return ca.vertcat(*slack_parts), obj, np.zeros(sum(p.shape[0] for p in slack_parts))
         if isinstance(model, Electrical):
-            drives = problem.robot.drives
-            if drives is None:
-                raise InvalidInput("energy_model", "a robot with drive data for 'electrical'",
-                                   f"robot '{problem.robot.name}' without")
+            drives = _drives(problem, model.name)
             half_dt = ca.DM(ds) / (v[:-1] + v[1:])
-            ends = []
-            for taus, ws in ((tau_r, w_r), (tau_l, w_l)):
-                powers = []
-                for j, d in enumerate(drives):
-                    ratio = d.torque_constant * d.gear_ratio
-                    powers.append(taus[j] * ws[j] + d.resistance * (taus[j] / ratio) ** 2
-                                  + d.constant_loss)
-                ends.append(powers)
+            ends = [[taus[j] * ws[j] + _copper(d, taus[j]) + d.constant_loss
+                     for j, d in enumerate(drives)]
+                    for taus, ws in ((tau_r, w_r), (tau_l, w_l))]
             for powers in ends:
                 if model.regeneration == "brake_resistor":
                     for p in powers:
@@ -295,14 +302,10 @@ class PathNLP:
             self._slack_start = ca.vertcat(*start_parts)
             return ca.vertcat(*slack_parts), obj, np.zeros(sum(p.shape[0] for p in slack_parts))
         if isinstance(model, CopperLoss):
-            drives = problem.robot.drives
-            if drives is None:
-                raise InvalidInput("energy_model", "a robot with drive data for 'copper'",
-                                   f"robot '{problem.robot.name}' without")
+            drives = _drives(problem, model.name)
             half_dt = ca.DM(ds) / (v[:-1] + v[1:])
             for taus in (tau_r, tau_l):
-                loss = sum(d.resistance * (taus[j] / (d.torque_constant * d.gear_ratio)) ** 2
-                           for j, d in enumerate(drives))
+                loss = sum(_copper(d, taus[j]) for j, d in enumerate(drives))
                 obj = obj + ca.dot(half_dt, loss + model.time_weight)
             self._slack_start = ca.SX(0, 1)
             return ca.SX(0, 1), obj, np.zeros(0)
