@@ -105,6 +105,24 @@ def _print_summary(summary: dict[str, Any], title: str) -> None:
     if _State.quiet:
         return
     out_console.print(_table(summary, title))
+    sims = summary.get("simulation")
+    if sims:
+        first = next(iter(sims.values()))
+        t = Table(title=f"closed loop on the true robot (mass ×{first.get('mass_scale')}, "
+                  f"friction ×{first.get('friction_scale')}, friction feed-forward "
+                  f"{first.get('friction_feedforward')})", title_justify="left")
+        for col in ("method", "E [J]", "vs plan", "path error max [mm]", "RMS [mm]", "T [s]",
+                    "completed"):
+            t.add_column(col, justify="left" if col == "method" else "right", no_wrap=True)
+        def g(sim: dict[str, Any], key: str, scale: float = 1.0, fmt: str = ".3f") -> str:
+            v = sim.get(key)
+            return "—" if v is None else format(v * scale, fmt)
+
+        for name, sim in sims.items():
+            t.add_row(name, g(sim, "energy_J"), g(sim, "energy_vs_plan_pct", fmt="+.2f") + " %",
+                      g(sim, "path_error_max_m", 1e3), g(sim, "path_error_rms_m", 1e3),
+                      g(sim, "cycle_time_s"), "yes" if sim.get("completed") else "no")
+        out_console.print(t)
     cert = summary.get("certificate")
     if cert:
         def j(x: float | None) -> str:
