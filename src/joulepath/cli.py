@@ -6,6 +6,7 @@ import json
 import sys
 import time
 import traceback
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -78,6 +79,14 @@ def main(
     """joulepath: the time law along a fixed path that uses the least energy."""
     _State.quiet = quiet
     _State.debug = debug
+    if not debug:
+        # Model warnings (an estimate flagged, a limit missing) are for the user: one
+        # line each, not a source location.
+        def show(message: Warning | str, category: type[Warning], *_: Any, **__: Any) -> None:
+            if not _State.quiet:
+                err_console.print(f"[yellow]warning:[/] {message}", highlight=False)
+
+        warnings.showwarning = show
 
 
 def _table(summary: dict[str, Any], title: str) -> Table:
