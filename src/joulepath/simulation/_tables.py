@@ -16,6 +16,21 @@ import numpy as np
 from joulepath._hermite import _BASIS
 
 
+def _power_rows(t: float, inv_h: float) -> np.ndarray:
+    """Rows d⁰, d¹, d² (w.r.t. the unscaled variable) of [1, t, …, t⁵], (3, 6).
+
+    ``t`` is the normalised position in the interval and ``inv_h`` 1 / interval length;
+    written out by hand because it runs once per controller sample.
+    """
+    t2 = t * t
+    t3 = t2 * t
+    ih2 = inv_h * inv_h
+    return np.array([
+        [1.0, t, t2, t3, t2 * t2, t3 * t2],
+        [0.0, inv_h, 2.0 * t * inv_h, 3.0 * t2 * inv_h, 4.0 * t3 * inv_h, 5.0 * t2 * t2 * inv_h],
+        [0.0, 0.0, 2.0 * ih2, 6.0 * t * ih2, 12.0 * t2 * ih2, 20.0 * t3 * ih2],
+    ])
+
 class QuinticTable:
     """The C² quintic Hermite interpolant through values and two derivatives at nodes.
 
@@ -62,17 +77,7 @@ class QuinticTable:
         xq = min(max(xq, xl[0]), xl[-1])
         k = min(max(bisect_right(xl, xq) - 1, 0), self._last)
         h = self._hl[k]
-        t = (xq - xl[k]) / h
-        t2 = t * t
-        t3 = t2 * t
-        ih = 1.0 / h
-        ih2 = ih * ih
-        p = np.array([
-            [1.0, t, t2, t3, t2 * t2, t3 * t2],
-            [0.0, ih, 2.0 * t * ih, 3.0 * t2 * ih, 4.0 * t3 * ih, 5.0 * t2 * t2 * ih],
-            [0.0, 0.0, 2.0 * ih2, 6.0 * t * ih2, 12.0 * t2 * ih2, 20.0 * t3 * ih2],
-        ])
-        out: np.ndarray = p @ self.coeffs[k]
+        out: np.ndarray = _power_rows((xq - xl[k]) / h, 1.0 / h) @ self.coeffs[k]
         return out
 
     def eval_many(self, xq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -207,14 +212,5 @@ class Quintic:
         """Rows q, q̇, q̈ at time t (clamped to [0, T]), (3, d)."""
         big_t = self.duration
         u = min(max(t / big_t, 0.0), 1.0)
-        u2 = u * u
-        u3 = u2 * u
-        it = 1.0 / big_t
-        it2 = it * it
-        p = np.array([
-            [1.0, u, u2, u3, u2 * u2, u3 * u2],
-            [0.0, it, 2.0 * u * it, 3.0 * u2 * it, 4.0 * u3 * it, 5.0 * u2 * u2 * it],
-            [0.0, 0.0, 2.0 * it2, 6.0 * u * it2, 12.0 * u2 * it2, 20.0 * u3 * it2],
-        ])
-        out: np.ndarray = p @ self.coeffs
+        out: np.ndarray = _power_rows(u, 1.0 / big_t) @ self.coeffs
         return out
