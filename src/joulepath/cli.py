@@ -301,10 +301,11 @@ def check(scenario: ScenarioArg) -> None:
         problem, ind = comparison_problem(built)
         if not ind.ok:
             raise InfeasibleProblem(f"industrial baseline: {ind.reason}")
-        from joulepath.timelaw import time_optimal
+        from joulepath.timelaw import topp
         from joulepath.timelaw.problem import CycleTime
 
-        fastest = time_optimal.solve(problem.with_(cycle_time=CycleTime.free()))
+        # Our TOPP-RA pass: the full friction model, and faster than toppra.
+        fastest = topp.solve(problem.with_(cycle_time=CycleTime.free()))
         if not fastest.ok:
             raise InfeasibleProblem(f"no time law is feasible: {fastest.reason}")
         t = problem.cycle_time.value
