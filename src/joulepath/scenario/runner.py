@@ -6,13 +6,12 @@ from collections.abc import Callable
 from typing import Any
 
 from joulepath.errors import InfeasibleProblem
-from joulepath.run import MethodRun, RunResult
+from joulepath.run import RunResult, run_methods
 from joulepath.scenario.load import Built
 from joulepath.scenario.schema import Scenario
 from joulepath.timelaw import energy_optimal, fourier, industrial
 from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solution import Solution, evaluate
-from joulepath.trajectory import sample_trajectory
 
 Progress = Callable[[str], None]
 
@@ -50,16 +49,13 @@ def run_scenario(built: Built, progress: Progress = _noop) -> RunResult:
     """Plan every method of the scenario and, if enabled, certify and sweep cycle times."""
     sc = built.scenario
     problem, ind = comparison_problem(built, progress)
-    runs: dict[str, MethodRun] = {}
-    for name in sc.methods:
+    def method(name: str) -> Callable[[Problem], Solution]:
+        # The industrial baseline was already solved to fix the comparison time.
         if name == "industrial":
-            sol = ind
-        else:
-            progress(name)
-            sol = _solve(name, problem, built)
-        traj = sample_trajectory(problem.dynamics, sol.profile) \
-            if sol.ok and sol.profile is not None else None
-        runs[name] = MethodRun(sol, traj)
+            return lambda _: ind
+        return lambda p: _solve(name, p, built)
+
+    runs = run_methods(problem, [(name, method(name)) for name in sc.methods], progress)
     result = RunResult(
         name=sc.name,
         scenario=sc.model_dump(mode="json"),
