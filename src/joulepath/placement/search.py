@@ -100,10 +100,11 @@ class SearchOptions:
         sigma0: CMA-ES initial step in unit coordinates.
         popsize: CMA-ES population (default cma's 4 + 3 ln d).
         coarse_backend: energy-optimal back end of map and search (the full-grid
-            re-solve always uses the IPOPT reference, with the certificate). IPOPT by
-            default: on the placement scenario at N = 60 the fast solver hit its
-            iteration limit on 20 of 32 placements (then falling back to IPOPT) and made
-            the sweep slower, not faster (``bench/bench_placement.py``).
+            re-solve always uses the IPOPT reference, with the certificate). The fast
+            banded solver by default (it falls back to IPOPT by itself where it does not
+            converge): on the placement scenario it converged on 81 of 84 feasible
+            placements at N = 60 and 27 of 28 at N = 200, energies within 2.3e-9 of
+            IPOPT, median solve time 0.27-0.33x IPOPT's (``bench/bench_placement.py``).
     """
 
     counts: dict[str, int]
@@ -114,7 +115,7 @@ class SearchOptions:
     seed: int = 1
     sigma0: float = 0.2
     popsize: int | None = None
-    coarse_backend: str = "ipopt"
+    coarse_backend: str = "fast"
 
 
 def map_tasks(space: Space, opts: SearchOptions) -> list[Task]:
