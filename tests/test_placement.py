@@ -322,3 +322,56 @@ def test_cli_place_bad_input(tmp_path: Path) -> None:
     scenario.write_text(SCENARIO.replace("dx: [-100 mm, 100 mm]", "dx: [100 mm, -100 mm]"))
     res = CliRunner().invoke(app, ["place", str(scenario), "--out", str(tmp_path / "o")])
     assert res.exit_code == 2 and "placement.dx" in res.output
+
+
+# ---------------------------------------------------------------------- 6-DOF end to end
+def test_six_dof_search_finds_the_gravity_work_optimum(tmp_path: Path) -> None:
+    # The full 6-DOF IRB 1600 with a 100 mm tool, frictionless, slow cycle: the energy is
+    # the gravity work along the moved circle, which a brute-force grid over the same
+    # range computes with Pinocchio's gravity vector and no optimiser. The workpiece
+    # pitch turns the tool with the fixture, so the wrist joints move too.
+    names = [f"joint_{j}" for j in range(1, 7)]
+    (tmp_path / "none.yaml").write_text("".join(f"{n}: {{type: none}}\n" for n in names))
+    raw: dict[str, Any] = {
+        "robot": {"builtin": "irb1600", "friction_file": "none.yaml"},
+        "tool": {"offset": [0.0, 0.0, 0.1]},
+        "path": {"segments": [{"circle": {"center": CENTER.tolist(), "radius": RADIUS,
+                                          "start": [0.75, 0.0, 0.13]}}]},
+        "cycle_time": {"kind": "fixed", "value": 20.0}, "min_speed": 0.005,
+        "boundary": "cyclic", "grid": 30, "methods": ["industrial", "energy_optimal"],
+        "certificate": {"enabled": False}, "pareto": {"enabled": False},
+        "placement": {"grid": 30, "dz": [-0.1, 0.1], "pitch": ["-15 deg", "15 deg"],
+                      "map": {"dz": 3, "pitch": 3}, "refine": 1},
+    }
+    sc = parse_scenario(raw)
+    ctx = PlacementContext(sc, str(tmp_path))
+    robot = ctx.robot
+    assert robot.dof == 6
+
+    def gravity_work(dz: float, pitch: float) -> float:
+        try:
+            jp = JointPath.from_cartesian(robot, ctx.placed(Pose(dz=dz, pitch=pitch)), n=30)
+        except Exception:  # noqa: BLE001 - out of the workspace: no value
+            return math.nan
+        data = robot.model.createData()
+        g = np.array([pin.computeGeneralizedGravity(robot.model, data, q) for q in jp.q])
+        # The IK reproduces the moved pose (Pinocchio FK, position and tool axis).
+        for q, p in zip(jp.q[::7], ctx.placed(Pose(dz=dz, pitch=pitch)).position(jp.s[::7]),
+                        strict=True):
+            pin.framesForwardKinematics(robot.model, data, q)
+            assert np.allclose(data.oMf[robot.tcp_frame_id].translation, p, atol=1e-8)
+        return float(np.trapezoid(np.abs(g * jp.dq).sum(axis=1), jp.s))
+
+    dzs, pitches = np.linspace(-0.1, 0.1, 9), np.radians(np.linspace(-15, 15, 7))
+    grid = np.array([[gravity_work(a, b) for b in pitches] for a in dzs])
+    i, j = np.unravel_index(np.nanargmin(grid), grid.shape)
+    near = grid[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2]
+    tol = float(np.nanmax(near) - grid[i, j])
+    opts = SearchOptions(counts={"dz": 3, "pitch": 3}, budget=9 + 3 * 5, coarse_grid=30,
+                         full_grid=30, refine=1, popsize=5)
+    rows = list(search(ctx, space_of(sc.placement), opts, SerialExecutor()))
+    best = next(r for r in rows if r["stage"] == "refine")
+    assert best["status"] == "feasible" and best["verified"], best
+    e_best = gravity_work(best["dz"], best["pitch"])
+    assert e_best <= grid[i, j] + tol
+    assert best["energy_J"] == pytest.approx(e_best, rel=0.01)
