@@ -17,6 +17,7 @@ from joulepath.path import Circle
 from joulepath.profile import Profile
 from joulepath.robot import Robot
 from joulepath.timelaw import CycleTime, Problem, Solution, Status, time_optimal, topp, verify
+from joulepath.timelaw._topp_common import active_constraints
 from joulepath.trajectory import sample_trajectory
 
 METHODS = [time_optimal, topp]
@@ -371,7 +372,7 @@ def test_active_constraint_report(irb3: Robot, circle_path: JointPath) -> None:
     sol = topp.solve(problem)
     assert sol.profile is not None
     runs = sol.info["active"]
-    assert runs == time_optimal.active_constraints(problem, sol.profile)
+    assert runs == active_constraints(problem, sol.profile)
     for s0, s1, name, kind in runs:
         assert problem.s[0] <= s0 <= s1 <= problem.s[-1]
         assert name in irb3.joint_names and kind in ("velocity", "acceleration", "torque")

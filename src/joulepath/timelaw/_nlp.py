@@ -44,7 +44,7 @@ from joulepath.timelaw.problem import Problem
 from joulepath.timelaw.solution import Status
 
 #: Interior points (fractions of an interval) where the joint-acceleration rows are
-#: also written (as in :data:`joulepath.timelaw.time_optimal.INTERIOR`).
+#: also written (as in :data:`joulepath.timelaw._topp_common.INTERIOR`).
 INTERIOR = np.arange(1, 8) / 8.0
 
 

@@ -15,7 +15,7 @@ imposed at *both* ends of every interval with that interval's a_k — at node k 
 Where friction jumps inside an interval — joint j reverses between two nodes, or the
 robot stands still at a rest-to-rest end — the torque rows of the two nodes take the
 envelope of the friction values of the interval
-(:func:`~joulepath.timelaw.time_optimal.friction_envelope`), so that the trajectory
+(:func:`~joulepath.timelaw._topp_common.friction_envelope`), so that the trajectory
 between the nodes keeps the limit too.
 
 Stage k is written in the two node values (x, y) = (b_k, b_{k+1}); every constraint is
@@ -62,7 +62,6 @@ time-law method ``"topp_own"``, with the problem's boundary and cycle time).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,21 +69,21 @@ import numpy as np
 from joulepath.errors import InvalidInput
 from joulepath.friction.at_rest import stationary
 from joulepath.profile import Profile
-from joulepath.timelaw._casadi_lock import casadi_serialised
-from joulepath.timelaw.problem import CycleTime, Problem
-from joulepath.timelaw.solution import Solution, Status, failed
-from joulepath.timelaw.time_optimal import (
+from joulepath.timelaw._topp_common import (
     INTERIOR,
     MAX_REFINE,
     b_caps,
+    cyclic_speed,
     diagnose_infeasible,
-    finish,
     friction_envelope,
     interior_rows,
     refine_interior,
     static_friction,
     torque_excess,
 )
+from joulepath.timelaw._topp_finish import finish
+from joulepath.timelaw.problem import Problem
+from joulepath.timelaw.solution import Solution, Status, failed
 
 METHOD = "topp_own"
 
@@ -241,7 +240,7 @@ def _stages(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, lo: np.ndarr
     """Stage rows from node rows lo ≤ α a + β b + γ ≤ hi, each (N, F).
 
     ``inner`` adds stage rows (P, Q, lo, hi), each (N − 1, R): lo ≤ P x + Q y ≤ hi
-    (:func:`~joulepath.timelaw.time_optimal.interior_rows`).
+    (:func:`~joulepath.timelaw._topp_common.interior_rows`).
     """
     inv = (0.5 / ds)[:, None]
     # Node k of stage k: a = (y − x)/(2Δs), b = x.  Node k+1: b = y.
@@ -398,7 +397,7 @@ def _node_rows(problem: Problem, fric: tuple[np.ndarray, ...], mu_hi: np.ndarray
     """Node rows lo ≤ α a + β b + γ ≤ hi, (N, 4 dof): acceleration, torque, torque again.
 
     ``fric`` is the friction envelope (p_up, s_up, p_lo, s_lo) of
-    :func:`~joulepath.timelaw.time_optimal.friction_envelope`. Where the upper and lower
+    :func:`~joulepath.timelaw._topp_common.friction_envelope`. Where the upper and lower
     friction coincide the first torque row is two-sided and the second void; elsewhere
     the first carries the upper limit and the second the lower one.
     """
@@ -539,7 +538,7 @@ def _topp(problem: Problem, b_start: float, b_end: float, flat_ends: bool,
     """:func:`topp` with the number of passes it took; ``cyclic``: see :func:`_one_pass`.
 
     Velocity and acceleration also hold inside the intervals: at the fixed
-    :data:`~joulepath.timelaw.time_optimal.INTERIOR` points, and where a dense check of
+    :data:`~joulepath.timelaw._topp_common.INTERIOR` points, and where a dense check of
     the result still finds an excess, at that interval's worst point (a few rounds).
     """
     sigma: np.ndarray | None = INTERIOR
@@ -623,34 +622,6 @@ def _torque_slack(problem: Problem, over_hi: np.ndarray, over_lo: np.ndarray) ->
     return bool(np.all(over_hi < margin) and np.all(over_lo < margin))
 
 
-def cyclic_speed(feasible: Callable[[float], bool], b_top: float) -> float:
-    """Largest common end speed² x in (0, b_top] with ``feasible(x)``, by bisection.
-
-    Returns b_top when it is feasible, 0 when no x down to 1e-12 b_top is.
-    """
-    if b_top <= 0:
-        return 0.0
-    if feasible(b_top):
-        return b_top
-    hi, lo = b_top, 0.0
-    x = b_top
-    for _ in range(12):  # a feasible x first: slow enough is feasible when anything is
-        x *= 0.1
-        if feasible(x):
-            lo = x
-            break
-        hi = x
-    if lo == 0.0:
-        return 0.0
-    while hi - lo > 1e-10 * hi:
-        x = 0.5 * (lo + hi)
-        if feasible(x):
-            lo = x
-        else:
-            hi = x
-    return lo
-
-
 def solve(problem: Problem) -> Solution:
     """Time-optimal time law by our own TOPP-RA pass (method ``"topp_own"``).
 
@@ -667,7 +638,7 @@ def solve(problem: Problem) -> Solution:
         The verified solution (status infeasible, with the limit, joint and place, when
         no time law exists; failed when the friction iteration does not settle within
         the limits). ``info``: ``t_min`` [s], ``active`` (see
-        :func:`joulepath.timelaw.time_optimal.active_constraints`), ``passes``,
+        :func:`joulepath.timelaw._topp_common.active_constraints`), ``passes``,
         ``friction`` and, for cyclic motions, ``seam``.
     """
     t0 = time.perf_counter()
@@ -691,91 +662,3 @@ def solve(problem: Problem) -> Solution:
                       diagnose_infeasible(problem, reason, lambda p: solve(p).profile),
                       solve_time=elapsed, iterations=passes, **info)
     return finish(problem, prof, METHOD, solve_time=elapsed, iterations=passes, info=info)
-
-
-@casadi_serialised
-def jerk_post_pass(problem: Problem, profile: Profile) -> tuple[Profile | None, dict[str, object]]:
-    """The fastest profile that also meets the jerk rows, from a time-optimal one.
-
-    TOPP-RA is second order: its bang-bang profile switches the path acceleration at
-    nodes, which the controller sees as jerk spikes (:mod:`joulepath.timelaw.jerk`). The
-    profile is first slowed uniformly until every jerk row holds (slowing scales the
-    jumps by λ² and the continuous jerk by λ³, so bisection on the cycle time finds it),
-    then IPOPT minimises the cycle time from there over all profiles on the grid under
-    every limit and the jerk rows (:class:`~joulepath.timelaw._nlp.PathNLP` with
-    ``minimise_time``); where the trajectory sampled at the controller rate still
-    exceeds a limit, the rows there are tightened and the NLP solved again
-    (:func:`joulepath.timelaw.jerk.tighten`, at most :data:`joulepath.timelaw.jerk.ROUNDS` solves).
-
-    Args:
-        problem: the problem, with ``jerk_max``.
-        profile: the time-optimal profile without jerk limits.
-
-    Returns:
-        The profile (None if IPOPT fails) and diagnostics: ``jerk`` (what was done),
-        ``t_min_no_jerk`` [s], ``t_jerk_slowed`` [s] (the uniform slow-down), the IPOPT
-        status and time.
-    """
-    import casadi as ca
-
-    from joulepath.timelaw import jerk
-    from joulepath.timelaw._nlp import PathNLP
-    from joulepath.timelaw.jerk import jerk_utilisation, tighten
-
-    t_fast = profile.cycle_time
-    info: dict[str, object] = {"t_min_no_jerk": t_fast}
-    if jerk_utilisation(problem, np.sqrt(profile.b)).max() <= 1.0:
-        info["jerk"] = "jerk rows already hold at the time-optimal profile"
-        return profile, info
-    lo, hi = t_fast, 2.0 * t_fast
-    while jerk_utilisation(problem, np.sqrt(profile.scaled_to(hi).b)).max() > 1.0:
-        lo, hi = hi, 2.0 * hi
-        if hi > 1e3 * t_fast:
-            info["jerk"] = "no uniform slow-down meets the jerk rows"
-            return None, info
-    while hi - lo > 1e-4 * hi:
-        mid = 0.5 * (lo + hi)
-        if jerk_utilisation(problem, np.sqrt(profile.scaled_to(mid).b)).max() > 1.0:
-            lo = mid
-        else:
-            hi = mid
-    start = profile.scaled_to(hi)
-    info["t_jerk_slowed"] = hi
-    free = problem.with_(cycle_time=CycleTime.free())
-    x = ca.SX.sym("v", problem.path.n)
-    v_lo, v_hi = PathNLP.speed_box(free)
-    v0, scale = np.sqrt(start.b), None
-    build = ipopt = 0.0
-    nlp = PathNLP(free, x, x, v_lo, v_hi, speed_bounds=False, minimise_time=True)
-    rounds = 0
-    while rounds < jerk.ROUNDS:
-        rounds += 1
-        nlp.rescale_jerk(scale)
-        res = nlp.solve(v0, tol=1e-9)
-        build += res.build_time
-        ipopt += res.solve_time
-        if res.return_status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-            break
-        v0 = res.v
-        scale = tighten(free, res.v, scale)
-        if scale is None:
-            break
-    info.update(jerk_ipopt_status=res.return_status, jerk_ipopt_time_s=ipopt,
-                jerk_build_time_s=build, jerk_rounds=rounds)
-    v = np.maximum(res.v, 0.0)
-    if problem.boundary == "rest":
-        v[[0, -1]] = 0.0
-    if res.return_status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-        info["jerk"] = f"IPOPT ({res.return_status}); returning the uniform slow-down"
-        return start, info
-    try:
-        out = Profile(problem.s, v**2)
-    except InvalidInput as e:
-        info["jerk"] = f"IPOPT returned an unusable profile ({e}); the uniform slow-down"
-        return start, info
-    if out.cycle_time > hi:
-        info["jerk"] = "uniform slow-down (IPOPT found nothing faster)"
-        return start, info
-    info["jerk"] = ("jerk-limited: uniform slow-down, then minimum time with the jerk rows "
-                    "(IPOPT)")
-    return out, info
