@@ -298,6 +298,23 @@ class FrictionModel(ABC):
         e = check_eps(eps)
         return np.asarray(self._dtorque_smooth(as_float_array(qd), e), dtype=float)
 
+    def magnitude(self, w: Any, direction: float) -> Any:
+        """Exact friction magnitude at joint speed ``w`` ≥ 0 in a known direction, NumPy or CasADi.
+
+        The optimisers know the sign of q̇ along the path (it is q′'s), so they need the
+        law on one side of zero only, with no smoothed sign: this is what the CasADi
+        NLP writes for each joint (:func:`joulepath.timelaw._nlp.friction_along`).
+
+        Args:
+            w: joint speed abs(q̇) ≥ 0 [rad/s]: an array or a CasADi ``SX``/``MX``/``DM``.
+            direction: the sign of q̇, +1 or −1.
+
+        Returns:
+            direction · τ_f(direction · w) [N·m], of the type of ``w``.
+        """
+        x, ops = dispatch(w, "w")
+        return self._magnitude(x, float(direction), ops)
+
     def coulomb(self, direction: int) -> float:
         """Breakaway level: the limit of ``|torque(qd)|`` as ``qd -> 0`` from one side.
 
@@ -362,6 +379,10 @@ class FrictionModel(ABC):
     @abstractmethod
     def _dtorque_smooth(self, x: FloatArray, eps: float) -> FloatArray:
         """Derivative of the smooth torque for a float array ``x``."""
+
+    def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
+        """The magnitude for ``w`` ≥ 0; the default goes through the smooth law."""
+        return direction * self.torque_smooth(direction * w)
 
     @abstractmethod
     def _limit(self, direction: int) -> float:

@@ -50,6 +50,9 @@ class CoulombViscous(FrictionModel):
     def _dtorque_smooth(self, x: FloatArray, eps: float) -> FloatArray:
         return np.asarray(self.fc * dsmooth_sign(x, eps) + self.fv)
 
+    def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
+        return self.fc + self.fv * w
+
     def _limit(self, direction: int) -> float:
         return self.fc * direction
 

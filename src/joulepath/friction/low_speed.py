@@ -76,6 +76,9 @@ class LowSpeedPenalty(FrictionModel):
             + self.gain * (dsmooth_sign(x, eps) * bump + s * dbump)
         )
 
+    def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
+        return self.base.magnitude(w, direction) + self.gain * ops.exp(-((w / self.v0) ** 2))
+
     def _limit(self, direction: int) -> float:
         return self.base._limit(direction) + self.gain * direction
 

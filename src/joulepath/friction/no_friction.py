@@ -35,6 +35,9 @@ class NoFriction(FrictionModel):
     def _dtorque_smooth(self, x: FloatArray, eps: float) -> FloatArray:
         return np.zeros_like(x)
 
+    def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
+        return 0.0 * w
+
     def _limit(self, direction: int) -> float:
         return 0.0
 

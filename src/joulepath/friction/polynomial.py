@@ -64,6 +64,14 @@ class AsymmetricPolynomial(FrictionModel):
         dp, dn = polyval(polyder(self.pos_coeffs), x), polyval(polyder(self.neg_coeffs), x)
         return np.asarray(ds * (p - n) + s * dp + (1.0 - s) * dn)
 
+    def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
+        coeffs = self.pos_coeffs if direction > 0 else self.neg_coeffs
+        x = direction * w
+        poly = 0.0 * w
+        for k, c in enumerate(coeffs):
+            poly = poly + float(c) * x**k
+        return direction * poly
+
     def _limit(self, direction: int) -> float:
         return self.pos_coeffs[0] if direction > 0 else self.neg_coeffs[0]
 

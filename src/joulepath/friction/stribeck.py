@@ -89,6 +89,10 @@ class Stribeck(FrictionModel):
             dlevel * smooth_sign(x, eps) + level * dsmooth_sign(x, eps) + self.fv
         )
 
+    def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
+        return self.fc + (self.fs - self.fc) * ops.exp(-((w / self.vs) ** self.exponent)) \
+            + self.fv * w
+
     def _limit(self, direction: int) -> float:
         return self.fs * direction
 

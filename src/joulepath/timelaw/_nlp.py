@@ -30,14 +30,7 @@ import numpy as np
 from joulepath.energy import EnergyModel
 from joulepath.energy.base import checked_objective_terms
 from joulepath.errors import InvalidInput
-from joulepath.friction import (
-    AsymmetricPolynomial,
-    CoulombViscous,
-    FrictionModel,
-    LowSpeedPenalty,
-    NoFriction,
-    Stribeck,
-)
+from joulepath.friction import FrictionModel
 from joulepath.friction.at_rest import friction_direction
 from joulepath.timelaw.jerk import jerk_rows
 from joulepath.timelaw.problem import Problem
@@ -46,27 +39,6 @@ from joulepath.timelaw.solution import Status
 #: Interior points (fractions of an interval) where the joint-acceleration rows are
 #: also written (as in :data:`joulepath.timelaw._topp_common.INTERIOR`).
 INTERIOR = np.arange(1, 8) / 8.0
-
-
-def _magnitude(model: FrictionModel, w: Any, direction: float) -> Any:
-    """|τ_f| at joint speed w ≥ 0 (SX vector) moving in ``direction`` (±1)."""
-    if isinstance(model, NoFriction):
-        return 0.0 * w
-    if isinstance(model, CoulombViscous):
-        return model.fc + model.fv * w
-    if isinstance(model, Stribeck):
-        return (model.fc + (model.fs - model.fc) * ca.exp(-((w / model.vs) ** model.exponent))
-                + model.fv * w)
-    if isinstance(model, AsymmetricPolynomial):
-        coeffs = model.pos_coeffs if direction > 0 else model.neg_coeffs
-        x = direction * w
-        poly = 0.0 * w
-        for k, c in enumerate(coeffs):
-            poly = poly + float(c) * x**k
-        return direction * poly
-    if isinstance(model, LowSpeedPenalty):
-        return _magnitude(model.base, w, direction) + model.gain * ca.exp(-((w / model.v0) ** 2))
-    return direction * model.torque_smooth(direction * w)
 
 
 def friction_along(model: FrictionModel, speed: Any, dq: np.ndarray, direction: np.ndarray
@@ -79,14 +51,15 @@ def friction_along(model: FrictionModel, speed: Any, dq: np.ndarray, direction: 
         dq: q'_j at the nodes, (M,).
         direction: sign of q̇_j at the nodes as seen from the interval, (M,) in {−1, 0, 1}.
 
-    Exact for the built-in models (the sign is known, so no smoothing is needed).
+    Exact for the built-in models (the sign is known, so no smoothing is needed): the
+    law is the model's own (:meth:`~joulepath.friction.FrictionModel.magnitude`).
     """
     w = speed * ca.DM(np.abs(dq))
     out = 0.0 * w
     for sgn in (1.0, -1.0):
         mask = (direction == sgn).astype(float)
         if mask.any():
-            out = out + ca.DM(sgn * mask) * _magnitude(model, w, sgn)
+            out = out + ca.DM(sgn * mask) * model.magnitude(w, sgn)
     return out
 
 
