@@ -125,6 +125,7 @@ def test_free_cycle_time_uses_fastest_unreduced_speed(circle: Problem) -> None:
     assert sol.info["slowdowns"] == []
     assert sol.info["peak_speed"] == pytest.approx(v, rel=1e-12)
     acc = sol.info["ramp_acceleration"]
+    assert acc is not None
     assert 0 < acc < industrial.MAX_DEFAULT_ACCELERATION  # limited by the ramps here
     # the default ramp acceleration is the largest whose ramps fit: 5 % more needs capping
     more = industrial.solve(circle, speed=v, acceleration=1.05 * acc)

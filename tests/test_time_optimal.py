@@ -113,7 +113,7 @@ def test_toppra_and_own_pass_agree_on_thesis_circle(irb3: Robot,
     for sol in (a, b):
         assert_verified(sol)
         assert sol.status is Status.OPTIMAL
-        assert sol.info["t_min"] == pytest.approx(sol.cycle_time, rel=1e-12)
+        assert sol.info["t_min_s"] == pytest.approx(sol.cycle_time, rel=1e-12)
     assert a.method == "time_optimal" and b.method == "topp_own"
     assert a.cycle_time == pytest.approx(b.cycle_time, rel=1e-5)
     assert b.profile is not None and a.profile is not None
@@ -232,7 +232,7 @@ def test_slowed_to_fixed_cycle_time(irb3: Robot, circle_path: JointPath,
     assert_verified(sol)
     assert sol.status is Status.FEASIBLE
     assert sol.cycle_time == pytest.approx(1.7 * t_min, rel=1e-12)
-    assert sol.info["t_min"] == pytest.approx(t_min, rel=1e-9)
+    assert sol.info["t_min_s"] == pytest.approx(t_min, rel=1e-9)
 
 
 @pytest.mark.parametrize("method", METHODS)

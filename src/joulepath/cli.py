@@ -427,12 +427,10 @@ def check(scenario: ScenarioArg) -> None:
         problem, ind = comparison_problem(built)
         if not ind.ok:
             raise InfeasibleProblem(f"industrial baseline: {ind.reason}")
-        from joulepath.timelaw import topp
-        from joulepath.timelaw.problem import CycleTime
+        from joulepath.timelaw.tmin import minimum_time_of
 
-        # Our TOPP-RA pass: the full friction model, and faster than toppra.
-        fastest = topp.solve(problem.with_(cycle_time=CycleTime.free()))
-        if not fastest.ok:
+        fastest = minimum_time_of(problem)  # our TOPP-RA pass, the one T_min of the run
+        if fastest.t_min is None:
             n = built.joint_path.n
             if fastest.status.value == "failed" and "independent check failed" in (
                     fastest.reason or ""):
@@ -444,13 +442,13 @@ def check(scenario: ScenarioArg) -> None:
                                    + _COARSE_HINT.format(n=n, n2=2 * n))
             raise InfeasibleProblem(f"no time law is feasible: {fastest.reason}")
         t = problem.cycle_time.value
-        if t is not None and t < fastest.cycle_time * (1 - 1e-9):
+        if t is not None and t < fastest.t_min * (1 - 1e-9):
             raise InfeasibleProblem(f"cycle time {t:.4g} s below the time-optimal minimum "
-                                    f"{fastest.cycle_time:.4g} s")
+                                    f"{fastest.t_min:.4g} s")
         if not _State.quiet:
             out_console.print(
                 f"{sc.name}: ok — {built.robot.name}, path {built.joint_path.length:.4f} m on "
-                f"{built.joint_path.n} points, time-optimal {fastest.cycle_time:.3f} s, "
+                f"{built.joint_path.n} points, time-optimal {fastest.t_min:.3f} s, "
                 f"industrial {ind.cycle_time:.3f} s", highlight=False)
 
 

@@ -95,12 +95,9 @@ def run_scenario(built: Built, progress: Progress = _noop) -> RunResult:
         progress("pareto")
         from joulepath.timelaw.pareto import pareto_front
 
-        t_min = None
-        if "time_optimal" in runs and runs["time_optimal"].solution.ok:
-            t_min = runs["time_optimal"].solution.info.get("t_min")
         try:
             result.pareto = pareto_front(problem, points=sc.pareto.points,
-                                         max_factor=sc.pareto.max_factor, t_min=t_min)
+                                         max_factor=sc.pareto.max_factor)
         except MethodFailed as e:  # the plans stand; the front is reported as failed
             result.extra["pareto"] = {"status": "failed", "reason": str(e)}
     return result

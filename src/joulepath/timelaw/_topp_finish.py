@@ -9,7 +9,6 @@ requirement, then prices and verifies the profile.
 from __future__ import annotations
 
 import time
-from typing import Any
 
 import numpy as np
 
@@ -18,11 +17,11 @@ from joulepath.profile import Profile
 from joulepath.timelaw._casadi_lock import casadi_serialised
 from joulepath.timelaw._topp_common import active_constraints
 from joulepath.timelaw.problem import CycleTime, Problem
-from joulepath.timelaw.solution import Solution, Status, evaluate, failed
+from joulepath.timelaw.solution import Solution, SolutionInfo, Status, evaluate, failed
 
 
 def finish(problem: Problem, profile: Profile, method: str, *, solve_time: float,
-           iterations: int, info: dict[str, Any]) -> Solution:
+           iterations: int, info: SolutionInfo) -> Solution:
     """Apply the cycle-time requirement to a time-optimal profile and verify it.
 
     With ``problem.jerk_max`` the profile first goes through the jerk post-pass
@@ -41,9 +40,9 @@ def finish(problem: Problem, profile: Profile, method: str, *, solve_time: float
         method: method name for the solution.
         solve_time: wall-clock time so far [s].
         iterations: solver passes.
-        info: diagnostics; ``t_min`` and ``active`` are added.
+        info: diagnostics; ``t_min_s`` and ``active`` are added.
     """
-    info = dict(info)
+    info = SolutionInfo(**info)
     if problem.jerk_max is not None:
         # TOPP-RA is second order: the jerk post-pass makes the profile jerk-limited.
         t_post = time.perf_counter()
@@ -55,7 +54,7 @@ def finish(problem: Problem, profile: Profile, method: str, *, solve_time: float
                           solve_time=solve_time, iterations=iterations, **info)
         profile = jerk_prof
     t_min = profile.cycle_time
-    info["t_min"] = t_min
+    info["t_min_s"] = t_min
     info["active"] = active_constraints(problem, profile)
     ct = problem.cycle_time
     if ct.kind != "free":
@@ -78,7 +77,7 @@ def finish(problem: Problem, profile: Profile, method: str, *, solve_time: float
 
 
 @casadi_serialised
-def jerk_post_pass(problem: Problem, profile: Profile) -> tuple[Profile | None, dict[str, object]]:
+def jerk_post_pass(problem: Problem, profile: Profile) -> tuple[Profile | None, SolutionInfo]:
     """The fastest profile that also meets the jerk rows, from a time-optimal one.
 
     TOPP-RA is second order: its bang-bang profile switches the path acceleration at
@@ -97,7 +96,7 @@ def jerk_post_pass(problem: Problem, profile: Profile) -> tuple[Profile | None, 
 
     Returns:
         The profile (None if IPOPT fails) and diagnostics: ``jerk`` (what was done),
-        ``t_min_no_jerk`` [s], ``t_jerk_slowed`` [s] (the uniform slow-down), the IPOPT
+        ``t_min_no_jerk_s`` [s], ``t_jerk_slowed`` [s] (the uniform slow-down), the IPOPT
         status and time.
     """
     import casadi as ca
@@ -107,7 +106,7 @@ def jerk_post_pass(problem: Problem, profile: Profile) -> tuple[Profile | None, 
     from joulepath.timelaw.jerk import jerk_utilisation, tighten
 
     t_fast = profile.cycle_time
-    info: dict[str, object] = {"t_min_no_jerk": t_fast}
+    info: SolutionInfo = {"t_min_no_jerk_s": t_fast}
     if jerk_utilisation(problem, np.sqrt(profile.b)).max() <= 1.0:
         info["jerk"] = "jerk rows already hold at the time-optimal profile"
         return profile, info
@@ -144,8 +143,8 @@ def jerk_post_pass(problem: Problem, profile: Profile) -> tuple[Profile | None, 
         scale = tighten(free, res.v, scale)
         if scale is None:
             break
-    info.update(jerk_ipopt_status=res.return_status, jerk_ipopt_time_s=ipopt,
-                jerk_build_time_s=build, jerk_rounds=rounds)
+    info.update({"jerk_ipopt_status": res.return_status, "jerk_ipopt_time_s": ipopt,
+                 "jerk_build_time_s": build, "jerk_rounds": rounds})
     v = np.maximum(res.v, 0.0)
     if problem.boundary == "rest":
         v[[0, -1]] = 0.0

@@ -31,8 +31,9 @@ from joulepath.profile import Profile
 from joulepath.timelaw import banded_ipm, jerk
 from joulepath.timelaw._casadi_lock import casadi_serialised
 from joulepath.timelaw._nlp import PathNLP, ipopt_status
-from joulepath.timelaw.problem import CycleTime, Problem
-from joulepath.timelaw.solution import Solution, Status, evaluate, failed
+from joulepath.timelaw.problem import Problem
+from joulepath.timelaw.solution import Solution, SolutionInfo, Status, evaluate, failed
+from joulepath.timelaw.tmin import minimum_time_of
 
 if TYPE_CHECKING:
     from joulepath.timelaw.certificate import Certificate
@@ -238,9 +239,10 @@ def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: fl
         v0 = res.v
         nlp = None
     elapsed = time.perf_counter() - t_start
-    info = {"ipopt_status": res.return_status, "build_time_s": build, "ipopt_time_s": solve_t,
-            "t_min_s": t_min, "nlp_rounds": rounds,
-            "limit_rows": sorted(f"{k}:{problem.robot.joint_names[j]}" for k, j in rows)}
+    info: SolutionInfo = {
+        "ipopt_status": res.return_status, "build_time_s": build, "ipopt_time_s": solve_t,
+        "t_min_s": t_min, "nlp_rounds": rounds,
+        "limit_rows": sorted(f"{k}:{problem.robot.joint_names[j]}" for k, j in rows)}
     if problem.jerk_max is not None:
         info["jerk_rows"] = [problem.robot.joint_names[j] for j in sorted(jerk_joints)]
     if res.return_status in ("Infeasible_Problem_Detected", "Restoration_Failed") and \
@@ -307,21 +309,15 @@ def _screen(problem: Problem, v: np.ndarray, threshold: float) -> set[tuple[str,
 
 
 def _time_optimal_minimum(problem: Problem) -> float | None:
-    """T_min from the time-optimal method, if it is available and succeeds."""
+    """Second-order T_min for the early infeasibility check, or None (free T, or no T_min).
+
+    Without jerk limits: a lower bound of the jerk-limited minimum (the jerk post-pass is
+    an NLP of its own; IPOPT decides the rest). Cached per path and limits
+    (:func:`joulepath.timelaw.tmin.minimum_time_of`), so a Pareto front runs one pass.
+    """
     if problem.cycle_time.kind == "free":
         return None
-    # Our own TOPP-RA pass models the full friction (toppra only Coulomb) and is faster;
-    # toppra stands behind it.
-    from joulepath.timelaw import time_optimal, topp
-
-    # Without jerk limits: a lower bound of the jerk-limited minimum for the early
-    # infeasibility check (the jerk post-pass is an NLP of its own; IPOPT decides the rest).
-    free = problem.with_(cycle_time=CycleTime.free(), jerk_max=None)
-    for method in (topp, time_optimal):
-        sol = method.solve(free)
-        if sol.ok:
-            return sol.cycle_time
-    return None
+    return minimum_time_of(problem, jerk=False).t_min
 
 
 def certified(problem: Problem, solution: Solution | None = None, *, n_s: int = 120,

@@ -75,7 +75,7 @@ from scipy.ndimage import minimum_filter1d
 from joulepath.errors import InvalidInput
 from joulepath.profile import Profile
 from joulepath.timelaw.problem import Problem
-from joulepath.timelaw.solution import Solution, Status, evaluate, failed
+from joulepath.timelaw.solution import Solution, SolutionInfo, Status, evaluate, failed
 
 METHOD = "industrial"
 
@@ -763,7 +763,7 @@ def _choose_cyclic(planner: _Planner, problem: Problem,
 
 
 def _info(planner: _Planner, v: float, v_req: float | None, acc: float, plan: _Plan,
-          ramp: str) -> dict[str, Any]:
+          ramp: str) -> SolutionInfo:
     """The diagnostics of :func:`solve` (see its Returns)."""
     s, b = planner.s, plan.b
     nominal = planner.build(v, acc if planner.rest else 0.0, local=False, caps=False).b
@@ -787,7 +787,7 @@ def _info(planner: _Planner, v: float, v_req: float | None, acc: float, plan: _P
     limited = np.concatenate([planner.up < acc * (1 - 1e-9), [False]]) | np.concatenate(
         [[False], planner.dn < acc * (1 - 1e-9)]) if planner.rest else np.zeros(planner.n,
                                                                              bool)
-    info: dict[str, Any] = {
+    info: SolutionInfo = {
         "speed": v,
         "speed_requested": v_req,
         "peak_speed": float(np.sqrt(b.max())),

@@ -7,10 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from joulepath.errors import InfeasibleProblem, InvalidInput, MethodFailed
+from joulepath.errors import InvalidInput
 from joulepath.timelaw import energy_optimal
 from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solution import Solution
+from joulepath.timelaw.tmin import minimum_time
 
 
 @dataclass(frozen=True)
@@ -34,8 +35,11 @@ class ParetoFront:
 
 
 def pareto_front(problem: Problem, *, points: int = 8, max_factor: float = 4.0,
-                 t_min: float | None = None, backend: str = "fast") -> ParetoFront:
-    """Energy-optimal points from T_min (time-optimal) to ``max_factor`` · T_min.
+                 backend: str = "fast") -> ParetoFront:
+    """Energy-optimal points from T_min to ``max_factor`` · T_min.
+
+    T_min is the problem's (:func:`joulepath.timelaw.tmin.minimum_time`, our TOPP-RA pass
+    with the jerk limits, computed once per path and limits).
 
     The cycle times are spaced geometrically (the front bends most near T_min); each
     point is warm-started from its neighbour. With ``backend="fast"`` what does not
@@ -47,24 +51,19 @@ def pareto_front(problem: Problem, *, points: int = 8, max_factor: float = 4.0,
         problem: the problem (its cycle-time field is replaced per point).
         points: number of points K ≥ 2.
         max_factor: the slowest point's cycle time relative to T_min (> 1).
-        t_min: the time-optimal cycle time, if already known.
         backend: the energy-optimal back end (see :func:`energy_optimal.solve`).
+
+    Raises:
+        InvalidInput: fewer than two points, or ``max_factor`` not above 1.
+        InfeasibleProblem: no time law meets the limits (so there is no T_min).
+        MethodFailed: the time-optimal pass behind T_min failed.
     """
     if points < 2:
         raise InvalidInput("points", "at least 2", repr(points))
     if not max_factor > 1.0:
         raise InvalidInput("max_factor", "a number above 1", repr(max_factor))
     t0 = time.perf_counter()
-    if t_min is None:
-        from joulepath.timelaw import topp
-
-        fastest = topp.solve(problem.with_(cycle_time=CycleTime.free()))
-        if not fastest.ok:  # the problem is fine as input: infeasible, or a failed solve
-            if fastest.status == "infeasible":
-                raise InfeasibleProblem(f"no time-optimal law for the Pareto front's T_min: "
-                                        f"{fastest.reason}")
-            raise MethodFailed("time_optimal (the Pareto front's T_min)", fastest.reason)
-        t_min = fastest.cycle_time
+    t_min = minimum_time(problem)  # cached: shared with the points' own T_min checks
     # The very first point sits a hair above T_min: at T_min itself the feasible set is
     # a single profile, which IPOPT handles poorly.
     times = t_min * np.geomspace(1.0 + 1e-3, max_factor, points)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
+from typing import TypedDict, Unpack
 
 import numpy as np
 
@@ -28,6 +28,73 @@ class Status(StrEnum):
     FAILED = "failed"  # the method could not produce an answer; see the reason
 
 
+class SolutionInfo(TypedDict, total=False):
+    """The diagnostics a method leaves in :attr:`Solution.info` (every key is optional).
+
+    One key per concept, SI units (``_s`` for seconds where the name does not say it is
+    a time); a method documents which keys it writes. Still a ``dict`` at run time, so
+    ``info["key"]`` and ``info.get("key")`` work as before.
+    """
+
+    # every NLP/IPOPT method
+    ipopt_status: str  # IPOPT's return status
+    build_time_s: float  # building the CasADi NLP [s]
+    ipopt_time_s: float  # inside IPOPT [s]
+    # energy_optimal
+    backend: str  # "fast" or "ipopt": which back end produced the solution
+    fallback_reason: str  # why the fast back end handed over to IPOPT
+    ipm_time_s: float  # inside the banded interior point [s]
+    ipm_state: dict[str, np.ndarray]  # its final iterate, to warm-start a neighbour
+    cycle_time_senses: int  # 2 when the fixed T bound from below (second solve)
+    nlp_rounds: int  # NLP solves with added limit/jerk rows
+    limit_rows: list[str]  # "kind:joint" rows kept by the screening
+    jerk_rows: list[str]  # joints with jerk rows
+    resolved_from_dp: bool  # re-solved from the certificate's DP profile
+    # the time-optimal methods (time_optimal, topp_own) and T_min
+    t_min_s: float | None  # T_min [s] (energy_optimal: the second-order one, None if free)
+    slowed_from: float  # the time-optimal T [s] a fixed-T law was slowed from
+    active: list[tuple[float, float, str, str]]  # (s0, s1, joint, kind) on a limit
+    friction: str  # how the method treats friction
+    seam: str  # how a cyclic law's ends are joined
+    passes: int  # topp_own: friction linearisation passes
+    scheme: str  # time_optimal: toppra's discretisation
+    derating: dict[str, tuple[float, float]]  # time_optimal: lowered torque limits [N·m]
+    rounds: int  # time_optimal: toppra runs
+    cyclic_backoff: float  # time_optimal: relative back-off of the cyclic end speed
+    jerk: str  # what the jerk post-pass did
+    t_min_no_jerk_s: float  # T_min without the jerk limits [s]
+    t_jerk_slowed: float  # T after the uniform slow-down to the jerk rows [s]
+    jerk_ipopt_status: str
+    jerk_ipopt_time_s: float
+    jerk_build_time_s: float
+    jerk_rounds: int
+    # fourier
+    order: int
+    coefficients: list[float]
+    low_speed_penalty: bool
+    # industrial
+    speed: float  # programmed path speed [m/s]
+    speed_requested: float | None  # as given (None: chosen to meet T) [m/s]
+    peak_speed: float  # [m/s]
+    ramp: str
+    ramp_acceleration: float | None  # [m/s²]
+    ramp_jerk: float | None  # [m/s³]
+    ramp_time: float  # [s]
+    ramp_distance: float  # [m]
+    slowdowns: list[tuple[float, float]]  # (s_start, s_end) [m]
+    slowdown_causes: list[str]
+    acceleration_limited: list[tuple[float, float]]  # (s_start, s_end) [m]
+    fastest_cycle_time: float  # infeasible T: the fastest the planner reaches [s]
+    slowest_cycle_time: float  # infeasible T: the slowest it reaches [s]
+    # dp (the certificate's dynamic programme)
+    lam: float  # Lagrange multiplier of the cycle-time rule [J/s]
+    dual_bound: float  # [J]
+    n_b: int  # speed levels
+    sweeps: int
+    dp_energy: float  # [J]
+    dp_grid_cycle_time: float  # [s]
+
+
 @dataclass(frozen=True, eq=False)
 class Solution:
     """A time law and what it costs.
@@ -44,7 +111,7 @@ class Solution:
         verification: the independent limit check.
         solve_time: wall-clock time of the method [s].
         iterations: solver iterations (0 for closed-form methods).
-        info: method-specific diagnostics.
+        info: method-specific diagnostics (:class:`SolutionInfo`).
     """
 
     method: str
@@ -58,7 +125,7 @@ class Solution:
     verification: Verification | None = None
     solve_time: float = 0.0
     iterations: int = 0
-    info: dict[str, Any] = field(default_factory=dict)
+    info: SolutionInfo = field(default_factory=lambda: SolutionInfo())
 
     @property
     def ok(self) -> bool:
@@ -84,7 +151,7 @@ def all_models(problem: Problem) -> list[EnergyModel]:
 
 
 def failed(method: str, status: Status, reason: str, solve_time: float = 0.0,
-           iterations: int = 0, **info: Any) -> Solution:
+           iterations: int = 0, **info: Unpack[SolutionInfo]) -> Solution:
     """A solution without a profile."""
     return Solution(method, status, reason, solve_time=solve_time, iterations=iterations,
                     info=info)
@@ -99,7 +166,7 @@ def evaluate(
     solve_time: float = 0.0,
     iterations: int = 0,
     reason: str = "",
-    **info: Any,
+    **info: Unpack[SolutionInfo],
 ) -> Solution:
     """Price a profile under every energy model and verify it independently.
 

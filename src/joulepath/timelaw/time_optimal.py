@@ -60,7 +60,7 @@ from joulepath.timelaw._topp_common import (
 )
 from joulepath.timelaw._topp_finish import finish
 from joulepath.timelaw.problem import Problem
-from joulepath.timelaw.solution import Solution, Status, failed
+from joulepath.timelaw.solution import Solution, SolutionInfo, Status, failed
 
 METHOD = "time_optimal"
 
@@ -272,7 +272,7 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
             start of each interval only; the check at both ends may then fail).
 
     Returns:
-        The verified solution (method ``"time_optimal"``). ``info``: ``t_min`` [s],
+        The verified solution (method ``"time_optimal"``). ``info``: ``t_min_s`` [s],
         ``active`` (see :func:`active_constraints`), ``derating`` (how far toppra's
         limits were lowered per joint to absorb friction toppra cannot model),
         ``friction`` and, for cyclic motions, ``seam``.
@@ -309,7 +309,7 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
     vel = tcons.JointVelocityConstraint(_finite(problem.velocity_bounds()))
     tau_lim = np.column_stack([-_finite(lim.tau_max), _finite(lim.tau_max)])
     acc_lim = np.column_stack([-_finite(lim.qdd_max), _finite(lim.qdd_max)])
-    info: dict[str, Any] = {
+    info: SolutionInfo = {
         "scheme": scheme,
         "friction": "toppra models Coulomb friction only (fs_coef); viscous/Stribeck "
                     "excess absorbed by derating the joint's torque limit",

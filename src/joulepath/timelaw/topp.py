@@ -83,7 +83,7 @@ from joulepath.timelaw._topp_common import (
 )
 from joulepath.timelaw._topp_finish import finish
 from joulepath.timelaw.problem import Problem
-from joulepath.timelaw.solution import Solution, Status, failed
+from joulepath.timelaw.solution import Solution, SolutionInfo, Status, failed
 
 METHOD = "topp_own"
 
@@ -637,12 +637,12 @@ def solve(problem: Problem) -> Solution:
     Returns:
         The verified solution (status infeasible, with the limit, joint and place, when
         no time law exists; failed when the friction iteration does not settle within
-        the limits). ``info``: ``t_min`` [s], ``active`` (see
+        the limits). ``info``: ``t_min_s`` [s], ``active`` (see
         :func:`joulepath.timelaw._topp_common.active_constraints`), ``passes``,
         ``friction`` and, for cyclic motions, ``seam``.
     """
     t0 = time.perf_counter()
-    info: dict[str, object] = {"friction": "exact law, linearised per pass (see topp.py)"}
+    info: SolutionInfo = {"friction": "exact law, linearised per pass (see topp.py)"}
     if problem.boundary == "cyclic":
         info["seam"] = "a(0) = a(L) = 0 (first and last interval at constant speed)"
         prof, reason, passes = _topp(problem, 0.0, 0.0, True, cyclic=True)

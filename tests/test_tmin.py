@@ -1,0 +1,83 @@
+"""T_min once per problem: our TOPP-RA pass, cached on path and limits, toppra as oracle."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from joulepath.errors import InfeasibleProblem
+from joulepath.friction import CoulombViscous
+from joulepath.joint_path import JointPath
+from joulepath.robot import Robot
+from joulepath.timelaw import CycleTime, Problem, time_optimal, tmin, topp
+from joulepath.timelaw.pareto import pareto_front
+from joulepath.timelaw.solution import Solution
+
+
+def _counting(monkeypatch: pytest.MonkeyPatch) -> list[Problem]:
+    """Record every call of our TOPP-RA pass."""
+    calls: list[Problem] = []
+    solve = topp.solve
+
+    def counted(problem: Problem) -> Solution:
+        calls.append(problem)
+        return solve(problem)
+
+    monkeypatch.setattr(topp, "solve", counted)
+    return calls
+
+
+def test_t_min_matches_toppra(irb3: Robot,
+                              thesis_joint_path: Callable[[int], JointPath]) -> None:
+    """Oracle: toppra's TOPP-RA on the same grid (exact with Coulomb friction only)."""
+    robot = dataclasses.replace(irb3, friction=tuple(
+        CoulombViscous(f.coulomb(1), 0.0) for f in irb3.friction))
+    problem = Problem.from_path(robot, thesis_joint_path(60),
+                                cycle_time=CycleTime.fixed(9.0))
+    oracle = time_optimal.solve(problem.with_(cycle_time=CycleTime.free()))
+    assert oracle.ok
+    assert tmin.minimum_time(problem) == pytest.approx(oracle.cycle_time, rel=1e-5)
+
+
+def test_one_pass_per_path_and_limits(monkeypatch: pytest.MonkeyPatch, irb3: Robot,
+                                      thesis_joint_path: Callable[[int], JointPath]) -> None:
+    """Problems that differ only in T share the pass; other limits get their own."""
+    calls = _counting(monkeypatch)
+    base = Problem.from_path(irb3, thesis_joint_path(40), cycle_time=CycleTime.fixed(3.0))
+    first = tmin.minimum_time(base)
+    assert tmin.minimum_time(base.with_(cycle_time=CycleTime.fixed(5.0))) == first
+    assert tmin.minimum_time(base.with_(cycle_time=CycleTime.free())) == first
+    assert len(calls) == 1
+    lim = base.joint_limits
+    slower = base.with_(limits=dataclasses.replace(lim, qd_max=0.5 * lim.qd_max))
+    t_slow = tmin.minimum_time(slower)
+    assert len(calls) == 2
+    assert t_slow > first  # half the joint speed: a slower minimum
+
+
+def test_pareto_points_share_t_min(monkeypatch: pytest.MonkeyPatch, irb3: Robot,
+                                   thesis_joint_path: Callable[[int], JointPath]) -> None:
+    """The front and each point's own T_min check run the pass once for all points."""
+    calls = _counting(monkeypatch)
+    problem = Problem.from_path(irb3, thesis_joint_path(40), cycle_time=CycleTime.fixed(3.0))
+    front = pareto_front(problem, points=3, backend="ipopt")
+    assert np.all(np.isfinite(front.energies))
+    # one jerk-free pass: the problem has no jerk limits, so T_min and the points'
+    # second-order check are the same key
+    assert len(calls) == 1
+    assert front.t_min == pytest.approx(topp.solve(problem.with_(
+        cycle_time=CycleTime.free())).cycle_time, rel=1e-12)
+
+
+def test_no_time_law_is_infeasible(irb3: Robot,
+                                   thesis_joint_path: Callable[[int], JointPath]) -> None:
+    """Torque limits below gravity: no T_min, and the reason says so."""
+    problem = Problem.from_path(irb3, thesis_joint_path(40))
+    lim = problem.joint_limits
+    weak = problem.with_(limits=dataclasses.replace(lim, tau_max=1e-3 * lim.tau_max))
+    with pytest.raises(InfeasibleProblem, match="T_min"):
+        tmin.minimum_time(weak)
+    assert tmin.minimum_time_of(weak).t_min is None
