@@ -22,6 +22,7 @@ from joulepath.friction import (
     FrictionModel,
     LowSpeedPenalty,
     NoFriction,
+    Scaled,
     Stribeck,
     dump_friction_yaml,
     friction_from_dict,
@@ -617,3 +618,43 @@ def test_custom_model_can_be_registered(monkeypatch: pytest.MonkeyPatch) -> None
     assert float(m.torque(-1.0)) == -2.0
     monkeypatch.undo()
     assert "test_constant" not in friction_base.registered_types()
+
+
+@pytest.mark.parametrize("m", [*ALL_MODELS, Scaled(CV, 1.3)], ids=[*IDS, "scaled"])
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_magnitude_is_the_exact_law_on_one_side(m: FrictionModel, direction: float) -> None:
+    """Oracle: direction · torque(direction · w), the exact NumPy law, away from zero.
+
+    The CasADi form the NLP builds (an SX function of w) gives the same values.
+    """
+    w = np.linspace(0.05, 3.0, 23)
+    exact = direction * m.torque(direction * w)
+    rtol = 1e-12
+    np.testing.assert_allclose(m.magnitude(w, direction), exact, rtol=rtol, atol=1e-12)
+    x = ca.SX.sym("w", w.size)
+    f = ca.Function("f", [x], [m.magnitude(x, direction)])
+    np.testing.assert_allclose(np.asarray(f(w)).ravel(), exact, rtol=rtol, atol=1e-12)
+
+
+def test_magnitude_default_goes_through_the_smooth_law() -> None:
+    """A model without a closed form: the smooth law on the known side (tanh ≈ ±1 there)."""
+
+    @dataclass(frozen=True)
+    class Cubic(FrictionModel):
+        type_name = "test_cubic_magnitude"
+
+        def _torque(self, x: Any) -> Any:
+            return np.asarray(x**3)
+
+        def _torque_smooth(self, x: Any, eps: float, ops: Ops) -> Any:
+            return x**3
+
+        def _dtorque_smooth(self, x: Any, eps: float) -> Any:
+            return np.asarray(3 * x**2)
+
+        def _limit(self, direction: int) -> float:
+            return 0.0
+
+    w = np.linspace(0.1, 2.0, 5)
+    for d in (1.0, -1.0):
+        np.testing.assert_allclose(Cubic().magnitude(w, d), w**3, rtol=1e-12)

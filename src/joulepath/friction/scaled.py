@@ -44,6 +44,9 @@ class Scaled(FrictionModel):
     def _torque_smooth(self, x: Any, eps: float, ops: Ops) -> Any:
         return self.factor * self.base.torque_smooth(x, eps)
 
+    def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
+        return self.factor * self.base.magnitude(w, direction)
+
     def _dtorque_smooth(self, x: FloatArray, eps: float) -> FloatArray:
         return np.asarray(self.factor * self.base.dtorque_smooth(x, eps))
 
