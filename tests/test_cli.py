@@ -232,15 +232,15 @@ def test_friction_log_without_constant_velocity_windows(tmp_path: Path) -> None:
 @pytest.fixture()
 def loud(monkeypatch: pytest.MonkeyPatch) -> None:
     """Warnings on: a --quiet run earlier in the session leaves the CLI state quiet."""
-    from joulepath import cli
+    from joulepath.commands import console
 
-    monkeypatch.setattr(cli._State, "quiet", False)
+    monkeypatch.setattr(console.State, "quiet", False)
 
 
 @pytest.mark.parametrize("status", ["gap", "not_tight", "not_run"])
 def test_uncertified_certificate_is_a_warning_line(status: str, loud: None,
                                                    capsys: pytest.CaptureFixture[str]) -> None:
-    from joulepath.cli import _report_problems
+    from joulepath.commands.console import report_problems as _report_problems
 
     _report_problems({"methods": {}, "certificate": {"status": status,
                                                      "message": "DP 1.2 J vs NLP 1.0 J [sic]"}})
@@ -250,7 +250,7 @@ def test_uncertified_certificate_is_a_warning_line(status: str, loud: None,
 
 def test_certified_or_absent_certificate_is_quiet(loud: None,
                                                   capsys: pytest.CaptureFixture[str]) -> None:
-    from joulepath.cli import _report_problems
+    from joulepath.commands.console import report_problems as _report_problems
 
     _report_problems({"methods": {}, "certificate": {"status": "certified", "message": "ok"}})
     _report_problems({"methods": {}, "certificate": {"gap_pct": 0.1}})  # before numerics' field
@@ -260,7 +260,7 @@ def test_certified_or_absent_certificate_is_quiet(loud: None,
 
 def test_failed_method_reason_on_the_terminal(loud: None,
                                               capsys: pytest.CaptureFixture[str]) -> None:
-    from joulepath.cli import _report_problems
+    from joulepath.commands.console import report_problems as _report_problems
 
     _report_problems({"grid_points": 40, "methods": {
         "fourier": {"status": "failed", "reason": "IPOPT: Maximum_Iterations_Exceeded",

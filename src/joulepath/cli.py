@@ -13,27 +13,29 @@ from pathlib import Path
 from typing import Annotated, Any, NoReturn
 
 import typer
-from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
 from joulepath import __version__
-from joulepath.energy import energy_model_names
+from joulepath.commands.console import (
+    COARSE_HINT,
+    State,
+    err_console,
+    out_console,
+    print_summary,
+    report_problems,
+)
 from joulepath.errors import InfeasibleProblem, JoulepathError, MethodFailed
+from joulepath.scenario.load import input_files
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_INFEASIBLE = 0, 1, 2, 3
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Energy-optimal time laws along fixed robot paths.")
-out_console = Console(width=None if sys.stdout.isatty() else 150)
-err_console = Console(stderr=True, soft_wrap=True)
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 
-class _State:
-    quiet = False
-    debug = False
 
 
 def _fail(code: int, message: str) -> NoReturn:
@@ -67,7 +69,7 @@ def _errors() -> Iterator[None]:
 
 
 def _internal(e: BaseException) -> NoReturn:
-    if _State.debug:
+    if State.debug:
         traceback.print_exception(e)
     _fail(EXIT_INTERNAL, f"internal error ({type(e).__name__}: {e}); rerun with --debug "
           "and report it")
@@ -75,7 +77,7 @@ def _internal(e: BaseException) -> NoReturn:
 
 @contextmanager
 def _progress(title: str) -> Iterator[Callable[[str], None]]:
-    if _State.quiet:
+    if State.quiet:
         yield lambda _: None
         return
     t0 = time.perf_counter()
@@ -91,135 +93,16 @@ def main(
     debug: Annotated[bool, typer.Option(help="print tracebacks of internal errors")] = False,
 ) -> None:
     """joulepath: the time law along a fixed path that uses the least energy."""
-    _State.quiet = quiet
-    _State.debug = debug
+    State.quiet = quiet
+    State.debug = debug
     if not debug:
         # Model warnings (an estimate flagged, a limit missing) are for the user: one
         # line each, not a source location.
         def show(message: Warning | str, category: type[Warning], *_: Any, **__: Any) -> None:
-            if not _State.quiet:
+            if not State.quiet:
                 err_console.print(f"[yellow]warning:[/] {escape(str(message))}", highlight=False)
 
         warnings.showwarning = show
-
-
-def _table(summary: dict[str, Any], title: str) -> Table:
-    t = Table(title=title, title_justify="left")
-    models = energy_model_names()  # one column per registered energy model
-    for col in ("method", "status", "T [s]", "E [J]", "vs industrial", *models,
-                "peak [W]", "solve [s]", "verified"):
-        t.add_column(col, justify="left" if col in ("method", "status") else "right",
-                     no_wrap=True)
-    savings = summary.get("savings_vs_industrial_pct", {})
-
-    def f(x: float | None, fmt: str = ".3f") -> str:
-        return "—" if x is None else format(x, fmt)
-
-    for name, m in summary["methods"].items():
-        e = m["energies_J"]
-        s = savings.get(name)
-        t.add_row(name, m["status"], f(m["cycle_time_s"]), f(m["energy_J"]),
-                  "—" if s is None else f"{s:+.2f} %", *(f(e.get(n)) for n in models),
-                  f(m["peak_power_W"], ".1f"),
-                  f(m["solve_time_s"], ".2f"), "yes" if m["verified"] else "no")
-    return t
-
-
-def _print_summary(summary: dict[str, Any], title: str) -> None:
-    if _State.quiet:
-        return
-    out_console.print(_table(summary, title))
-    sims = summary.get("simulation")
-    if sims:
-        first = next(iter(sims.values()))
-        t = Table(title=f"closed loop on the true robot (mass ×{first.get('mass_scale')}, "
-                  f"friction ×{first.get('friction_scale')}, friction feed-forward "
-                  f"{first.get('friction_feedforward')})", title_justify="left")
-        for col in ("method", "E [J]", "vs plan", "path error max [mm]", "RMS [mm]", "T [s]",
-                    "completed"):
-            t.add_column(col, justify="left" if col == "method" else "right", no_wrap=True)
-        def g(sim: dict[str, Any], key: str, scale: float = 1.0, fmt: str = ".3f") -> str:
-            v = sim.get(key)
-            return "—" if v is None else format(v * scale, fmt)
-
-        for name, sim in sims.items():
-            failed = not sim.get("completed")
-            vs = sim.get("energy_vs_plan_pct")
-            t.add_row(name, g(sim, "energy_J"), "—" if vs is None else f"{vs:+.2f} %",
-                      g(sim, "path_error_max_m", 1e3), g(sim, "path_error_rms_m", 1e3),
-                      "—" if failed else g(sim, "cycle_time_s"),
-                      "yes" if not failed else f"FAILED at s = {g(sim, 'stopped_at')} m")
-        out_console.print(t)
-        for name, sim in sims.items():
-            if not sim.get("completed"):
-                err_console.print(f"[yellow]warning:[/] closed loop {name} failed: "
-                                  f"{sim.get('reason')}", highlight=False)
-    cert = summary.get("certificate")
-    if cert:
-        def j(x: float | None) -> str:
-            return "—" if x is None else f"{x:.4f}"
-
-        # .get throughout: the certificate's fields are another module's, and a missing
-        # one must not turn a finished run into an exit 1.
-        gap = cert.get("gap_pct")
-        grid = cert.get("dp_grid") or ("?", "?")
-        out_console.print(
-            f"certificate: DP optimum {j(cert.get('dp_optimum_J'))} J on a {grid[0]}×"
-            f"{grid[1]} (s, b) grid; energy-optimal on that grid "
-            f"{j(cert.get('nlp_J'))} J, gap {'—' if gap is None else f'{gap:+.4f}'} %; "
-            f"slow-motion limit E∞ {j(cert.get('slow_limit_J'))} J", highlight=False)
-
-
-def _scenario_inputs(sc: Any, scenario: Path) -> list[Path]:
-    """The scenario file and every file it names (their folders are never replaced)."""
-    base = scenario.parent
-    files = [scenario]
-    for name in (sc.robot.urdf, sc.robot.sidecar, sc.robot.friction_file):
-        if name:
-            files.append(base / name)
-    files += [base / seg.csv.file for seg in sc.path.segments if seg.csv is not None]
-    return files
-
-
-def _warn(message: str) -> None:
-    if not _State.quiet:
-        err_console.print(f"[yellow]warning:[/] {escape(message)}", highlight=False)
-
-
-def _report_problems(summary: dict[str, Any]) -> None:
-    """One line per method that did not succeed, and per certificate that is not tight."""
-    n = summary.get("grid_points")
-    for name, m in summary.get("methods", {}).items():
-        if m.get("status") in ("optimal", "feasible") and m.get("reason") and m.get(
-                "verified", True):
-            # Succeeded, but not quite as asked (e.g. a programmed speed the limits cut).
-            _warn(f"{name}: {m['reason']}")
-        elif m.get("status") not in ("optimal", "feasible"):
-            reason = m.get("reason") or "no reason given"
-            if "independent check failed" in reason and n:
-                reason += f" ({_COARSE_HINT.format(n=n, n2=2 * n)})"
-            _warn(f"{name}: {m.get('status')}: {reason}")
-        elif not m.get("verified", True):
-            _warn(f"{name}: the plan failed its independent verification"
-                  + (f": {m['reason']}" if m.get("reason") else ""))
-    for name, status in (summary.get("exports") or {}).items():
-        if status != "ok":
-            _warn(f"{name}: export refused: {status}")
-    front = summary.get("pareto") or {}
-    if front.get("status") == "failed":
-        _warn(f"pareto front not computed: {front.get('reason')}")
-    cert = summary.get("certificate") or {}
-    status = cert.get("status")
-    if status is not None and status != "certified":
-        why = cert.get("message") or "the DP does not certify the energy-optimal result"
-        _warn(f"certificate {status}: {why}")
-
-
-#: A plan that just misses a limit in the independent check (which samples between the
-#: grid points) is usually the grid, not the problem (measured: the thesis circle's
-#: time-optimal law fails it at 40 points per revolution, passes at 60).
-_COARSE_HINT = ("the check samples between the {n} grid points; on a coarse grid the plan "
-                "can miss a limit there: try grid: {n2}")
 
 
 def _seconds(x: float | None) -> str:
@@ -244,7 +127,7 @@ def run_file(scenario: Path, out: Path | None, *, json_out: bool = False,
     if simulation is not None:
         sc = sc.model_copy(update={"simulation": sc.simulation.model_copy(
             update={"enabled": simulation})})
-    inputs = _scenario_inputs(sc, scenario)
+    inputs = input_files(sc, scenario)
     if out is not None:
         out = check_output_dir(out, force=force, inputs=inputs)
     with _progress(f"planning {sc.name}") as progress:
@@ -266,12 +149,12 @@ def run_file(scenario: Path, out: Path | None, *, json_out: bool = False,
     if json_out:
         sys.stdout.write(json.dumps(summary, indent=2) + "\n")
     else:
-        _print_summary(summary, f"{sc.name} — {summary['energy_model']} energy, "
+        print_summary(summary, f"{sc.name} — {summary['energy_model']} energy, "
                        f"T = {_seconds(summary['cycle_time_s'])}, boundary {summary['boundary']}")
-        if out is not None and not _State.quiet:
+        if out is not None and not State.quiet:
             out_console.print(f"wrote {out}/ (summary.json, trajectories/"
                               + (", report.html)" if report else ")"), highlight=False)
-    _report_problems(summary)
+    report_problems(summary)
     return summary
 
 
@@ -388,7 +271,7 @@ def identify_friction_cmd(
         summary = ident.summary()
         if json_:
             sys.stdout.write(json.dumps(summary, indent=2, default=float) + "\n")
-        elif not _State.quiet:
+        elif not State.quiet:
             out_console.print(f"identified {len(summary)} joint(s) from {len(logs)} log(s); "
                               f"wrote {written}", highlight=False)
 
@@ -410,7 +293,7 @@ def demo(out: OutOpt = Path("out/demo"), json_: JsonOpt = False, force: ForceOpt
                                        command="demo")
         if json_:
             sys.stdout.write(json.dumps(summaries, indent=2) + "\n")
-        elif not _State.quiet:
+        elif not State.quiet:
             out_console.print(f"report: {(out / 'irb1600_circle' / 'report.html').resolve()}",
                               highlight=False)
 
@@ -439,13 +322,13 @@ def check(scenario: ScenarioArg) -> None:
 
                 raise InvalidValue("grid", f"the time-optimal law failed its independent "
                                    f"check ({fastest.reason}); "
-                                   + _COARSE_HINT.format(n=n, n2=2 * n))
+                                   + COARSE_HINT.format(n=n, n2=2 * n))
             raise InfeasibleProblem(f"no time law is feasible: {fastest.reason}")
         t = problem.cycle_time.value
         if t is not None and t < fastest.t_min * (1 - 1e-9):
             raise InfeasibleProblem(f"cycle time {t:.4g} s below the time-optimal minimum "
                                     f"{fastest.t_min:.4g} s")
-        if not _State.quiet:
+        if not State.quiet:
             out_console.print(
                 f"{sc.name}: ok — {built.robot.name}, path {built.joint_path.length:.4f} m on "
                 f"{built.joint_path.n} points, time-optimal {fastest.t_min:.3f} s, "
@@ -526,7 +409,7 @@ def tune(
     with _errors():
         sc = load_scenario(scenario)
         # Where we write is checked before anything is planned (joulepath.output's rules).
-        inputs = _scenario_inputs(sc, scenario)
+        inputs = input_files(sc, scenario)
         check_output_file(out, force=force, inputs=inputs)
         if plot is not None:
             check_output_file(plot, force=force, option="--plot", inputs=[*inputs, out])
@@ -569,7 +452,7 @@ def tune(
         summary = res.summary()
         if json_:
             sys.stdout.write(json.dumps(summary, indent=2, default=float) + "\n")
-        elif not _State.quiet:
+        elif not State.quiet:
             d, b = res.default, res.best
             out_console.print(
                 f"default: path error RMS {1e3 * d.path_error_rms:.3f} mm, energy "
@@ -605,7 +488,7 @@ def place(
 
             raise InvalidInput("--workers/--scheduler", "one of them", "both")
         place_command(scenario, out, budget=budget, workers=workers, scheduler=scheduler,
-                      resume=resume, json_out=json_, quiet=_State.quiet,
+                      resume=resume, json_out=json_, quiet=State.quiet,
                       out_console=out_console, err_console=err_console, force=force)
 
 

@@ -298,9 +298,9 @@ def _write_atomic(path: Path, write: Callable[[Path], Any]) -> Any:
 
 
 def _inputs(sc: Scenario, scenario_file: Path) -> list[Path]:
-    from joulepath.cli import _scenario_inputs
+    from joulepath.scenario.load import input_files
 
-    return _scenario_inputs(sc, scenario_file)
+    return input_files(sc, scenario_file)
 
 
 def run_place(scenario_file: Path, out: Path, *, budget: int | None = None,

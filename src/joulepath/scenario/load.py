@@ -260,3 +260,14 @@ def build_problem(sc: Scenario, robot: Robot, jp: JointPath,
     return Problem(dyn or PathDynamics.from_joint_path(robot, jp),
                    energy_model=energy_model_of(sc), cycle_time=cycle, boundary=sc.boundary,
                    min_speed=sc.min_speed, jerk_max=jerk_limits(sc, robot))
+
+
+def input_files(sc: Scenario, scenario_file: Path) -> list[Path]:
+    """The scenario file and every file it names (their folders are never replaced)."""
+    base = scenario_file.parent
+    files = [scenario_file]
+    for name in (sc.robot.urdf, sc.robot.sidecar, sc.robot.friction_file):
+        if name:
+            files.append(base / name)
+    files += [base / seg.csv.file for seg in sc.path.segments if seg.csv is not None]
+    return files
