@@ -30,6 +30,12 @@ Singular cases return one representative instead of a continuum: at the wrist si
 (``sin θ5 = 0``) ``q4`` is set to ``q4_hint`` and ``q6`` absorbs the rest; at the shoulder
 singularity (wrist centre on the joint-1 axis, no lateral offset) ``q1`` is set to
 ``q1_hint``. Such solutions are labelled ``front=True`` / ``wrist_flip=False``.
+
+One job in about 570 lines: the closed form of one arm family, per target (with the
+configuration labels) and vectorised over many targets (the regular cases, for the
+placement search's IK maps). Both run on the same reduced arm (``_Arm``) and its checks,
+so that the vectorised formulas stay the per-target ones (``tests/test_batch_kinematics.py``
+compares them).
 """
 
 from __future__ import annotations

@@ -1,4 +1,12 @@
-"""The robot: a Pinocchio model with a TCP, limits, friction and drive data."""
+"""The robot: a Pinocchio model with a TCP, limits, friction and drive data.
+
+One class, :class:`Robot`, and its payload record; about 670 lines because the robot is
+one object every stage asks for its kinematics (FK, Jacobians, the closed-form or
+numerical IK with its 2π aliases) and its rigid-body dynamics, all on the same
+thread-local Pinocchio workspace. What can live elsewhere does: the model builders
+(:mod:`joulepath.robot.dh_model`, :mod:`joulepath.robot.urdf`), the limits and drives
+(:mod:`joulepath.robot.limits`), the IK solvers themselves (:mod:`joulepath.kinematics`).
+"""
 
 from __future__ import annotations
 
@@ -587,18 +595,11 @@ class Robot:
     def _nearest_alias(self, q: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
         """Q + 2πk per joint, nearest the seed inside the limits, or None if impossible.
 
-        The distance to the seed is separable per joint, so each joint picks its own k.
+        The distance to the seed is separable per joint, so each joint picks its own k
+        (:meth:`nearest_aliases` for one solution).
         """
-        two_pi = 2.0 * math.pi
-        lo, hi = self.limits.q_min - 1e-12, self.limits.q_max + 1e-12
-        k = np.round((seed - q) / two_pi)
-        cand = q + two_pi * k
-        # Out of range after rounding: the next alias towards the range, if it fits.
-        cand = np.where(cand < lo, cand + two_pi, cand)
-        cand = np.where(cand > hi, cand - two_pi, cand)
-        if np.any(cand < lo) or np.any(cand > hi):
-            return None
-        return cand
+        cand = self.nearest_aliases(q, seed)
+        return None if np.isnan(cand).any() else cand
 
     def _aliases(self, q: np.ndarray) -> list[np.ndarray]:
         """Every q + 2πk (per joint) inside the limits."""

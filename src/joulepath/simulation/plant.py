@@ -45,7 +45,7 @@ from scipy.linalg.lapack import dposv
 
 from joulepath.errors import InvalidInput
 from joulepath.friction import FrictionModel
-from joulepath.friction.base import JointFriction
+from joulepath.friction.joint_friction import JointFriction
 from joulepath.robot.robot import Robot
 
 
@@ -54,7 +54,7 @@ class FrictionEval:
 
     The laws live in the model classes: the torque, the split into a level and an
     implicit viscous slope and the stiction band come from
-    :class:`~joulepath.friction.base.JointFriction`; this class adds what the plant
+    :class:`~joulepath.friction.joint_friction.JointFriction`; this class adds what the plant
     decides from them (whether there is friction or a viscous part at all) and keeps
     the velocity-independent levels (Coulomb-viscous, none) as fixed arrays.
 

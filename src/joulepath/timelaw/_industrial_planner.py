@@ -2,7 +2,8 @@
 
 :mod:`joulepath.timelaw.industrial` documents the controller behaviour this builds
 (steps 1–4 of its docstring) and chooses the programmed speed; this module builds the
-time law for one speed and ramp acceleration (:class:`Planner`), private to it.
+time law for one speed and ramp acceleration (:class:`Planner`), private to it. One job
+(the planner class and the helpers only it uses), hence a little over 500 lines.
 """
 
 from __future__ import annotations
