@@ -1,4 +1,10 @@
-"""The ``joulepath`` command line: demo, optimize, pareto, check, robots, schema, methods."""
+"""The ``joulepath`` command line: demo, optimize, pareto, check, robots, schema, methods.
+
+The Typer commands and their exit codes only (a little over 500 lines: one command per
+function, their options spelled out for ``--help``); what they print is
+:mod:`joulepath.commands.console`, the longer commands' work is in :mod:`joulepath.commands`
+and the library.
+"""
 
 from __future__ import annotations
 

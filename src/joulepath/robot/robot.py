@@ -1,6 +1,6 @@
 """The robot: a Pinocchio model with a TCP, limits, friction and drive data.
 
-One class, :class:`Robot`, and its payload record; about 670 lines because the robot is
+One class, :class:`Robot`, and its payload record; over 600 lines because the robot is
 one object every stage asks for its kinematics (FK, Jacobians, the closed-form or
 numerical IK with its 2π aliases) and its rigid-body dynamics, all on the same
 thread-local Pinocchio workspace. What can live elsewhere does: the model builders
@@ -27,6 +27,7 @@ from joulepath.kinematics.analytic_ik import Configuration
 from joulepath.kinematics.chain import BatchChain
 from joulepath.kinematics.dh import Convention, DHTable
 from joulepath.kinematics.numeric_ik import ik_dls
+from joulepath.robot import urdf
 from joulepath.robot.dh_model import model_from_dh
 from joulepath.robot.inertia import LinkInertial, check_inertial
 from joulepath.robot.limits import Drive, Gears, JointLimits
@@ -248,33 +249,10 @@ class Robot:
             ModelError: missing inertials (a joint that moves no mass), ``effort="0"``
                 without a sidecar torque limit, a frame not in the URDF.
         """
-        from joulepath.robot import urdf
-
-        model = urdf.model_from_urdf(path)
-        side = urdf.load_sidecar(sidecar) if sidecar is not None else urdf.Sidecar()
-        urdf.apply_inertials(model, side.inertials, urdf.urdf_link_inertials(path)
-                             if side.inertials else {})
-        names = list(model.names[1:])
-        if side.rotor_inertia:
-            model.armature = urdf.armature_from_sidecar(names, side.rotor_inertia)
-        limits = urdf.limits_from_urdf(model, side.limits)
-        flange = tcp_frame or side.flange_frame or model.frames[len(model.frames) - 1].name
-        if not model.existFrame(flange):
-            raise ModelError(f"frame '{flange}' is not in the URDF; frames: "
-                             + ", ".join(f.name for f in model.frames))
-        kwargs.setdefault("name", model.name or Path(path).stem)
-        return cls(
-            bare_model=model,
-            limits=limits,
-            friction=urdf.friction_from_sidecar(names, side.friction),
-            drives=urdf.drives_from_sidecar(names, side.drives),
-            gears=urdf.gears_from_sidecar(names, side.gears),
-            sample_time=side.sample_time,
-            flange_frame=flange,
-            sources={"model": f"URDF {Path(path).name}"
-                     + (f" + sidecar {Path(sidecar).name}" if sidecar else "")},
-            **kwargs,
-        )
+        fields = urdf.robot_fields(path, tcp_frame, sidecar)
+        if "name" in kwargs:
+            fields["name"] = kwargs.pop("name")
+        return cls(**fields, **kwargs)
 
     @staticmethod
     def _check_mass_everywhere(model: pin.Model) -> None:

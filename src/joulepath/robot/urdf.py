@@ -379,3 +379,42 @@ def gears_from_sidecar(names: list[str], spec: dict[str, _GearSpec]) -> Gears | 
                  if damped else None,
                  backlash=np.array([spec[n].backlash or 0.0 for n in names])
                  if any(spec[n].backlash is not None for n in names) else None)
+
+
+def robot_fields(path: str | Path, tcp_frame: str | None = None,
+                 sidecar: str | Path | None = None) -> dict[str, Any]:
+    """The :class:`~joulepath.robot.Robot` fields a URDF file and its sidecar give.
+
+    What :meth:`Robot.from_urdf <joulepath.robot.Robot.from_urdf>` builds the robot from:
+    the Pinocchio model with the sidecar's inertial corrections and rotor inertias, the
+    limits, friction, drives, gears, sample time, flange frame, name and sources.
+
+    Raises:
+        InvalidInput: missing or unparsable files, unknown names in the sidecar.
+        ModelError: missing inertials, ``effort="0"`` without a sidecar torque limit, a
+            frame not in the URDF.
+    """
+    model = model_from_urdf(path)
+    side = load_sidecar(sidecar) if sidecar is not None else Sidecar()
+    apply_inertials(model, side.inertials, urdf_link_inertials(path)
+                    if side.inertials else {})
+    names = list(model.names[1:])
+    if side.rotor_inertia:
+        model.armature = armature_from_sidecar(names, side.rotor_inertia)
+    limits = limits_from_urdf(model, side.limits)
+    flange = tcp_frame or side.flange_frame or model.frames[len(model.frames) - 1].name
+    if not model.existFrame(flange):
+        raise ModelError(f"frame '{flange}' is not in the URDF; frames: "
+                         + ", ".join(f.name for f in model.frames))
+    return dict(
+        name=model.name or Path(path).stem,
+        bare_model=model,
+        limits=limits,
+        friction=friction_from_sidecar(names, side.friction),
+        drives=drives_from_sidecar(names, side.drives),
+        gears=gears_from_sidecar(names, side.gears),
+        sample_time=side.sample_time,
+        flange_frame=flange,
+        sources={"model": f"URDF {Path(path).name}"
+                 + (f" + sidecar {Path(sidecar).name}" if sidecar else "")},
+    )
