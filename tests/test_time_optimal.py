@@ -17,6 +17,7 @@ from joulepath.path import Circle
 from joulepath.profile import Profile
 from joulepath.robot import Robot
 from joulepath.timelaw import CycleTime, Problem, Solution, Status, time_optimal, topp, verify
+from joulepath.timelaw._topp_common import active_constraints
 from joulepath.trajectory import sample_trajectory
 
 METHODS = [time_optimal, topp]
@@ -112,7 +113,7 @@ def test_toppra_and_own_pass_agree_on_thesis_circle(irb3: Robot,
     for sol in (a, b):
         assert_verified(sol)
         assert sol.status is Status.OPTIMAL
-        assert sol.info["t_min"] == pytest.approx(sol.cycle_time, rel=1e-12)
+        assert sol.info["t_min_s"] == pytest.approx(sol.cycle_time, rel=1e-12)
     assert a.method == "time_optimal" and b.method == "topp_own"
     assert a.cycle_time == pytest.approx(b.cycle_time, rel=1e-5)
     assert b.profile is not None and a.profile is not None
@@ -231,7 +232,7 @@ def test_slowed_to_fixed_cycle_time(irb3: Robot, circle_path: JointPath,
     assert_verified(sol)
     assert sol.status is Status.FEASIBLE
     assert sol.cycle_time == pytest.approx(1.7 * t_min, rel=1e-12)
-    assert sol.info["t_min"] == pytest.approx(t_min, rel=1e-9)
+    assert sol.info["t_min_s"] == pytest.approx(t_min, rel=1e-9)
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -371,7 +372,7 @@ def test_active_constraint_report(irb3: Robot, circle_path: JointPath) -> None:
     sol = topp.solve(problem)
     assert sol.profile is not None
     runs = sol.info["active"]
-    assert runs == time_optimal.active_constraints(problem, sol.profile)
+    assert runs == active_constraints(problem, sol.profile)
     for s0, s1, name, kind in runs:
         assert problem.s[0] <= s0 <= s1 <= problem.s[-1]
         assert name in irb3.joint_names and kind in ("velocity", "acceleration", "torque")
