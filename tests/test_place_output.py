@@ -11,8 +11,10 @@ from typer.testing import CliRunner
 
 from joulepath.cli import app
 from joulepath.output import MARKER, SIGNATURE, is_joulepath_file, write_file, write_folder
-from joulepath.placement import PlacementContext, evaluate_placement
+from joulepath.joint_path import JointPath
+from joulepath.placement import PlacementContext, Pose, evaluate_placement
 from joulepath.scenario import build, parse_scenario, run_scenario
+from joulepath.timelaw import time_optimal
 
 SCENARIO = """
 name: tiny_place
@@ -174,6 +176,12 @@ def test_fast_backend_rows_match_the_ipopt_reference() -> None:
         assert ref["backend"] == "ipopt" and ref["status"] == fast["status"] == "feasible"
         # IPOPT solves to ~1e-8; the fast solver is correct to ~1e-11 where it converges.
         assert fast["energy_J"] == pytest.approx(ref["energy_J"], rel=1e-7)
+        # Both rows carry the placement's T_min, and it is toppra's time-optimal one.
+        assert fast["T_min_s"] == pytest.approx(ref["T_min_s"], rel=1e-12)
+        jp = JointPath.from_cartesian(ctx.robot, ctx.placed(Pose(**pose)), n=40)
+        topp = time_optimal.solve(ctx.problem(jp))
+        assert fast["T_min_s"] == pytest.approx(topp.info["t_min_s"], rel=1e-3)
+        assert fast["T_min_s"] <= fast["cycle_time_s"]
         fast_used += fast["backend"] == "fast"
     # The robot's jerk data (not enforced here) must not force every solve to fall back.
     assert fast_used >= 1

@@ -32,6 +32,7 @@ from joulepath.placement.pose import VARIABLES, PlacedPath, Pose, default_pivot
 from joulepath.robot.robot import Robot
 from joulepath.scenario.schema import Scenario
 from joulepath.timelaw.problem import Problem
+from joulepath.timelaw.tmin import minimum_time_of
 
 #: Why a placement is infeasible (reason class → what it means).
 REASONS: dict[str, str] = {
@@ -264,10 +265,15 @@ def _evaluate(ctx: PlacementContext, key: str, stage: str, pose: Pose, grid: int
     row["backend"] = str(sol.info.get("backend", backend))
     wall = time.perf_counter() - t0
     # energy_optimal's solve_time ends where pricing and the independent check begin.
-    row["t_solve_s"] = sol.solve_time
     row["t_verify_s"] = wall - sol.solve_time
     row["solve_time_s"] = sol.solve_time
+    # The IPOPT back end checks T_min first; the fast one does not, so ask the one
+    # T_min of this problem (our TOPP-RA pass, second order, cached per path) here.
+    t1 = time.perf_counter()
     t_min = sol.info.get("t_min_s")
+    if t_min is None:
+        t_min = minimum_time_of(problem, jerk=False).t_min
+    row["t_solve_s"] = sol.solve_time + time.perf_counter() - t1
     row["T_min_s"] = math.nan if t_min is None else float(t_min)
     if ind.ok:
         row["industrial_energy_J"] = ind.energy
