@@ -10,8 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from joulepath.cli import app
-from joulepath.output import MARKER, SIGNATURE, is_joulepath_file, write_file, write_folder
 from joulepath.joint_path import JointPath
+from joulepath.output import MARKER, SIGNATURE, is_joulepath_file, write_file, write_folder
 from joulepath.placement import PlacementContext, Pose, evaluate_placement
 from joulepath.scenario import build, parse_scenario, run_scenario
 from joulepath.timelaw import time_optimal
