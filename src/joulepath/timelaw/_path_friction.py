@@ -120,6 +120,17 @@ class PathFriction:
             self._const = self.direction * self._fc
             self._slope = self.direction * self.abs_dq * self._fv
 
+    def affine(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """τ_f = const + slope · v when it is affine in v, else None.
+
+        Returns:
+            (const, slope), (M, dof) each, with Coulomb + viscous friction on every
+            joint; None for any other law.
+        """
+        if self._fc is None:
+            return None
+        return self._const, self._slope
+
     def __call__(self, v: np.ndarray) -> Law:
         """τ_f, dτ_f/dv, d²τ_f/dv² at path speeds v (M,), each (M, dof)."""
         shape = self.abs_dq.shape

@@ -9,7 +9,9 @@ hand-written interior-point method that uses its structure:
 
 * every torque, acceleration and power term of interval k depends on (v_k, v_{k+1})
   alone, and has the form A v_k² + B v_{k+1}² + C + τ_f(v_end): its gradient and Hessian
-  are 2-vectors and 2×2 blocks, all evaluated at once with NumPy;
+  are 2-vectors and 2×2 blocks, all evaluated at once with NumPy
+  (:mod:`joulepath.timelaw._banded_eval`: values, gradients and the banded Hessian of
+  one iterate in a few fused array passes over precomputed coefficients);
 * the hinges max(x, 0) of the energy models (:class:`joulepath.energy.ObjectiveTerms`)
   take an epigraph slack t ≥ x, t ≥ 0 whose barrier subproblem
   min_t H t − μ log t − μ log(t − x) is solved in closed form, so the slacks never enter
@@ -31,346 +33,22 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
 
-from joulepath.energy import ObjectiveTerms
-from joulepath.timelaw._path_friction import PathFriction
+from joulepath.timelaw._banded_eval import Q as Q
+from joulepath.timelaw._banded_eval import Structure as Structure
+from joulepath.timelaw._banded_eval import Unsupported as Unsupported
+from joulepath.timelaw._banded_eval import _Band as _Band
+from joulepath.timelaw._banded_eval import _Eval as _Eval
+from joulepath.timelaw._banded_eval import _grad as _grad
 from joulepath.timelaw.problem import Problem
 
 _DEBUG = bool(os.environ.get("JOULEPATH_IPM_DEBUG"))
 
 
 _TRACE = bool(os.environ.get("JOULEPATH_IPM_TRACE"))
-
-
-class Unsupported(Exception):
-    """The problem has a feature the banded solver does not model (say which)."""
-
-
-# ------------------------------------------------------------------- second-order values
-@dataclass
-class Q:
-    """A quantity of interval k as a function of (v_k, v_{k+1}), with two derivatives.
-
-    Attributes are arrays broadcastable to (M, ...): value, gradient (g0, g1) and the
-    Hessian entries (h00, h01, h11).
-    """
-
-    f: Any
-    g0: Any
-    g1: Any
-    h00: Any
-    h01: Any
-    h11: Any
-
-    def __add__(self, o: Q) -> Q:
-        return Q(self.f + o.f, self.g0 + o.g0, self.g1 + o.g1, self.h00 + o.h00,
-                 self.h01 + o.h01, self.h11 + o.h11)
-
-    def scale(self, c: Any) -> Q:
-        """C · self for a constant array c."""
-        return Q(self.f * c, self.g0 * c, self.g1 * c, self.h00 * c, self.h01 * c,
-                 self.h11 * c)
-
-    def __mul__(self, o: Q) -> Q:
-        return Q(self.f * o.f,
-                 self.g0 * o.f + self.f * o.g0,
-                 self.g1 * o.f + self.f * o.g1,
-                 self.h00 * o.f + 2.0 * self.g0 * o.g0 + self.f * o.h00,
-                 self.h01 * o.f + self.g0 * o.g1 + self.g1 * o.g0 + self.f * o.h01,
-                 self.h11 * o.f + 2.0 * self.g1 * o.g1 + self.f * o.h11)
-
-    def sum(self, axis: int) -> Q:
-        """Sum over an axis."""
-        return Q(*(np.sum(x, axis=axis) for x in
-                   (self.f, self.g0, self.g1, self.h00, self.h01, self.h11)))
-
-    def take(self, cols: Any) -> Q:
-        """Columns of the last axis."""
-        return Q(*(np.take(np.broadcast_to(x, np.shape(self.f)), cols, axis=-1) for x in
-                   (self.f, self.g0, self.g1, self.h00, self.h01, self.h11)))
-
-
-@dataclass
-class Hinge:
-    """One batch of hinges h·max(x, 0) at their eliminated epigraph slack t*.
-
-    Attributes:
-        h: the weights, Q (M, G) (derivatives w.r.t. v).
-        x: the arguments, Q (M, G).
-        t: t* (M, G); r: t* − x (M, G).
-    """
-
-    h: Q
-    x: Q
-    t: np.ndarray
-    r: np.ndarray
-
-
-def _hinge(h: Q, x: Q, mu: float, duals: tuple[np.ndarray, np.ndarray] | None
-           ) -> tuple[Q, Hinge]:
-    """ψ = min_t h t − μ log t − μ log(t − x) (a barrier form of h·max(x, 0)), chained.
-
-    The value and gradient are those of the eliminated slack t*; the curvature uses the
-    duals (z₁ of t ≥ 0, z₂ of t ≥ x) when given — the primal-dual Newton matrix, whose
-    good behaviour near the kink a primal barrier lacks — else their central values μ/t*,
-    μ/(t* − x).
-    """
-    hv, xv = h.f, x.f
-    hx = hv * xv
-    disc = np.sqrt(hx * hx + 4.0 * mu * mu)
-    q = hx + 2.0 * mu
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(q >= 0, (q + disc) / (2.0 * hv), 2.0 * mu * xv / (q - disc))
-        p = hx - 2.0 * mu
-        r = np.where(p <= 0, (disc - p) / (2.0 * hv), 2.0 * mu * xv / (p + disc))
-    if duals is None:
-        s1, s2 = mu / t**2, mu / r**2
-        z2 = mu / r
-    else:
-        s1, s2 = duals[0] / t, duals[1] / r
-        z2 = duals[1]
-    d = s1 + s2
-    ph, px = t, mu / r
-    phh, phx, pxx = -1.0 / d, s2 / d, s1 * s2 / d
-    val = hv * t - mu * np.log(t) - mu * np.log(r)
-
-    def second(hi: Any, hj: Any, xi: Any, xj: Any, hij: Any, xij: Any) -> Any:
-        return (phh * hi * hj + phx * (hi * xj + xi * hj) + pxx * xi * xj + ph * hij
-                + z2 * xij)
-
-    out = Q(val, ph * h.g0 + px * x.g0, ph * h.g1 + px * x.g1,
-            second(h.g0, h.g0, x.g0, x.g0, h.h00, x.h00),
-            second(h.g0, h.g1, x.g0, x.g1, h.h01, x.h01),
-            second(h.g1, h.g1, x.g1, x.g1, h.h11, x.h11))
-    return out, Hinge(h, x, t, r)
-
-
-# ------------------------------------------------------------------------ the structure
-@dataclass
-class _End:
-    """Coefficients of one end of every interval: node k (side 0) or node k+1 (side 1)."""
-
-    side: int
-    tau_a: np.ndarray  # (M, dof): τ = tau_a v_k² + tau_b v_{k+1}² + g + τ_f(v_end)
-    tau_b: np.ndarray
-    g: np.ndarray
-    acc_a: np.ndarray  # q̈ = acc_a v_k² + acc_b v_{k+1}²
-    acc_b: np.ndarray
-    dq: np.ndarray  # q' at the end's node, (M, dof)
-    friction: PathFriction
-
-
-class Structure:
-    """What depends on the path, the limits and the energy model, not on the cycle time.
-
-    Built once and reused by a Pareto front (the path dynamics, the row layout, the
-    friction laws).
-
-    Raises:
-        Unsupported: a feature the banded solver does not model.
-    """
-
-    def __init__(self, problem: Problem) -> None:
-        # Jerk limits are opt-in per problem (Problem.jerk_max); the robot's own jerk
-        # estimate (JointLimits.jerk) only applies when a problem asks for it.
-        if problem.jerk_max is not None:
-            raise Unsupported("jerk limits")
-        terms = problem.energy_model.objective_terms(problem.robot)
-        if terms is None:
-            raise Unsupported(f"energy model {problem.energy_model!r} has no objective terms")
-        self.terms: ObjectiveTerms = terms
-        dyn = problem.dynamics
-        jp = dyn.path
-        from joulepath.timelaw._nlp import _directions
-        from joulepath.timelaw._path_friction import UnsupportedFriction
-
-        ds = np.diff(jp.s)
-        self.ds = ds
-        self.n = jp.n
-        inv = (1.0 / (2.0 * ds))[:, None]
-        m, c, g, dq, ddq = dyn.m, dyn.c, dyn.g, jp.dq, jp.ddq
-        friction = problem.robot.friction
-        dir_r, dir_l = _directions(problem, +1), _directions(problem, -1)
-        try:
-            self.ends = (
-                _End(0, c[:-1] - m[:-1] * inv, m[:-1] * inv, g[:-1],
-                     ddq[:-1] - dq[:-1] * inv, dq[:-1] * inv, dq[:-1],
-                     PathFriction(friction, dq[:-1], dir_r[:-1])),
-                _End(1, -m[1:] * inv, m[1:] * inv + c[1:], g[1:],
-                     -dq[1:] * inv, dq[1:] * inv + ddq[1:], dq[1:],
-                     PathFriction(friction, dq[1:], dir_l[1:])),
-            )
-        except UnsupportedFriction as e:
-            raise Unsupported(f"friction model {e}") from None
-        lim = problem.joint_limits
-        self.tau_max = np.asarray(lim.tau_max, dtype=float)
-        self.qdd_max = np.asarray(lim.qdd_max, dtype=float)
-        self.acc_joints = np.flatnonzero(np.isfinite(self.qdd_max))
-        self.tau_joints = np.flatnonzero(np.isfinite(self.tau_max))
-        groups = [(list(j), w) for j, w in terms.groups if w > 0]
-        self.group_matrix = np.zeros((problem.robot.dof, len(groups)))
-        for i, (joints, _) in enumerate(groups):
-            self.group_matrix[joints, i] = 1.0
-        self.group_weight = np.array([w for _, w in groups])
-        self.n_groups = len(groups)
-
-    # ------------------------------------------------------------------ evaluations
-    def torque(self, end: _End, v0: np.ndarray, v1: np.ndarray, second: bool = True) -> Q:
-        """τ at one end of every interval, (M, dof)."""
-        ve = v1 if end.side else v0
-        f, f1, f2 = end.friction(ve)
-        val = end.tau_a * (v0 * v0)[:, None] + end.tau_b * (v1 * v1)[:, None] + end.g + f
-        g0 = 2.0 * end.tau_a * v0[:, None]
-        g1 = 2.0 * end.tau_b * v1[:, None]
-        h00, h11 = 2.0 * end.tau_a, 2.0 * end.tau_b
-        if end.side:
-            g1, h11 = g1 + f1, h11 + f2
-        else:
-            g0, h00 = g0 + f1, h00 + f2
-        return Q(val, g0, g1, h00, 0.0, h11)
-
-    def acceleration(self, end: _End, v0: np.ndarray, v1: np.ndarray) -> Q:
-        """q̈ at one end of every interval, (M, dof)."""
-        return Q(end.acc_a * (v0 * v0)[:, None] + end.acc_b * (v1 * v1)[:, None],
-                 2.0 * end.acc_a * v0[:, None], 2.0 * end.acc_b * v1[:, None],
-                 2.0 * end.acc_a, 0.0, 2.0 * end.acc_b)
-
-    def interval_time(self, v0: np.ndarray, v1: np.ndarray) -> Q:
-        """Δt_k = 2Δs_k / (v_k + v_{k+1}), (M,)."""
-        s = v0 + v1
-        dt = 2.0 * self.ds / s
-        g = -dt / s
-        h = 2.0 * dt / (s * s)
-        return Q(dt, g, g, h, h, h)
-
-    def objective(self, v: np.ndarray, mu: float, scale: float,
-                  duals: np.ndarray | None = None) -> tuple[Q, list[Q], list[Hinge]]:
-        """Energy per interval, torques at both ends, hinges of both ends.
-
-        Args:
-            v: path speeds, (N,) [m/s].
-            mu: barrier parameter of the hinges.
-            scale: the energy is divided by it.
-            duals: hinge duals (z₁, z₂) per end, (2, 2, M, G), or None.
-
-        Returns:
-            The scaled energy (hinges in barrier form) as Q (M,), the torques at both
-            ends (for the limit rows), the hinges.
-        """
-        v0, v1 = v[:-1], v[1:]
-        terms = self.terms
-        time_domain = terms.domain == "time"
-        dt = self.interval_time(v0, v1) if time_domain else None
-        weight = dt.scale(0.5 / scale) if dt is not None else None
-        half_ds = 0.5 * self.ds / scale
-        total: Q | None = None
-        taus = []
-        hinges = []
-        gm = self.group_matrix
-        for e_i, end in enumerate(self.ends):
-            tau = self.torque(end, v0, v1)
-            taus.append(tau)
-            power = tau.scale(terms.resistance) * tau
-            if terms.velocity:
-                if time_domain:
-                    ve = v1 if end.side else v0
-                    zero = np.zeros_like(end.dq)
-                    u = Q(end.dq * ve[:, None], zero if end.side else end.dq,
-                          end.dq if end.side else zero, 0.0, 0.0, 0.0)
-                else:
-                    u = Q(end.dq, 0.0, 0.0, 0.0, 0.0, 0.0)
-                power = power + tau * u
-            power.f = power.f + terms.constant
-            lin = power.scale(terms.linear).sum(axis=1)
-            part = (lin * weight) if weight is not None else lin.scale(half_ds)
-            if self.n_groups:
-                m = v0.shape[0]
-                x = Q(*(np.broadcast_to(a, (m, gm.shape[0])) @ gm for a in
-                        (power.f, power.g0, power.g1, power.h00, power.h01, power.h11)))
-                gw = self.group_weight
-                if weight is not None:
-                    h = Q(weight.f[:, None] * gw, weight.g0[:, None] * gw,
-                          weight.g1[:, None] * gw, weight.h00[:, None] * gw,
-                          weight.h01[:, None] * gw, weight.h11[:, None] * gw)
-                else:
-                    h = Q(half_ds[:, None] * gw, 0.0, 0.0, 0.0, 0.0, 0.0)
-                psi, hinge = _hinge(h, x, mu, None if duals is None else
-                                    (duals[e_i, 0], duals[e_i, 1]))
-                hinges.append(hinge)
-                part = part + psi.sum(axis=1)
-            total = part if total is None else total + part
-        assert total is not None
-        return total, taus, hinges
-
-    def objective_value(self, v: np.ndarray, mu: float, scale: float
-                        ) -> tuple[float, list[np.ndarray], list[tuple[np.ndarray, np.ndarray]]]:
-        """What :meth:`objective` computes, values only: (energy, torques, hinge (t*, r*))."""
-        v0, v1 = v[:-1], v[1:]
-        terms = self.terms
-        dt = 2.0 * self.ds / (v0 + v1) if terms.domain == "time" else None
-        weight = 0.5 * dt / scale if dt is not None else 0.5 * self.ds / scale
-        total = 0.0
-        taus, hinges = [], []
-        for end in self.ends:
-            ve = v1 if end.side else v0
-            tau = (end.tau_a * (v0 * v0)[:, None] + end.tau_b * (v1 * v1)[:, None] + end.g
-                   + end.friction(ve)[0])
-            taus.append(tau)
-            power = terms.resistance * tau * tau + terms.constant
-            if terms.velocity:
-                u = end.dq * ve[:, None] if dt is not None else end.dq
-                power = power + tau * u
-            total += float(np.sum(weight * (power @ terms.linear)))
-            if self.n_groups:
-                x = power @ self.group_matrix
-                h = weight[:, None] * self.group_weight
-                hx = h * x
-                disc = np.sqrt(hx * hx + 4.0 * mu * mu)
-                q = hx + 2.0 * mu
-                p = hx - 2.0 * mu
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    t = np.where(q >= 0, (q + disc) / (2.0 * h), 2.0 * mu * x / (q - disc))
-                    r = np.where(p <= 0, (disc - p) / (2.0 * h), 2.0 * mu * x / (p + disc))
-                total += float(np.sum(h * t - mu * np.log(t) - mu * np.log(r)))
-                hinges.append((t, r))
-        return total, taus, hinges
-
-    def row_values(self, v: np.ndarray, taus: list[np.ndarray]) -> np.ndarray:
-        """What :meth:`rows` computes, values only, (M, R)."""
-        v0, v1 = v[:-1], v[1:]
-        parts = []
-        for end, tau in zip(self.ends, taus, strict=True):
-            if self.tau_joints.size:
-                parts.append(tau[:, self.tau_joints] / self.tau_max[self.tau_joints])
-            if self.acc_joints.size:
-                acc = (end.acc_a[:, self.acc_joints] * (v0 * v0)[:, None]
-                       + end.acc_b[:, self.acc_joints] * (v1 * v1)[:, None])
-                parts.append(acc / self.qdd_max[self.acc_joints])
-        return np.concatenate(parts, axis=1)
-
-    def rows(self, v: np.ndarray, taus: list[Q]) -> tuple[Q, np.ndarray]:
-        """Limit rows |value| ≤ limit, as value/limit, (M, R), and the limits (R,)."""
-        v0, v1 = v[:-1], v[1:]
-        parts, limits = [], []
-        for end, tau in zip(self.ends, taus, strict=True):
-            if self.tau_joints.size:
-                parts.append(tau.take(self.tau_joints))
-                limits.append(self.tau_max[self.tau_joints])
-            if self.acc_joints.size:
-                parts.append(self.acceleration(end, v0, v1).take(self.acc_joints))
-                limits.append(self.qdd_max[self.acc_joints])
-        lim = np.concatenate(limits)
-        m = v0.shape[0]
-
-        def cat(name: str) -> np.ndarray:
-            return np.concatenate([np.broadcast_to(getattr(p, name), (m, p.f.shape[1]))
-                                   for p in parts], axis=1) / lim
-
-        return Q(cat("f"), cat("g0"), cat("g1"), cat("h00"), 0.0, cat("h11")), lim
 
 
 # --------------------------------------------------------------------------- the solver
@@ -386,25 +64,6 @@ class Result:
     solve_time: float
     objective: float
     state: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
-
-
-class _Band:
-    """A symmetric pentadiagonal matrix in LAPACK lower band storage."""
-
-    def __init__(self, n: int) -> None:
-        self.ab = np.zeros((3, n))
-
-    def add_intervals(self, h00: np.ndarray, h01: np.ndarray, h11: np.ndarray) -> None:
-        self.ab[0, :-1] += h00
-        self.ab[0, 1:] += h11
-        self.ab[1, :-1] += h01
-
-
-def _grad(n: int, g0: np.ndarray, g1: np.ndarray) -> np.ndarray:
-    out = np.zeros(n)
-    out[:-1] += g0
-    out[1:] += g1
-    return out
 
 
 @dataclass
@@ -427,115 +86,6 @@ class Options:
     mu_budget: int = 25
 
 
-def _to_b(q: Q, v0: np.ndarray, v1: np.ndarray) -> Q:
-    """Derivatives with respect to (v_k, v_{k+1}) turned into ones w.r.t. (b_k, b_{k+1}).
-
-    v = √b; nodes at v = 0 (fixed rest ends) get derivative 0 (they are not unknowns).
-    """
-    shape = (-1,) + (1,) * (np.ndim(q.f) - 1)
-    p0 = np.where(v0 > 0, v0, np.inf).reshape(shape)
-    p1 = np.where(v1 > 0, v1, np.inf).reshape(shape)
-    g0 = q.g0 / (2.0 * p0)
-    g1 = q.g1 / (2.0 * p1)
-    return Q(q.f, g0, g1, (q.h00 - 2.0 * g0) / (4.0 * p0 * p0), q.h01 / (4.0 * p0 * p1),
-             (q.h11 - 2.0 * g1) / (4.0 * p1 * p1))
-
-
-class _Eval:
-    """Everything of one iterate that the Newton step and the merit function need.
-
-    The unknowns are b = v² (the torques are affine in b, so the energy is nearly
-    convex in b); the terms are built in v and their derivatives turned into b ones.
-    """
-
-    def __init__(self, st: Structure, problem: Problem, b: np.ndarray, mu: float,
-                 fscale: float, smoothing: float, t_ref: float | None,
-                 duals: np.ndarray | None = None, sense: float = 1.0,
-                 values_only: bool = False) -> None:
-        v = np.sqrt(np.maximum(b, 0.0))
-        v0, v1 = v[:-1], v[1:]
-        self.v0, self.v1 = v0, v1
-        n = st.n
-        if values_only:
-            # The line search needs values only (about a third of the work).
-            f, tau_vals, hinge_tr = st.objective_value(v, mu, fscale)
-            self.f = f
-            self.row_f = st.row_values(v, tau_vals)
-            self.hinge_tr = hinge_tr
-        else:
-            obj, taus, self.hinges = st.objective(v, mu, fscale, duals)
-            rows, _ = st.rows(v, taus)
-            self.obj = _to_b(obj, v0, v1)
-            self.rows = _to_b(rows, v0, v1)
-            self.row_f = self.rows.f
-            self.hinge_tr = [(h.t, h.r) for h in self.hinges]
-            self.f = float(np.sum(obj.f))
-        ds = st.ds
-        # Smoothing w Σ (a_{k+1} − a_k)², scaled: quadratic in b.
-        w = smoothing / fscale
-        self.smooth = None
-        if w > 0 and n >= 3:
-            a = (b[1:] - b[:-1]) / (2.0 * ds)
-            da = a[1:] - a[:-1]
-            self.f += float(w * np.sum(da * da))
-            g = (0.5 / ds[:-1], -0.5 / ds[1:] - 0.5 / ds[:-1], 0.5 / ds[1:])
-            h = (0.0, 0.0, 0.0)
-            self.smooth = (w, da, g, h)
-        # Equalities: cycle time, cyclic boundary (linear in b).
-        eqs: list[float] = []
-        grads: list[np.ndarray] = []
-        hess: list[tuple[str, Any]] = []
-        tq = st.interval_time(v0, v1)
-        self.t_total = float(np.sum(tq.f))
-        self.time = tq if values_only else _to_b(tq, v0, v1)
-        ct = problem.cycle_time
-        if problem.boundary == "cyclic":
-            eqs.append(float(b[0] - b[-1]))
-            e = np.zeros(n)
-            e[0], e[-1] = 1.0, -1.0
-            grads.append(e)
-            hess.append(("none", None))
-            a0 = (b[1] - b[0]) / (2.0 * ds[0])
-            a1 = (b[-1] - b[-2]) / (2.0 * ds[-1])
-            eqs.append(float(a0 - a1))
-            e = np.zeros(n)
-            e[0] -= 0.5 / ds[0]
-            e[1] += 0.5 / ds[0]
-            e[-1] -= 0.5 / ds[-1]
-            e[-2] += 0.5 / ds[-1]
-            grads.append(e)
-            hess.append(("none", None))
-        self.e = np.array(eqs)
-        self.E = np.array(grads).reshape(len(grads), n)
-        self.e_hess = hess
-        # Cycle time as the barrier row c_T = σ (1 − T/T_max) ≥ 0: σ = 1 for T ≤ T_max
-        # (and a fixed T where the energy falls with T), σ = −1 for a fixed T where it
-        # rises with T (the row then binds from the other side).
-        self.c_t = None
-        if ct.value is not None:
-            self.c_t = sense * (1.0 - self.t_total / ct.value)
-            self.g_t = -sense * _grad(n, self.time.g0, self.time.g1) / ct.value
-
-    def grad_f(self, n: int) -> np.ndarray:
-        g = _grad(n, self.obj.g0, self.obj.g1)
-        if self.smooth is not None:
-            w, da, gs, _ = self.smooth
-            for i, gi in enumerate(gs):
-                g[i:n - 2 + i] += 2.0 * w * da * gi
-        return g
-
-    def hess_f(self, band: _Band) -> None:
-        band.add_intervals(self.obj.h00, self.obj.h01, self.obj.h11)
-        if self.smooth is not None:
-            w, da, gs, hs = self.smooth
-            n = band.ab.shape[1]
-            for i in range(3):
-                band.ab[0, i:n - 2 + i] += 2.0 * w * gs[i] * gs[i]
-            band.ab[1, 0:n - 2] += 2.0 * w * gs[0] * gs[1]
-            band.ab[1, 1:n - 1] += 2.0 * w * gs[1] * gs[2]
-            band.ab[2, 0:n - 2] += 2.0 * w * gs[0] * gs[2]
-
-
 def _central_duals(ev: _Eval, mu: float) -> np.ndarray:
     """Hinge duals at their central values (μ/t*, μ/(t* − x)), (2, 2, M, G)."""
     if not ev.hinge_tr:
@@ -553,18 +103,7 @@ def _clip_duals(zh: np.ndarray, ev: _Eval, mu: float, k: float = 1e10) -> np.nda
 
 def _hinge_dual_step(ev: _Eval, zh: np.ndarray, db: np.ndarray, mu: float) -> np.ndarray:
     """Newton steps of the hinge duals for the step db of b, (2, 2, M, G)."""
-    if not zh.size:
-        return zh
-    out = np.empty_like(zh)
-    for e, h in enumerate(ev.hinges):
-        hb, xb = _to_b(h.h, ev.v0, ev.v1), _to_b(h.x, ev.v0, ev.v1)
-        d_x = xb.g0 * db[:-1, None] + xb.g1 * db[1:, None]
-        d_h = np.asarray(hb.g0) * db[:-1, None] + np.asarray(hb.g1) * db[1:, None]
-        s1, s2 = zh[e, 0] / h.t, zh[e, 1] / h.r
-        d_t = (s2 * d_x - d_h) / (s1 + s2)
-        out[e, 0] = mu / h.t - zh[e, 0] - s1 * d_t
-        out[e, 1] = mu / h.r - zh[e, 1] - s2 * (d_t - d_x)
-    return out
+    return ev.hinge_dual_step(zh, db, mu)
 
 
 def _bordered_solve(chol: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, r1: np.ndarray,
