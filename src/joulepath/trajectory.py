@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from joulepath._validation import check_positive
 from joulepath.dynamics.path_dynamics import PathDynamics
+from joulepath.dynamics.rnea_batch import rnea_batch
 from joulepath.friction.at_rest import path_friction
 from joulepath.profile import Profile
 
@@ -84,10 +84,7 @@ def sample_trajectory(dyn: PathDynamics, profile: Profile, dt: float | None = No
     q, dq, ddq = dyn.path.interpolate(s)
     qd = dq * sd[:, None]
     qdd = dq * sdd[:, None] + ddq * (sd**2)[:, None]
-    model, data = robot.model, robot.model.createData()
-    tau = np.empty_like(q)
-    for i in range(t.shape[0]):
-        tau[i] = pin.rnea(model, data, q[i], qd[i], qdd[i])
+    tau = rnea_batch(robot.model, q, qd, qdd)
     # None for joints at rest along the path; at an instant with ṡ = 0, that of q̇ = 0.
     tau += path_friction(robot, dq, ddq, sd, one_sided=False)
     return Trajectory(t, s, sd, sdd, q, qd, qdd, tau, tau * qd)

@@ -318,8 +318,12 @@ class Structure:
             return f0, None, None
         f1 = np.stack([p[1] for p in parts])
         f2 = np.stack([p[2] for p in parts])
-        # d/db F(√b) = F'/(2v), d²/db² = (F'' − F'/v)/(4v²)
-        return f0, f1 * sp.half_iv, (f2 - f1 * sp.iv) * (0.25 * sp.iv * sp.iv)
+        # d/db F(√b) = F'/(2v), d²/db² = (F'' − F'/v)/(4v²); 0 at rest (F' may be
+        # infinite there, e.g. Stribeck with an exponent below 1)
+        moving = sp.iv > 0
+        with np.errstate(invalid="ignore"):
+            return (f0, np.where(moving, f1 * sp.half_iv, 0.0),
+                    np.where(moving, (f2 - f1 * sp.iv) * (0.25 * sp.iv * sp.iv), 0.0))
 
     def torque(self, sp: _Speeds, fric: tuple[Arr, Arr, Arr]) -> Own:
         """τ at both ends of every interval, (2, M, dof)."""

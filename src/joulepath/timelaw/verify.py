@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from joulepath.dynamics.rnea_batch import rnea_batch
 from joulepath.friction.at_rest import path_friction
 from joulepath.profile import Profile
 from joulepath.timelaw.problem import Problem
@@ -56,7 +57,7 @@ def verify(problem: Problem, profile: Profile) -> Verification:
     for a in (profile.a_nodes("right"), profile.a_nodes("left")):
         qdd = jp.dq * a[:, None] + jp.ddq * profile.b[:, None]
         node_qdd.append(qdd)
-        node_tau.append(robot.rnea_many(jp.q, qd, qdd))
+        node_tau.append(rnea_batch(robot.model, jp.q, qd, qdd))
     # Friction as the drive sees it when moving (one-sided at rest: direction of q';
     # none for a joint that does not move along the path: friction.at_rest).
     tau_f = path_friction(robot, jp.dq, jp.ddq, sd)
