@@ -14,7 +14,13 @@ Issue 10's table, in one run, medians (the machine is shared: timings are noisy)
 3. a Pareto front of 8 cycle times with the fast back end, shared structure and warm
    starts, against 8 independent fast solves.
 
-Run: .venv/bin/python bench/bench_solver.py [--quick]
+The table's fast column is the whole call the CLI makes; ``fast_ipm_s`` (the IPM
+iterations), ``fast_setup_s`` (row screening, structure, start) and ``fast_verify_s``
+(independent verification and pricing under every model) split its last repetition.
+``first_call_s`` is the same call in a fresh process (the CLI runs one solve per
+process), measured in a subprocess.
+
+Run: .venv/bin/python bench/bench_solver.py [--quick] [--table-only] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -78,34 +84,65 @@ def toppra_raw(problem: Problem) -> float:
     return float(np.sum(2.0 * np.diff(problem.s) / (np.sqrt(sd[:-1]) + np.sqrt(sd[1:]))))
 
 
-def table_rows(n: int, repeats: int) -> list[dict[str, Any]]:
+def first_call(model: str, n: int) -> float:
+    """The fast whole call in a fresh process (imports and problem set-up excluded) [s]."""
+    import subprocess
+    import sys
+
+    code = (f"import sys, time; sys.path.insert(0, {str(ROOT / 'bench')!r}); "
+            "import bench_solver as b; "
+            "from joulepath.timelaw import CycleTime, Problem, energy_optimal; "
+            f"r, jp = b.circle_path({n}); p = Problem.from_path(r, jp, boundary='cyclic', "
+            "min_speed=0.01, cycle_time=CycleTime.fixed(10.0), "
+            f"energy_model=b.MODELS[{model!r}]); "
+            "t0 = time.perf_counter(); energy_optimal.solve(p); "
+            "print(time.perf_counter() - t0)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def table_rows(n: int, repeats: int, ipopt_repeats: int) -> list[dict[str, Any]]:
     robot, jp = circle_path(n)
     base = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
                              cycle_time=CycleTime.fixed(10.0))
-    t_tp, tp_all, _ = median_time(lambda: toppra_raw(base), max(repeats, 5))
     rows = []
     for name, model in MODELS.items():
         p = base.with_(energy_model=model)
+        # toppra right next to each fast measurement: the ratio compares the same moment
+        t_tp, tp_all, _ = median_time(lambda: toppra_raw(base), max(repeats, 5))
         t_f, f_all, fast = median_time(lambda p=p: energy_optimal.solve(p, backend="fast"),
                                        repeats)
         t_i, i_all, ref = median_time(lambda p=p: energy_optimal.solve(p, backend="ipopt"),
-                                      repeats)
+                                      ipopt_repeats)
         row = {"model": name, "N": n, "repeats": repeats,
                "fast_s": t_f, "fast_s_all": f_all, "ipopt_s": t_i, "ipopt_s_all": i_all,
                "toppra_raw_s": t_tp, "toppra_raw_s_all": tp_all,
                "fast_backend": fast.info.get("backend"),
                "fallback_reason": fast.info.get("fallback_reason", ""),
                "fast_ipm_s": fast.info.get("ipm_time_s"),
+               # of the last repetition: set-up (row screening, structure, start) and
+               # the independent verification + pricing under every model (evaluate)
+               "fast_setup_s": (fast.solve_time - fast.info["ipm_time_s"]
+                                if fast.info.get("ipm_time_s") is not None else None),
+               "fast_verify_s": f_all[-1] - fast.solve_time,
+               "fast_limit_rows": fast.info.get("limit_rows"),
+               "fast_rounds": fast.info.get("nlp_rounds"),
+               "first_call_s": first_call(name, n),
                "fast_iterations": fast.iterations,
                "fast_status": fast.status.value, "ipopt_status": ref.status.value,
                "fast_energy_J": fast.energy, "ipopt_energy_J": ref.energy,
                "energy_rel_diff": (fast.energy - ref.energy) / ref.energy,
                "ratio_ipopt_over_fast": t_i / t_f, "ratio_fast_over_toppra": t_f / t_tp}
         rows.append(row)
-        print(f"{name:>10} N={n}: fast {t_f * 1e3:8.1f} ms [{row['fast_backend']}"
+        ipm = row["fast_ipm_s"]
+        ipm_text = f", IPM {ipm * 1e3:.1f} ms" if ipm is not None else ""
+        print(f"{name:>10} N={n}: fast {t_f * 1e3:7.1f} ms [{row['fast_backend']}, "
+              f"{fast.iterations} it{ipm_text}"
               f"{', ' + row['fallback_reason'][:50] if row['fallback_reason'] else ''}] "
-              f"ipopt {t_i * 1e3:8.1f} ms  toppra-raw {t_tp * 1e3:6.1f} ms  "
-              f"ipopt/fast {t_i / t_f:5.2f}  fast/toppra {t_f / t_tp:6.1f}  "
+              f"first call {row['first_call_s'] * 1e3:6.1f} ms  "
+              f"toppra-raw {t_tp * 1e3:5.1f} ms  fast/toppra {t_f / t_tp:5.1f} (goal <= 4)  "
+              f"ipopt {t_i * 1e3:7.1f} ms  ipopt/fast {t_i / t_f:6.1f}  "
               f"E fast {fast.energy:.6f} J ipopt {ref.energy:.6f} J "
               f"rel {row['energy_rel_diff']:+.1e}", flush=True)
     return rows
@@ -191,12 +228,30 @@ def pareto_row(n: int) -> dict[str, Any]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--table-only", action="store_true",
+                        help="only the fast / toppra / IPOPT table (no growth, no Pareto)")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="repetitions of the fast and toppra timings (median)")
+    parser.add_argument("--ipopt-repeats", type=int, default=None,
+                        help="repetitions of the IPOPT reference (default --repeats)")
     args = parser.parse_args()
-    repeats = 1 if args.quick else 3
+    repeats = 1 if args.quick else max(args.repeats, 1)
+    ipopt_repeats = repeats if args.ipopt_repeats is None else max(args.ipopt_repeats, 1)
     grids = [250, 1000, 4000] if args.quick else [250, 500, 1000, 2000, 4000, 8000]
     t_start = time.perf_counter()
-    print("== fast vs IPOPT vs toppra raw TOPP-RA (medians; shared machine) ==", flush=True)
-    table = table_rows(1000, repeats)
+    print(f"== fast vs toppra raw TOPP-RA vs IPOPT (medians of {repeats}, IPOPT "
+          f"{ipopt_repeats}; shared machine) ==", flush=True)
+    table = table_rows(1000, repeats, ipopt_repeats)
+    if args.table_only:
+        OUT.mkdir(parents=True, exist_ok=True)
+        previous = json.loads((OUT / "bench_solver.json").read_text()) \
+            if (OUT / "bench_solver.json").exists() else {}
+        previous.update({"note": "medians; machine shared by four helpers (2 cores), "
+                                 "timings noisy; ratios from the same run",
+                         "table": table, "table_runtime_s": time.perf_counter() - t_start})
+        (OUT / "bench_solver.json").write_text(json.dumps(previous, indent=2, default=float))
+        print(f"\nwrote the table into {OUT / 'bench_solver.json'}")
+        return
     print("\n== growth of the banded solver ==", flush=True)
     growth = growth_rows(grids, repeats)
     slope = fit_exponent(growth, "ipm_s")
@@ -206,7 +261,8 @@ def main() -> None:
     pareto = pareto_row(400)
     OUT.mkdir(parents=True, exist_ok=True)
     plot_growth(growth, slope, slope_it, OUT / "bench_solver_growth.png")
-    out = {"note": "medians; machine shared by six helpers (2 cores), timings noisy",
+    out = {"note": "medians; machine shared by four helpers (2 cores), timings noisy; "
+                   "ratios from the same run",
            "table": table, "growth": growth, "growth_exponent": slope,
            "growth_exponent_per_iteration": slope_it, "pareto": pareto,
            "total_runtime_s": time.perf_counter() - t_start}

@@ -191,7 +191,17 @@ class Structure:
         Unsupported: a feature the banded solver does not model.
     """
 
-    def __init__(self, problem: Problem) -> None:
+    def __init__(self, problem: Problem,
+                 limit_rows: set[tuple[str, int]] | None = None) -> None:
+        """Build the structure.
+
+        Args:
+            problem: the problem.
+            limit_rows: (kind, joint) of the torque/acceleration limits written as rows
+                (kind ``"torque"`` or ``"acceleration"``); default every finite limit.
+                The others must be checked afterwards (the caller's job, as for the
+                IPOPT reference's screened rows).
+        """
         # Jerk limits are opt-in per problem (Problem.jerk_max); the robot's own jerk
         # estimate (JointLimits.jerk) only applies when a problem asks for it.
         if problem.jerk_max is not None:
@@ -242,8 +252,15 @@ class Structure:
         lim = problem.joint_limits
         self.tau_max = np.asarray(lim.tau_max, dtype=float)
         self.qdd_max = np.asarray(lim.qdd_max, dtype=float)
-        self.acc_joints = np.flatnonzero(np.isfinite(self.qdd_max))
-        self.tau_joints = np.flatnonzero(np.isfinite(self.tau_max))
+        acc_rows, tau_rows = np.isfinite(self.qdd_max), np.isfinite(self.tau_max)
+        if limit_rows is not None:
+            dof = problem.robot.dof
+            acc_rows &= np.isin(np.arange(dof), [j for k, j in limit_rows
+                                                 if k == "acceleration"])
+            tau_rows &= np.isin(np.arange(dof), [j for k, j in limit_rows if k == "torque"])
+        self.limit_rows = limit_rows
+        self.acc_joints = np.flatnonzero(acc_rows)
+        self.tau_joints = np.flatnonzero(tau_rows)
         # Limit rows |value| ≤ limit as value/limit, (M, R): per end, the torque rows of
         # tau_joints, then the acceleration rows of acc_joints; end 0 first.
         tj, aj = self.tau_joints, self.acc_joints

@@ -132,30 +132,55 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 warm_state: dict[str, np.ndarray] | None) -> tuple[Solution | None, str]:
     """The banded interior-point solve, or (None, why not) when it must fall back."""
     t_start = time.perf_counter()
-    try:
-        st = structure if structure is not None else banded_ipm.Structure(problem)
-    except banded_ipm.Unsupported as e:
-        return None, f"not supported by the fast solver: {e}"
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
+    # As in the IPOPT reference, torque and acceleration limits far from binding at the
+    # start are first left out (each row costs slacks and duals at both ends of every
+    # interval, most of an iteration's work); verify() checks every limit regardless.
+    # If the answer comes close to a left-out limit, or that solve does not converge,
+    # the problem is solved again with every row from the same start (the rows added
+    # one round at a time, as IPOPT's path does, converged worse from the intermediate
+    # point). A structure passed in (Pareto fronts) keeps the rows it was built with.
+    rows = None if structure is not None else _screen(problem, v0, SCREEN_UTILISATION)
+    try:
+        st = structure if structure is not None else banded_ipm.Structure(problem, rows)
+    except banded_ipm.Unsupported as e:
+        return None, f"not supported by the fast solver: {e}"
     ct = problem.cycle_time
-    senses = 1
+    senses = rounds = iterations = 0
+    ipm_time = 0.0
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        try:
-            res = banded_ipm.solve(problem, st, v0, lo, hi, smoothing=smoothing,
-                                   warm=warm_state)
-            if res.success and ct.kind == "fixed" and ct.value is not None:
-                t = Profile(problem.s, res.v**2).cycle_time
-                if t < ct.value * (1.0 - 1e-7):
-                    # The energy falls with speed here (e.g. constant drive losses): the
-                    # fixed time binds from below.
-                    senses = 2
-                    res = banded_ipm.solve(problem, st, res.v, lo, hi, smoothing=smoothing,
-                                           sense=-1.0)
-        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
-            return None, f"fast solver: numerical failure ({type(e).__name__}: {e})"
+        while True:
+            rounds += 1
+            senses = 1
+            try:
+                res = banded_ipm.solve(problem, st, v0, lo, hi, smoothing=smoothing,
+                                       warm=warm_state)
+                iterations += res.iterations
+                ipm_time += res.solve_time
+                if res.success and ct.kind == "fixed" and ct.value is not None:
+                    t = Profile(problem.s, res.v**2).cycle_time
+                    if t < ct.value * (1.0 - 1e-7):
+                        # The energy falls with speed here (e.g. constant drive losses):
+                        # the fixed time binds from below.
+                        senses = 2
+                        res = banded_ipm.solve(problem, st, res.v, lo, hi,
+                                               smoothing=smoothing, sense=-1.0)
+                        iterations += res.iterations
+                        ipm_time += res.solve_time
+            except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
+                if st.limit_rows is None:
+                    return None, f"fast solver: numerical failure ({type(e).__name__}: {e})"
+                res = None
+            if st.limit_rows is None:
+                break
+            if res is not None and res.success and not (
+                    _screen(problem, np.maximum(res.v, 0.0), 1.0 - 1e-3) - st.limit_rows):
+                break
+            st = banded_ipm.Structure(problem)  # every row, from the same start
+    assert res is not None
     if not res.success:
-        return None, f"fast solver: {res.message} after {res.iterations} iterations"
+        return None, f"fast solver: {res.message} after {iterations} iterations"
     v = np.maximum(res.v, 0.0)
     if problem.boundary == "rest":
         v[[0, -1]] = 0.0
@@ -165,10 +190,13 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
         return None, f"fast solver returned an unusable profile: {e}"
     exact = res.message == "converged"
     sol = evaluate(problem, profile, NAME, Status.OPTIMAL if exact else Status.FEASIBLE,
-                   solve_time=time.perf_counter() - t_start, iterations=res.iterations,
+                   solve_time=time.perf_counter() - t_start, iterations=iterations,
                    reason="" if exact else f"fast solver {res.message}",
-                   backend="fast", ipm_time_s=res.solve_time, ipm_state=res.state,
-                   cycle_time_senses=senses)
+                   backend="fast", ipm_time_s=ipm_time, ipm_state=res.state,
+                   cycle_time_senses=senses, nlp_rounds=rounds,
+                   limit_rows=sorted(f"{k}:{problem.robot.joint_names[j]}"
+                                     for k, j in (st.limit_rows if st.limit_rows is not None
+                                                  else _all_rows(problem))))
     if not sol.ok:
         return None, f"fast solver: {sol.reason}"
     return sol, ""
@@ -304,6 +332,13 @@ def _screen(problem: Problem, v: np.ndarray, threshold: float) -> set[tuple[str,
         out |= {("torque", int(j)) for j in np.flatnonzero(tau.max(axis=0) > threshold)}
         out |= {("acceleration", int(j)) for j in np.flatnonzero(acc.max(axis=0) > threshold)}
     return out
+
+
+def _all_rows(problem: Problem) -> set[tuple[str, int]]:
+    """(kind, joint) of every finite torque and acceleration limit."""
+    lim = problem.joint_limits
+    return ({("torque", int(j)) for j in np.flatnonzero(np.isfinite(lim.tau_max))}
+            | {("acceleration", int(j)) for j in np.flatnonzero(np.isfinite(lim.qdd_max))})
 
 
 def _time_optimal_minimum(problem: Problem) -> float | None:
