@@ -259,11 +259,14 @@ class Structure:
                                                  if k == "acceleration"])
             tau_rows &= np.isin(np.arange(dof), [j for k, j in limit_rows if k == "torque"])
         self.limit_rows = limit_rows
-        self.acc_joints = np.flatnonzero(acc_rows)
-        self.tau_joints = np.flatnonzero(tau_rows)
+        # joints with a finite limit, and those whose node rows are written
+        self.acc_joints = np.flatnonzero(np.isfinite(self.qdd_max))
+        self.tau_joints = np.flatnonzero(np.isfinite(self.tau_max))
+        self.row_acc_joints = np.flatnonzero(acc_rows)
+        self.row_tau_joints = np.flatnonzero(tau_rows)
         # Limit rows |value| ≤ limit as value/limit, (M, R): per end, the torque rows of
         # tau_joints, then the acceleration rows of acc_joints; end 0 first.
-        tj, aj = self.tau_joints, self.acc_joints
+        tj, aj = self.row_tau_joints, self.row_acc_joints
         inv_t, inv_a = 1.0 / self.tau_max[tj], 1.0 / self.qdd_max[aj]
         g_rows = (g[:-1], g[1:])
         blocks_a, blocks_b, blocks_c = [], [], []
@@ -419,7 +422,7 @@ class Structure:
         if x is None:
             return
         for e in (0, 1) if end is None else (end,):
-            xe = x[e] if self._tj_all else x[e][:, self.tau_joints]
+            xe = x[e] if self._tj_all else x[e][:, self.row_tau_joints]
             out[:, self._row_tau[e]] += xe * self._row_inv_t
 
     def objective(self, sp: _Speeds, power: Own, dt: Q | None, mu: float, scale: float,

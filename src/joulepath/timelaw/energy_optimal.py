@@ -147,27 +147,32 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     except banded_ipm.Unsupported as e:
         return None, f"not supported by the fast solver: {e}"
     ct = problem.cycle_time
+
+    def attempt(st: banded_ipm.Structure) -> tuple[banded_ipm.Result, int]:
+        """One solve of the time law on a structure: (result, cycle-time senses tried)."""
+        res = banded_ipm.solve(problem, st, v0, lo, hi, smoothing=smoothing, warm=warm_state)
+        if res.success and ct.kind == "fixed" and ct.value is not None:
+            t = Profile(problem.s, res.v**2).cycle_time
+            if t < ct.value * (1.0 - 1e-7):
+                # The energy falls with speed here (e.g. constant drive losses): the
+                # fixed time binds from below.
+                again = banded_ipm.solve(problem, st, res.v, lo, hi, smoothing=smoothing,
+                                         sense=-1.0)
+                again.iterations += res.iterations
+                again.solve_time += res.solve_time
+                return again, 2
+        return res, 1
+
     senses = rounds = iterations = 0
     ipm_time = 0.0
+    res: banded_ipm.Result | None = None
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         while True:
             rounds += 1
-            senses = 1
             try:
-                res = banded_ipm.solve(problem, st, v0, lo, hi, smoothing=smoothing,
-                                       warm=warm_state)
+                res, senses = attempt(st)
                 iterations += res.iterations
                 ipm_time += res.solve_time
-                if res.success and ct.kind == "fixed" and ct.value is not None:
-                    t = Profile(problem.s, res.v**2).cycle_time
-                    if t < ct.value * (1.0 - 1e-7):
-                        # The energy falls with speed here (e.g. constant drive losses):
-                        # the fixed time binds from below.
-                        senses = 2
-                        res = banded_ipm.solve(problem, st, res.v, lo, hi,
-                                               smoothing=smoothing, sense=-1.0)
-                        iterations += res.iterations
-                        ipm_time += res.solve_time
             except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
                 if st.limit_rows is None:
                     return None, f"fast solver: numerical failure ({type(e).__name__}: {e})"
