@@ -22,6 +22,7 @@ epigraph slack t* minimises h t − μ log t − μ log(t − x) (:func:`_hinge_
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -304,6 +305,8 @@ class Structure:
         self._p0 = np.asarray(terms.constant, dtype=float)
         self._has_p0 = bool(np.any(self._p0 != 0))
         self._cyclic: tuple[np.ndarray, list[tuple[str, Any]]] | None = None
+        # the last iterate's values, per thread (Structure.values)
+        self._values_cache: dict[int, _Values] = {}
         # d(a_{k+1} − a_k)/d(b_k, b_{k+1}, b_{k+2}) of the smoothing term
         self.smoothing_coefficients = (0.5 / ds[:-1], -0.5 / ds[1:] - 0.5 / ds[:-1],
                                        0.5 / ds[1:])
@@ -323,55 +326,144 @@ class Structure:
             self._cyclic = (e, [("none", None), ("none", None)])
         return self._cyclic
 
-    def friction_torque(self, sp: _Speeds, values_only: bool) -> tuple[Arr, Arr, Arr]:
-        """τ_f without its affine constant and its b_own derivatives, (2, M, dof) each."""
+    def values(self, b: np.ndarray, mu: float, scale: float) -> _Values:
+        """The values of an iterate: what the line search needs (cached per thread).
+
+        The full evaluation at a point the line search has just accepted (the same b,
+        μ and scale) reuses them and adds only the derivatives.
+        """
+        key = threading.get_ident()
+        hit = self._values_cache.get(key)
+        if hit is not None and hit.mu == mu and hit.scale == scale and \
+                np.array_equal(hit.b, b):
+            return hit
+        sp = _Speeds(b)
+        parts = None
         if self.friction_slope is not None:
-            s = self.friction_slope
-            if values_only:
-                return s * sp.v_own, None, None
-            return s * sp.v_own, s * sp.half_iv, s * sp.curv_iv
-        if not self.friction_general:
-            return None, None, None
-        parts = [f(v) for f, v in zip(self.friction, (sp.v0, sp.v1), strict=True)]
-        f0 = np.stack([p[0] for p in parts])
-        if values_only:
-            return f0, None, None
-        f1 = np.stack([p[1] for p in parts])
-        f2 = np.stack([p[2] for p in parts])
-        # d/db F(√b) = F'/(2v), d²/db² = (F'' − F'/v)/(4v²); 0 at rest (F' may be
-        # infinite there, e.g. Stribeck with an exponent below 1)
-        moving = sp.iv > 0
-        with np.errstate(invalid="ignore"):
-            return (f0, np.where(moving, f1 * sp.half_iv, 0.0),
-                    np.where(moving, (f2 - f1 * sp.iv) * (0.25 * sp.iv * sp.iv), 0.0))
-
-    def torque(self, sp: _Speeds, fric: tuple[Arr, Arr, Arr]) -> Own:
-        """τ at both ends of every interval, (2, M, dof)."""
-        f = self.tau_own * sp.b_own + self.tau_other * sp.b_other + self.tau_const
-        if fric[0] is not None:
-            f = f + fric[0]
-        return Own(f, _add(self.tau_own, fric[1]), self.tau_other, fric[2], None, None)
-
-    def power(self, sp: _Speeds, tau: Own, values_only: bool) -> Own:
-        """P = τ u + ρ τ² + p0 of the energy model (:class:`ObjectiveTerms`), (2, M, dof)."""
-        terms = self.terms
+            fric: Arr = self.friction_slope * sp.v_own
+        elif self.friction_general:
+            parts = [f(v) for f, v in zip(self.friction, (sp.v0, sp.v1), strict=True)]
+            fric = np.stack([p[0] for p in parts])
+        else:
+            fric = None
+        tau = self.tau_own * sp.b_own + self.tau_other * sp.b_other + self.tau_const
+        if fric is not None:
+            tau = tau + fric
         u: Any = None
+        if self.terms.velocity:
+            u = self.dq * sp.v_own if self.time_domain else self.dq
+        power = _add(_mul(tau, u), tau * tau * self._rho if self._has_rho else None)
+        if self._has_p0:
+            power = _add(power, np.broadcast_to(self._p0, tau.shape))
+        if power is None:
+            power = np.zeros_like(tau)
+        dt = 2.0 * self.ds / (sp.v0 + sp.v1)
+        w = 0.5 / scale * dt if self.time_domain else 0.5 * self.ds / scale
+        total = 0.0
+        lin = x = h = t = r = val = None
+        if self._has_linear:
+            lin = power @ self._linear
+            total += float(np.sum(w * (lin[0] + lin[1])))
+        if self.n_groups:
+            x = power if self._groups_are_joints else power @ self.group_matrix
+            h = w[:, None] * self.group_weight  # (M, G), the same at both ends
+            t, r = _hinge_slack(h, x, mu)
+            val = h * t - mu * np.log(t) - mu * np.log(r)
+            total += float(np.sum(val))
+        rows = self.row_a * sp.b0[:, None] + self.row_b * sp.b1[:, None] + self.row_c
+        if fric is not None:
+            self._add_tau_rows(rows, fric)
+        out = _Values(np.array(b), mu, scale, sp, fric, parts, tau, u, power, dt, w, lin, x,
+                      h, t, r, val, rows, total)
+        self._values_cache = {key: out}
+        return out
+
+    def derivatives(self, vals: _Values, duals: np.ndarray | None
+                    ) -> tuple[Q, Q, Q, Hinges | None]:
+        """The b derivatives at an iterate: (objective, rows, interval times, hinges).
+
+        Args:
+            vals: the iterate's values (:meth:`values`).
+            duals: hinge duals (z₁, z₂) per end, (2, 2, M, G), or None (central values).
+
+        Returns:
+            The scaled energy per interval (hinges in barrier form) as Q (M,), the limit
+            rows as Q (M, R) (h01 = 0), the interval times Δt_k as Q (M,), the hinges.
+        """
+        sp = vals.sp
+        iv = sp.add_derivatives()
+        m = sp.v0.shape[0]
+        # friction: d/db F(√b) = F'/(2v), d²/db² = (F'' − F'/v)/(4v²)
+        f1b: Arr = None
+        f2b: Arr = None
+        if self.friction_slope is not None:
+            f1b, f2b = self.friction_slope * sp.half_iv, self.friction_slope * sp.curv_iv
+        elif vals.friction_parts is not None:
+            f1 = np.stack([p[1] for p in vals.friction_parts])
+            f2 = np.stack([p[2] for p in vals.friction_parts])
+            # 0 at rest (F' may be infinite there, e.g. Stribeck with an exponent < 1)
+            moving = iv > 0
+            with np.errstate(invalid="ignore"):
+                f1b = np.where(moving, f1 * sp.half_iv, 0.0)
+                f2b = np.where(moving, (f2 - f1 * iv) * (0.25 * iv * iv), 0.0)
+        tau = Own(vals.tau, _add(self.tau_own, f1b), self.tau_other, f2b, None, None)
+        power = self._power_derivatives(sp, tau, vals)
+        # Δt_k = 2Δs_k / (v_k + v_{k+1})
+        dt = vals.dt
+        s = sp.v0 + sp.v1
+        gv = -dt / s  # d/dv_i
+        hv = 2.0 * dt / (s * s)  # d²/dv_i dv_j
+        iv0, iv1 = iv[0, :, 0], iv[1, :, 0]
+        time = Q(dt, gv * (0.5 * iv0), gv * (0.5 * iv1), (hv - gv * iv0) * (0.25 * iv0 * iv0),
+                 hv * (0.25 * iv0 * iv1), (hv - gv * iv1) * (0.25 * iv1 * iv1))
+        if self.time_domain:
+            w = time.scale(0.5 / vals.scale)
+            w.f = vals.w
+        else:
+            w = Q(vals.w, 0.0, 0.0, 0.0, 0.0, 0.0)
+        obj: Q | None = None
+        if vals.lin is not None:
+            lin = power.apply(lambda a: a @ self._linear)
+            obj = _to_nodes(lin, m) * w if self.time_domain else _to_nodes(lin, m).scale(w.f)
+        hinges = None
+        if self.n_groups:
+            assert vals.x is not None and vals.h is not None and vals.val is not None
+            assert vals.t is not None and vals.r is not None
+            gm, gw = self.group_matrix, self.group_weight
+            x = power if self._groups_are_joints else power.apply(lambda a: a @ gm)
+            h_own: Own | None = None
+            if self.time_domain:
+                # w's derivatives per end: own = b_k at end 0, b_{k+1} at end 1
+                def st(a: Any, b: Any) -> np.ndarray:
+                    return _ends(a, b) * gw
+                h_own = Own(vals.h, st(w.g0, w.g1), st(w.g1, w.g0), st(w.h00, w.h11),
+                            st(w.h01, w.h01), st(w.h11, w.h00))
+            psi = _hinge_chain(h_own, x, vals.val, vals.t, vals.r, vals.mu,
+                               None if duals is None else (duals[:, 0], duals[:, 1]), sp)
+            part = _to_nodes(psi.apply(_sum_last), m)
+            obj = part if obj is None else obj + part
+            hinges = Hinges(vals.t, vals.r, x.o, x.t, None if h_own is None else h_own.o,
+                            None if h_own is None else h_own.t)
+        if obj is None:
+            obj = Q(np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m),
+                    np.zeros(m))
+        # limit rows
+        g0, g1 = self.row_a.copy(), self.row_b.copy()
+        h00, h11 = np.zeros_like(vals.rows), np.zeros_like(vals.rows)
+        self._add_tau_rows(g0, f1b, 0)
+        self._add_tau_rows(g1, f1b, 1)
+        self._add_tau_rows(h00, f2b, 0)
+        self._add_tau_rows(h11, f2b, 1)
+        rows = Q(vals.rows, g0, g1, h00, 0.0, h11)
+        return obj, rows, time, hinges
+
+    def _power_derivatives(self, sp: _Speeds, tau: Own, vals: _Values) -> Own:
+        """P = τ u + ρ τ² + p0 (:class:`ObjectiveTerms`) with its derivatives, (2, M, dof)."""
+        u = vals.u
         u_o: Arr = None
         u_oo: Arr = None
-        if terms.velocity:
-            if self.time_domain:
-                u = self.dq * sp.v_own
-                if not values_only:
-                    u_o, u_oo = self.dq * sp.half_iv, self.dq * sp.curv_iv
-            else:
-                u = self.dq
-        f = _add(_mul(tau.f, u), _mul(tau.f * tau.f, self._rho) if self._has_rho else None)
-        if self._has_p0:
-            f = _add(f, np.broadcast_to(self._p0, tau.f.shape))
-        if f is None:
-            f = np.zeros_like(tau.f)
-        if values_only:
-            return Own(f, None, None, None, None, None)
+        if self.terms.velocity and self.time_domain:
+            u_o, u_oo = self.dq * sp.half_iv, self.dq * sp.curv_iv
         rho2 = 2.0 * self._rho if self._has_rho else None
         t_o, t_t, t_oo = tau.o, tau.t, tau.oo
         assert t_o is not None and t_t is not None  # τ is affine in both nodes
@@ -385,37 +477,7 @@ class Structure:
         ot = _add(None if u_o is None else t_t * u_o,
                   None if rho2 is None else t_o * t_t * rho2)
         tt = None if rho2 is None else t_t * t_t * rho2
-        return Own(f, o, t, oo, ot, tt)
-
-    def interval_time(self, sp: _Speeds, values_only: bool) -> Q:
-        """Δt_k = 2Δs_k / (v_k + v_{k+1}) with its b derivatives, (M,)."""
-        s = sp.v0 + sp.v1
-        dt = 2.0 * self.ds / s
-        if values_only:
-            return Q(dt, None, None, None, None, None)
-        gv = -dt / s  # d/dv_i
-        hv = 2.0 * dt / (s * s)  # d²/dv_i dv_j
-        iv0, iv1 = sp.iv[0, :, 0], sp.iv[1, :, 0]
-        g0, g1 = gv * (0.5 * iv0), gv * (0.5 * iv1)
-        return Q(dt, g0, g1, (hv - gv * iv0) * (0.25 * iv0 * iv0), hv * (0.25 * iv0 * iv1),
-                 (hv - gv * iv1) * (0.25 * iv1 * iv1))
-
-    def rows(self, sp: _Speeds, fric: tuple[Arr, Arr, Arr], values_only: bool) -> Q:
-        """Limit rows value/limit, (M, R), with their b derivatives (h01 = 0)."""
-        f = self.row_a * sp.b0[:, None] + self.row_b * sp.b1[:, None] + self.row_c
-        if values_only:
-            if fric[0] is not None:
-                self._add_tau_rows(f, fric[0])
-            return Q(f, None, None, None, 0.0, None)
-        g0, g1 = self.row_a.copy(), self.row_b.copy()
-        h00, h11 = np.zeros_like(f), np.zeros_like(f)
-        if fric[0] is not None:
-            self._add_tau_rows(f, fric[0])
-            self._add_tau_rows(g0, fric[1], 0)
-            self._add_tau_rows(g1, fric[1], 1)
-            self._add_tau_rows(h00, fric[2], 0)
-            self._add_tau_rows(h11, fric[2], 1)
-        return Q(f, g0, g1, h00, 0.0, h11)
+        return Own(vals.power, o, t, oo, ot, tt)
 
     def _add_tau_rows(self, out: np.ndarray, x: Arr, end: int | None = None) -> None:
         """Add x/tau_max of end 0, end 1 or both (None) to the torque rows of out."""
@@ -425,63 +487,33 @@ class Structure:
             xe = x[e] if self._tj_all else x[e][:, self.row_tau_joints]
             out[:, self._row_tau[e]] += xe * self._row_inv_t
 
-    def objective(self, sp: _Speeds, power: Own, dt: Q | None, mu: float, scale: float,
-                  duals: np.ndarray | None, values_only: bool
-                  ) -> tuple[float, Q | None, Hinges | None]:
-        """The scaled energy, hinges in barrier form: (value, per-interval Q, hinges).
 
-        Args:
-            sp: the speeds.
-            power: P at both ends (:meth:`power`).
-            dt: the interval times (time domain), else None.
-            mu: barrier parameter of the hinges.
-            scale: the energy is divided by it.
-            duals: hinge duals (z₁, z₂) per end, (2, 2, M, G), or None (central values).
-            values_only: skip the derivatives (the Q is then None).
-        """
-        m = sp.v0.shape[0]
-        if dt is not None:
-            w = dt.scale(0.5 / scale) if not values_only else Q(0.5 / scale * dt.f, 0.0, 0.0,
-                                                                  0.0, 0.0, 0.0)
-        else:
-            w = Q(0.5 * self.ds / scale, 0.0, 0.0, 0.0, 0.0, 0.0)
-        total = 0.0
-        obj: Q | None = None
-        if self._has_linear:
-            lin = power.apply(lambda a: a @ self._linear)
-            if values_only:
-                total += float(np.sum(w.f * (lin.f[0] + lin.f[1])))
-                if not self.n_groups:
-                    return total, None, None
-            else:
-                obj = _to_nodes(lin, m) * w if dt is not None else _to_nodes(lin, m).scale(w.f)
-        hinges = None
-        if self.n_groups:
-            gm, gw = self.group_matrix, self.group_weight
-            x = power if self._groups_are_joints else power.apply(lambda a: a @ gm)
-            h = w.f[:, None] * gw  # (M, G), the same at both ends
-            t, r = _hinge_slack(h, x.f, mu)
-            val = h * t - mu * np.log(t) - mu * np.log(r)
-            if values_only:
-                total += float(np.sum(val))
-                return total, None, Hinges(t, r, None, None, None, None)
-            h_own: Own | None = None
-            if dt is not None:
-                # w's derivatives per end: own = b_k at end 0, b_{k+1} at end 1
-                def st(a: Any, b: Any) -> np.ndarray:
-                    return _ends(a, b) * gw
-                h_own = Own(h, st(w.g0, w.g1), st(w.g1, w.g0), st(w.h00, w.h11),
-                            st(w.h01, w.h01), st(w.h11, w.h00))
-            psi = _hinge_chain(h_own, x, val, t, r, mu,
-                               None if duals is None else (duals[:, 0], duals[:, 1]), sp)
-            part = _to_nodes(psi.apply(_sum_last), m)
-            obj = part if obj is None else obj + part
-            hinges = Hinges(t, r, x.o, x.t, None if h_own is None else h_own.o,
-                            None if h_own is None else h_own.t)
-        if obj is None:
-            obj = Q(np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m),
-                    np.zeros(m))
-        return total + float(np.sum(obj.f)), obj, hinges
+@dataclass
+class _Values:
+    """The values of one iterate (:meth:`Structure.values`), kept for its derivatives.
+
+    Arrays over both ends are (2, M, ·); b is a copy (the cache key).
+    """
+
+    b: np.ndarray
+    mu: float
+    scale: float
+    sp: _Speeds
+    friction: Arr  # τ_f without its affine constant
+    friction_parts: list[Any] | None  # general laws: (τ_f, τ_f', τ_f'') per end
+    tau: np.ndarray
+    u: Any  # P's velocity factor: q' or q' v (None without mechanical power)
+    power: np.ndarray
+    dt: np.ndarray  # interval times (M,) [s]
+    w: np.ndarray  # quadrature weight of each end, scaled, (M,)
+    lin: np.ndarray | None  # Σ_j linear_j P_j, (2, M)
+    x: np.ndarray | None  # hinge arguments, (2, M, G)
+    h: np.ndarray | None  # hinge weights, (M, G)
+    t: np.ndarray | None
+    r: np.ndarray | None
+    val: np.ndarray | None  # the hinges' barrier values, (2, M, G)
+    rows: np.ndarray  # limit rows value/limit, (M, R)
+    f: float  # scaled energy, hinges in barrier form, without smoothing
 
 
 def _hinge_chain(h: Own | None, x: Own, val: np.ndarray, t: np.ndarray, r: np.ndarray,
@@ -543,7 +575,7 @@ class _Speeds:
     nodes, which are not unknowns, vanish.
     """
 
-    def __init__(self, b: np.ndarray, values_only: bool) -> None:
+    def __init__(self, b: np.ndarray) -> None:
         b = np.maximum(b, 0.0)
         v = np.sqrt(b)
         self.b0, self.b1 = b[:-1], b[1:]
@@ -551,14 +583,20 @@ class _Speeds:
         self.b_own = _ends(self.b0, self.b1)
         self.b_other = self.b_own[::-1]
         self.v_own = _ends(self.v0, self.v1)
-        if values_only:
-            return
+        self.iv: np.ndarray | None = None
+
+    def add_derivatives(self) -> np.ndarray:
+        """The factors the b derivatives need (once); returns 1/v, (2, M, 1)."""
+        if self.iv is not None:
+            return self.iv
         with np.errstate(divide="ignore"):
-            self.iv = np.where(self.v_own > 0, 1.0 / self.v_own, 0.0)
-        self.half_iv = 0.5 * self.iv  # d√b/db
-        self.curv_iv = -0.25 * self.iv**3  # d²√b/db²
-        self.inv_2b_own = 0.5 * self.iv * self.iv  # 1/(2b), 0 at rest
+            iv = np.where(self.v_own > 0, 1.0 / self.v_own, 0.0)
+        self.iv = iv
+        self.half_iv = 0.5 * iv  # d√b/db
+        self.curv_iv = -0.25 * iv**3  # d²√b/db²
+        self.inv_2b_own = 0.5 * iv * iv  # 1/(2b), 0 at rest
         self.inv_2b_other = self.inv_2b_own[::-1]
+        return iv
 
 
 class _Band:
@@ -611,29 +649,27 @@ class _Eval:
                  fscale: float, smoothing: float, t_ref: float | None,
                  duals: np.ndarray | None = None, sense: float = 1.0,
                  values_only: bool = False) -> None:
-        sp = _Speeds(b, values_only)
-        v0, v1 = sp.v0, sp.v1
+        vals = st.values(b, mu, fscale)
+        v0, v1 = vals.sp.v0, vals.sp.v1
         self.v0, self.v1 = v0, v1
         n = st.n
-        fric = st.friction_torque(sp, values_only)
-        tq = st.interval_time(sp, values_only)
-        power = st.power(sp, st.torque(sp, fric), values_only)
-        f, obj, hinges = st.objective(sp, power, tq if st.time_domain else None, mu,
-                                      fscale, duals, values_only)
-        self.f = f
-        self._hinges = hinges
-        self.hinge_tr = [] if hinges is None else [(hinges.t[0], hinges.r[0]),
-                                                   (hinges.t[1], hinges.r[1])]
-        rows = st.rows(sp, fric, values_only)
-        self.row_f = rows.f
+        self.f = vals.f
+        self.row_f = vals.rows
+        hinges: Hinges | None = None
+        if vals.t is not None and vals.r is not None:
+            hinges = Hinges(vals.t, vals.r, None, None, None, None)
+        tq = Q(vals.dt, None, None, None, None, None)
         if not values_only:
-            assert obj is not None
+            obj, rows, tq, hinges = st.derivatives(vals, duals)
             i0, i1 = np.flatnonzero(v0 <= 0), np.flatnonzero(v1 <= 0)
             if i0.size or i1.size:
                 for q in (obj, rows, tq):
                     _zero_at_rest(q, i0, i1)
             self.obj = obj
             self.rows = rows
+        self._hinges = hinges
+        self.hinge_tr = [] if hinges is None else [(hinges.t[0], hinges.r[0]),
+                                                   (hinges.t[1], hinges.r[1])]
         ds = st.ds
         # Smoothing w Σ (a_{k+1} − a_k)², scaled: quadratic in b.
         w = smoothing / fscale
