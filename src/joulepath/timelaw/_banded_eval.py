@@ -368,7 +368,7 @@ class Structure:
             x = power if self._groups_are_joints else power @ self.group_matrix
             h = w[:, None] * self.group_weight  # (M, G), the same at both ends
             t, r = _hinge_slack(h, x, mu)
-            val = h * t - mu * np.log(t) - mu * np.log(r)
+            val = h * t - mu * np.log(t * r)  # one log: t, r ∈ (0, ∞) stay far from overflow
             total += float(np.sum(val))
         rows = self.row_a * sp.b0[:, None] + self.row_b * sp.b1[:, None] + self.row_c
         if fric is not None:
