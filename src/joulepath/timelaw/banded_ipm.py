@@ -413,8 +413,16 @@ class Options:
 
     tol: float = 1e-8
     acceptable_tol: float = 1e-6
+    # Barrier levels on a grid of `mu_intervals` intervals; on N − 1 intervals the
+    # barrier parameter is μ · mu_intervals / (N − 1). Every barrier term (hinge slacks,
+    # limit rows, speed box) belongs to one interval or node, so the barrier is a
+    # quadrature of a continuous one and its weight per term must fall like Δs: with a
+    # fixed μ the barrier's share of the objective grew ∝ N (at N = 2000 it was 70 % of
+    # the scaled objective at μ_init) and the solves at N ≥ 2000 stalled after the first
+    # barrier decrease; scaled, the iteration count no longer grows with N.
     mu_init: float = 1e-5
     mu_min: float = 1e-11
+    mu_intervals: int = 1000
     max_iter: int = 60
     kappa: float = 10.0
     # Fail fast: give up when the optimality error has stayed within a factor
@@ -652,7 +660,10 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     ct = problem.cycle_time
     t_ref = ct.value if ct.kind == "fixed" else None
 
-    mu = opt.mu_init if warm is None else float(warm["mu"])
+    # μ in the units of a grid of opt.mu_intervals intervals (see Options).
+    mu_unit = opt.mu_intervals / max(n - 1, 1)
+    mu_min = opt.mu_min * mu_unit
+    mu = opt.mu_init * mu_unit if warm is None else float(warm["mu"])
     fscale = 1.0
     ev = _Eval(st, problem, v, 1e-12, 1.0, 0.0, t_ref, None, sense)
     fscale = max(abs(ev.f), 1e-8)
@@ -736,7 +747,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         sd = max(1.0, (np.sum(z) + np.sum(zl) + np.sum(zu) + np.sum(np.abs(y)))
                  / max(1, z.size + 2 * n + y.size) / 100.0)
         err = max(float(np.max(np.abs(grad_l))) / sd, primal, comp / sd)
-        at_min = mu <= opt.mu_min * 1.0001
+        at_min = mu <= mu_min * 1.0001
         acceptable = acceptable + 1 if at_min and err <= opt.acceptable_tol else 0
         if at_min and err <= opt.tol:
             success, message = True, "converged"
@@ -746,7 +757,8 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             break
         if err <= opt.kappa * mu and not at_min:
             history = []
-            mu = max(opt.mu_min, min(0.2 * mu, mu**1.5))
+            mu_ref = mu / mu_unit
+            mu = max(mu_min, mu_unit * min(0.2 * mu_ref, mu_ref**1.5))
             ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, None, sense, True)
             zh = _clip_duals(zh, ev, mu)
             ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, zh, sense)
