@@ -170,6 +170,52 @@ def test_fast_is_never_worse_than_ipopt_on_random_paths(irb3: Robot, seed: int,
     assert ref.ok and fast.ok, (ref.reason, fast.reason)
     assert fast.energy <= ref.energy * (1 + 1e-6)
     assert fast.info["backend"] == "fast" or fast.info["fallback_reason"]
+    # Same problem as the reference: the acceleration limits also hold inside the
+    # intervals (the rows IPOPT writes with interior=True), evaluated here from the
+    # joint path's own interpolant, not from the solver's row coefficients.
+    assert fast.profile is not None
+    assert _interior_utilisation(problem, fast.profile.b) <= 1.0 + 1e-6
+
+
+def _interior_utilisation(problem: Problem, b: np.ndarray) -> float:
+    """max |q̈| / q̈_max at the NLP's interior points, with b linear inside each interval."""
+    from joulepath.timelaw._nlp import INTERIOR
+
+    jp = problem.path
+    dq, ddq = jp.inside(INTERIOR)  # (N − 1, P, dof)
+    a = (np.diff(b) / (2.0 * np.diff(jp.s)))[:, None, None]
+    b_in = ((1.0 - INTERIOR)[None, :] * b[:-1, None] + INTERIOR[None, :] * b[1:, None])
+    qdd = dq * a + ddq * b_in[:, :, None]
+    return float(np.max(np.abs(qdd) / problem.joint_limits.qdd_max))
+
+
+def test_interior_rows_bind_and_both_back_ends_solve_the_same_problem() -> None:
+    # pick_place_arc: the nodes-only optimum exceeds an acceleration limit inside an
+    # interval, so the rows IPOPT writes there bind; the fast back end must answer the
+    # same problem (rows added, or a fallback that says why), never the relaxed one.
+    from pathlib import Path
+
+    from joulepath.scenario import build, load_scenario
+    from joulepath.scenario.runner import comparison_problem
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "pick_place_arc.yaml"
+    problem, _ = comparison_problem(build(load_scenario(path), path.parent))
+    st_ = banded_ipm.Structure(problem)
+    lo, hi = PathNLP.speed_box(problem)
+    with np.errstate(all="ignore"):
+        nodes_only = banded_ipm.solve(problem, st_, energy_optimal.initial_guess(problem),
+                                      lo, hi, smoothing=energy_optimal.SMOOTHING,
+                                      interior=False)
+    assert nodes_only.success, nodes_only.message
+    assert _interior_utilisation(problem, nodes_only.v**2) > 1.0 + 1e-6
+    fast = energy_optimal.solve(problem, backend="fast")
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL and fast.ok, (ref.reason, fast.reason)
+    assert fast.profile is not None and ref.profile is not None
+    assert _interior_utilisation(problem, fast.profile.b) <= 1.0 + 1e-6
+    assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy
+    if fast.info["backend"] != "fast":
+        assert "inside the intervals" in fast.info["fallback_reason"]
 
 
 def test_unsupported_feature_falls_back_with_reason(irb3: Robot,

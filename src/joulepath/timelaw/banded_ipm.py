@@ -414,12 +414,13 @@ class Options:
     tol: float = 1e-8
     acceptable_tol: float = 1e-6
     # Barrier levels on a grid of `mu_intervals` intervals; on N − 1 intervals the
-    # barrier parameter is μ · mu_intervals / (N − 1). Every barrier term (hinge slacks,
+    # barrier parameter is μ · min(1, mu_intervals / (N − 1)). Every barrier term (hinge slacks,
     # limit rows, speed box) belongs to one interval or node, so the barrier is a
     # quadrature of a continuous one and its weight per term must fall like Δs: with a
     # fixed μ the barrier's share of the objective grew ∝ N (at N = 2000 it was 70 % of
     # the scaled objective at μ_init) and the solves at N ≥ 2000 stalled after the first
-    # barrier decrease; scaled, the iteration count no longer grows with N.
+    # barrier decrease; scaled, the iteration count no longer grows with N. Coarser
+    # grids keep μ itself (a larger one made weld_seam, N = 408, stall).
     mu_init: float = 1e-5
     mu_min: float = 1e-11
     mu_intervals: int = 1000
@@ -608,10 +609,11 @@ def _restore_time(st: Structure, b: np.ndarray, c_target: float, t_max: float,
     """B scaled uniformly so that 1 − T(b)/T_max equals its linearised value c_target.
 
     Scaling b by λ² divides T by λ exactly and keeps the cyclic conditions; it is the
-    exact second-order correction of the curved cycle-time row. Returns b unchanged when
-    the scaled profile would leave the speed box or the target is not positive.
+    exact second-order correction of the curved cycle-time row (c_target = 0 with
+    sense 1: T = T_max, the equality). Returns b unchanged when the target is negative;
+    the scaled profile is clipped to the speed box.
     """
-    if not c_target > 0:
+    if c_target < 0:
         return b
     top = np.where(np.isfinite(hi), hi - 1e-9 * np.abs(hi), np.inf)
     bottom = lo + 1e-9 * np.maximum(np.abs(lo), 1e-30)
@@ -626,9 +628,113 @@ def _restore_time(st: Structure, b: np.ndarray, c_target: float, t_max: float,
     return out
 
 
+#: Interior rows of a joint are written when the start uses more than this fraction of
+#: its acceleration limit between the nodes (as energy_optimal.SCREEN_UTILISATION)...
+INTERIOR_SCREEN = 0.5
+#: ... or when a solution comes this close to it in a row that was left out.
+INTERIOR_NEAR = 1.0 - 1e-3
+
+
+class _InteriorRows:
+    """Joint-acceleration rows |q̈(σ)| ≤ q̈_max at the INTERIOR points inside each interval.
+
+    The same rows as the IPOPT reference (:class:`~joulepath.timelaw._nlp.PathNLP` with
+    ``interior=True``): on the interpolant the trajectory follows,
+    q̈(σ) = q'(σ) a_k + q''(σ) ((1 − σ) b_k + σ b_{k+1}), linear in (b_k, b_{k+1}).
+    Coefficients a_coef, b_coef: (M, P, J) over the acceleration-limited joints J, scaled
+    by the limits.
+    """
+
+    def __init__(self, problem: Problem, st: Structure) -> None:
+        from joulepath.timelaw._nlp import INTERIOR
+
+        joints = st.acc_joints
+        self.joints = joints
+        in_dq, in_ddq = problem.dynamics.path.inside(INTERIOR)  # (M, P, dof)
+        sg = INTERIOR[None, :, None]
+        inv = (0.5 / st.ds)[:, None, None]
+        lim = st.qdd_max[joints]
+        dq, ddq = in_dq[..., joints], in_ddq[..., joints]
+        self.a_coef = (-dq * inv + ddq * (1.0 - sg)) / lim
+        self.b_coef = (dq * inv + ddq * sg) / lim
+
+    def utilisation(self, b: np.ndarray) -> np.ndarray:
+        """Utilisation max |q̈(σ)| / q̈_max per acceleration-limited joint, (J,)."""
+        if not self.joints.size:
+            return np.zeros(0)
+        val = self.a_coef * b[:-1, None, None] + self.b_coef * b[1:, None, None]
+        return np.asarray(np.max(np.abs(val), axis=(0, 1)))
+
+    def rows(self, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(g0, g1) of the rows of the joints at positions ``cols``, each (M, P·len(cols))."""
+        m = self.a_coef.shape[0]
+        return (self.a_coef[..., cols].reshape(m, -1),
+                self.b_coef[..., cols].reshape(m, -1))
+
+
 def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
           hi: np.ndarray, *, smoothing: float, options: Options | None = None,
-          warm: dict[str, np.ndarray] | None = None, sense: float = 1.0) -> Result:
+          warm: dict[str, np.ndarray] | None = None, sense: float = 1.0,
+          interior: bool = True) -> Result:
+    """Minimise the energy NLP from v0, with the IPOPT reference's interior rows.
+
+    The acceleration rows inside the intervals (:class:`_InteriorRows`) are screened as
+    the reference screens its limit rows: those of joints the start uses beyond
+    :data:`INTERIOR_SCREEN` are written; when a solution comes within
+    :data:`INTERIOR_NEAR` of a row left out, that joint's rows are added and the problem
+    is solved again from there (at most three rounds; then the result is a failure).
+
+    Args:
+        problem: the problem (cycle time, boundary).
+        structure: its :class:`Structure`.
+        v0: start speeds, (N,) [m/s].
+        lo: lower speed bounds, (N,).
+        hi: upper speed bounds, (N,).
+        smoothing: the regulariser's weight [J s⁴/m²].
+        options: solver settings.
+        warm: the ``state`` of an earlier result on the same structure.
+        sense: how a fixed cycle time is written (see :func:`_solve_rows`).
+        interior: whether to write the interior rows (False: nodes only).
+
+    Returns:
+        The result of the last round, its iterations those of all rounds.
+    """
+    inner = _InteriorRows(problem, structure) if interior else None
+    if inner is None or not inner.joints.size:
+        return _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
+                           options=options, warm=warm, sense=sense)
+    util = inner.utilisation(np.asarray(v0, dtype=float) ** 2)
+    cols = np.flatnonzero(util > INTERIOR_SCREEN)
+    iterations = 0
+    t0 = time.perf_counter()
+    names = problem.robot.joint_names
+    for _ in range(3):
+        res = _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
+                          options=options, warm=warm, sense=sense, interior=(inner, cols))
+        iterations += res.iterations
+        res.iterations = iterations
+        res.solve_time = time.perf_counter() - t0
+        if not res.success:
+            if cols.size:
+                res.message = (f"{res.message} with the acceleration rows inside the "
+                               f"intervals of {[names[j] for j in inner.joints[cols]]}")
+            return res
+        util = inner.utilisation(res.v**2)
+        util[cols] = 0.0
+        more = np.flatnonzero(util > INTERIOR_NEAR)
+        if not more.size:
+            return res
+        cols = np.union1d(cols, more)
+        v0, warm = res.v, None
+    res.success = False
+    res.message = "acceleration rows inside the intervals still left out after three rounds"
+    return res
+
+
+def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
+                hi: np.ndarray, *, smoothing: float, options: Options | None = None,
+                warm: dict[str, np.ndarray] | None = None, sense: float = 1.0,
+                interior: tuple[_InteriorRows, np.ndarray] | None = None) -> Result:
     """Minimise the energy NLP from v0 (see the module docstring).
 
     Args:
@@ -641,7 +747,10 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         options: solver settings.
         warm: the ``state`` of an earlier result on the same structure (duals, barrier).
         sense: +1 to write a fixed cycle time as T ≤ T_fix, −1 as T ≥ T_fix (the caller
-            checks that the row binds and retries with the other sense if not).
+            checks that the row binds and retries with the other sense if not), 0 as
+            the equality T = T_fix (a bordered row of the Newton system).
+        interior: the interior rows and which of their joints (positions in
+            ``rows.joints``) to write as limit rows.
     """
     opt = options or Options()
     t0 = time.perf_counter()
@@ -661,19 +770,53 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     t_ref = ct.value if ct.kind == "fixed" else None
 
     # μ in the units of a grid of opt.mu_intervals intervals (see Options).
-    mu_unit = opt.mu_intervals / max(n - 1, 1)
+    mu_unit = min(1.0, opt.mu_intervals / max(n - 1, 1))
     mu_min = opt.mu_min * mu_unit
     mu = opt.mu_init * mu_unit if warm is None else float(warm["mu"])
     fscale = 1.0
-    ev = _Eval(st, problem, v, 1e-12, 1.0, 0.0, t_ref, None, sense)
+    equality = sense == 0 and ct.value is not None
+    extra = interior[0].rows(interior[1]) if interior is not None and interior[1].size \
+        else None
+    zero_in = np.zeros_like(extra[0]) if extra is not None else None
+    t_fix = float(ct.value) if equality else 0.0  # type: ignore[arg-type]
+
+    def evaluate(b: np.ndarray, duals: np.ndarray | None, values_only: bool = False
+                 ) -> _Eval:
+        """_Eval at b, plus the interior rows and T = T_fix as an equality (sense 0)."""
+        e = _Eval(st, problem, b, mu, fscale, smoothing, t_ref, duals, sense or 1.0,
+                  values_only)
+        if extra is not None:
+            # the interior rows, linear in b: appended to the limit rows
+            f_in = extra[0] * b[:-1, None] + extra[1] * b[1:, None]
+            if values_only:
+                e.row_f = np.concatenate([e.row_f, f_in], axis=1)
+            else:
+                r = e.rows
+                shape = np.shape(r.f)
+                e.rows = Q(np.concatenate([r.f, f_in], axis=1),
+                           np.concatenate([np.broadcast_to(r.g0, shape), extra[0]], axis=1),
+                           np.concatenate([np.broadcast_to(r.g1, shape), extra[1]], axis=1),
+                           np.concatenate([np.broadcast_to(r.h00, shape), zero_in], axis=1),
+                           0.0,
+                           np.concatenate([np.broadcast_to(r.h11, shape), zero_in], axis=1))
+                e.row_f = e.rows.f
+        if equality:
+            e.c_t = None
+            e.e = np.append(e.e, e.t_total / t_fix - 1.0)
+            e.E = np.vstack([e.E, _grad(n, e.time.g0, e.time.g1)[None, :] / t_fix]
+                            if not values_only else [e.E, np.zeros((1, n))])
+            e.e_hess = [*e.e_hess, ("time", 1.0 / t_fix)]
+        return e
+
+    ev = _Eval(st, problem, v, 1e-12, 1.0, 0.0, t_ref, None, sense or 1.0)
     fscale = max(abs(ev.f), 1e-8)
     if warm is not None:
         fscale = float(warm["fscale"])
-    ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, None, sense, True)
+    ev = evaluate(v, None, True)
     zh = _central_duals(ev, mu)
     if warm is not None and "zh" in warm and warm["zh"].shape == zh.shape:
         zh = warm["zh"].copy()
-    ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, zh, sense)
+    ev = evaluate(v, zh)
 
     c = np.stack([1.0 - ev.rows.f, 1.0 + ev.rows.f])
     s = np.maximum(c, 1e-2)
@@ -696,7 +839,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             # Start strictly inside the cycle-time row: scale the start's speed.
             v = v * (1.0 + sense * (1e-3 - ev.c_t)) ** 2
             v = np.where(fixed, lo, v)
-            ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, None, sense)
+            ev = evaluate(v, None)
         s_t = max(float(ev.c_t or 0.0), 1e-12)
         z_t = mu / s_t
     nu = 1.0
@@ -759,9 +902,9 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             history = []
             mu_ref = mu / mu_unit
             mu = max(mu_min, mu_unit * min(0.2 * mu_ref, mu_ref**1.5))
-            ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, None, sense, True)
+            ev = evaluate(v, None, True)
             zh = _clip_duals(zh, ev, mu)
-            ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, zh, sense)
+            ev = evaluate(v, zh)
             continue
         history.append(err)
         window = history[-opt.stall_window - 1:]
@@ -914,11 +1057,14 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             vt = v + alpha * dv
             st_ = s + alpha * ds_
             stt = s_t + alpha * dst
-            et = _Eval(st, problem, vt, mu, fscale, smoothing, t_ref, None, sense, True)
-            if ev.c_t is not None and et.c_t is not None and et.c_t < stt:
-                vr = _restore_time(st, vt, stt, float(ct.value), lo, hi,  # type: ignore[arg-type]
-                                   free, sense)
-                er = _Eval(st, problem, vr, mu, fscale, smoothing, t_ref, None, sense, True)
+            et = evaluate(vt, None, True)
+            restore = ev.c_t is not None and et.c_t is not None and et.c_t < stt
+            if restore or (equality and abs(et.e[-1]) > 1e-15):
+                # the exact correction of the curved row: T back on its linearisation
+                vr = (_restore_time(st, vt, stt, float(ct.value), lo, hi,  # type: ignore[arg-type]
+                                    free, sense) if restore else
+                      _restore_time(st, vt, 0.0, t_fix, lo, hi, free, 1.0))
+                er = evaluate(vr, None, True)
                 # move the slacks with the rows so the restoration adds no infeasibility
                 sr = st_ + np.stack([et.row_f - er.row_f, er.row_f - et.row_f])
                 if np.all(sr > 0):
@@ -943,8 +1089,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
                 corr[fixed] = 0.0
                 vs = vt + corr
                 if np.all(vs[free] > lo[free]) and np.all(vs[has_hi] < hi[has_hi]):
-                    es = _Eval(st, problem, vs, mu, fscale, smoothing, t_ref, None, sense,
-                                   True)
+                    es = evaluate(vs, None, True)
                     jd_s = rows.g0 * (alpha * dv + corr)[:-1, None] + \
                         rows.g1 * (alpha * dv + corr)[1:, None]
                     ss_ = s + np.stack([-jd_s, jd_s]) + alpha * (c - s)
@@ -962,7 +1107,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             vt = v + alpha * dv
             st_ = s + alpha * ds_
             stt = s_t + alpha * dst
-            et = _Eval(st, problem, vt, mu, fscale, smoothing, t_ref, None, sense, True)
+            et = evaluate(vt, None, True)
         # Steps the merit function can no longer resolve (round-off) count as stalls.
         stalls = stalls + 1 if alpha < 1e-6 else 0
         if alpha >= 0.999 * a_p:
@@ -981,7 +1126,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         z = z + a_d * dz
         if zh.size:
             zh = _clip_duals(zh + a_d * dzh, ev, mu)
-        ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, zh, sense)
+        ev = evaluate(v, zh)
         zl = zl + a_d * dzl
         zu = zu + a_d * dzu
         z_t = z_t + a_d * dzt
@@ -998,3 +1143,4 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     return Result(v=np.sqrt(np.maximum(v, 0.0)), success=success, message=message,
                   iterations=iterations, mu=mu, solve_time=time.perf_counter() - t0,
                   objective=ev.f * fscale, state=state)
+
