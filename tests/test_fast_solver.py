@@ -147,6 +147,29 @@ def test_fast_matches_ipopt_rest_to_rest(irb6: Robot, thesis_circle: Circle,
     np.testing.assert_allclose(np.sqrt(fast.profile.b), np.sqrt(ref.profile.b), atol=1e-4)
 
 
+@pytest.mark.parametrize("dof", [3, 6])
+def test_fast_electrical_matches_ipopt_with_time_binding_from_below(
+        irb3: Robot, irb6: Robot, thesis_circle: Circle, dof: int) -> None:
+    # With drive losses the energy falls with speed: the fixed cycle time binds from
+    # below (the free optimum takes 1.7–2.1 s of the 10 s), so the fast back end solves
+    # again with T = T_fix as an equality; before, it always fell back to IPOPT.
+    tool = np.eye(4)
+    tool[2, 3] = 0.1
+    robot = irb6.with_tool(tool) if dof == 6 else irb3
+    jp = JointPath.from_cartesian(robot, thesis_circle, n=100)
+    problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
+                                cycle_time=CycleTime.fixed(10.0), energy_model=Electrical())
+    fast = energy_optimal.solve(problem, backend="fast")
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.status is Status.OPTIMAL, fast.reason
+    assert fast.info["cycle_time_senses"] == 2
+    assert abs(fast.cycle_time - 10.0) <= 1e-8
+    assert fast.energy <= ref.energy * (1 + 1e-6)
+    assert fast.energy >= ref.energy * (1 - 1e-4)
+
+
 @settings(max_examples=3, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 10_000), factor=st.floats(1.3, 3.0),

@@ -436,6 +436,17 @@ class Options:
     mu_budget: int = 25
 
 
+#: Settings of the solve with T = T_fix as an equality, when the fixed time binds from
+#: below (energy falling with speed, e.g. constant drive losses): the Lagrangian is
+#: indefinite far from the optimum (the time-domain quadrature of the mechanical power
+#: τ q' v Δt/2 has strongly indefinite 2×2 blocks at low speed, and T's multiplier
+#: cancels the convexity of the drive losses' P0 T), so the regularised steps are short
+#: and the solve needs 100–200 iterations, not 10–20: a larger budget (measured on the
+#: thesis circle, N = 400: 134 iterations; the barrier row T ≥ T_fix instead did not
+#: converge in 300).
+EQUALITY_OPTIONS = Options(max_iter=400, mu_budget=300, stall_window=40)
+
+
 def _to_b(q: Q, v0: np.ndarray, v1: np.ndarray) -> Q:
     """Derivatives with respect to (v_k, v_{k+1}) turned into ones w.r.t. (b_k, b_{k+1}).
 
@@ -775,10 +786,15 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
     mu = opt.mu_init * mu_unit if warm is None else float(warm["mu"])
     fscale = 1.0
     equality = sense == 0 and ct.value is not None
+    t_fix = float(ct.value) if equality else 0.0  # type: ignore[arg-type]
     extra = interior[0].rows(interior[1]) if interior is not None and interior[1].size \
         else None
     zero_in = np.zeros_like(extra[0]) if extra is not None else None
-    t_fix = float(ct.value) if equality else 0.0  # type: ignore[arg-type]
+    if equality:
+        # Start on T = T_fix (uniform scaling keeps the cyclic rows): a Newton step from
+        # a start far off the curved row fails the line search (3-DOF thesis circle: the
+        # free optimum's T is 17 % of T_fix).
+        v = _restore_time(st, v, 0.0, t_fix, lo, hi, free, 1.0)
 
     def evaluate(b: np.ndarray, duals: np.ndarray | None, values_only: bool = False
                  ) -> _Eval:

@@ -2,8 +2,9 @@
 
 Two back ends solve the same NLP: ``"fast"`` (default), the banded interior-point method
 of :mod:`joulepath.timelaw.banded_ipm`, and ``"ipopt"``, the CasADi + IPOPT reference
-(the fast one converges on absolute/no_regen, cyclic and rest to rest; electrical with
-drive losses still falls back). The fast one falls back to the reference —
+(the fast one converges on absolute/no_regen, cyclic and rest to rest, and on electrical
+with drive losses, where the fixed time binds from below and is solved as an equality).
+The fast one falls back to the reference —
 and says why in ``solution.info["fallback_reason"]`` — for problems it does not model
 (jerk limits, an energy model or friction law without the terms it needs) or when it
 does not converge to a verified answer; it never returns a wrong one.
@@ -148,10 +149,10 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 t = Profile(problem.s, res.v**2).cycle_time
                 if t < ct.value * (1.0 - 1e-7):
                     # The energy falls with speed here (e.g. constant drive losses): the
-                    # fixed time binds from below.
+                    # fixed time binds from below; T = T_fix as an equality row.
                     senses = 2
                     res = banded_ipm.solve(problem, st, res.v, lo, hi, smoothing=smoothing,
-                                           sense=-1.0)
+                                           sense=0.0, options=banded_ipm.EQUALITY_OPTIONS)
         except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
             return None, f"fast solver: numerical failure ({type(e).__name__}: {e})"
     if not res.success:
