@@ -167,7 +167,12 @@ def test_fast_electrical_matches_ipopt_with_time_binding_from_below(
     assert fast.info["cycle_time_senses"] == 2
     assert abs(fast.cycle_time - 10.0) <= 1e-8
     assert fast.energy <= ref.energy * (1 + 1e-6)
-    assert fast.energy >= ref.energy * (1 - 1e-4)
+    if fast.energy < ref.energy * (1 - 1e-6):
+        # A better local optimum of the same NLP (it is not convex here), not a
+        # relaxation: the reference started from it stays there.
+        again = energy_optimal.solve(problem, backend="ipopt", warm_start=fast.profile)
+        assert again.status is Status.OPTIMAL, again.reason
+        assert abs(again.energy - fast.energy) <= 1e-6 * fast.energy
 
 
 @settings(max_examples=3, deadline=None, derandomize=True,

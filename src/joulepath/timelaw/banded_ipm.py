@@ -424,6 +424,9 @@ class Options:
     mu_init: float = 1e-5
     mu_min: float = 1e-11
     mu_intervals: int = 1000
+    # When the Newton matrix is indefinite, first lift the indefinite per-interval
+    # blocks of the Lagrangian to PSD, then (if still needed) add δ I.
+    convexify_blocks: bool = True
     max_iter: int = 60
     kappa: float = 10.0
     # Fail fast: give up when the optimality error has stayed within a factor
@@ -601,6 +604,48 @@ def _bordered_solve(chol: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, r1: n
     schur = bmat @ kb + np.diag(dvals)
     w = np.linalg.solve(schur, bmat @ x1 - r2)
     return x1 - kb @ w, w
+
+
+def _psd_lift(h00: np.ndarray, h01: np.ndarray, h11: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What to add to symmetric 2×2 blocks [[h00, h01], [h01, h11]] to make them PSD.
+
+    Σ over the negative eigenvalues λ of −λ u uᵀ (u the unit eigenvector), per block.
+    """
+    a, c_, d = np.broadcast_arrays(h00, h01, h11)
+    h00, h01, h11 = np.asarray(a), np.asarray(c_), np.asarray(d)
+    mid = 0.5 * (h00 + h11)
+    rad = np.sqrt(0.25 * (h00 - h11) ** 2 + h01 * h01)
+    out = [np.zeros_like(mid), np.zeros_like(mid), np.zeros_like(mid)]
+    for lam in (mid - rad, mid + rad):
+        neg = lam < 0
+        if not np.any(neg):
+            continue
+        # eigenvector (h01, λ − h00), or (λ − h11, h01), whichever is better scaled
+        u0, u1 = h01, lam - h00
+        w0, w1 = lam - h11, h01
+        use_w = u0 * u0 + u1 * u1 < w0 * w0 + w1 * w1
+        u0, u1 = np.where(use_w, w0, u0), np.where(use_w, w1, u1)
+        nrm = u0 * u0 + u1 * u1
+        ok = neg & (nrm > 0)
+        c = np.where(ok, -lam / np.where(nrm > 0, nrm, 1.0), 0.0)
+        out[0] += c * u0 * u0
+        out[1] += c * u0 * u1
+        out[2] += c * u1 * u1
+    return out[0], out[1], out[2]
+
+
+def _fix_rows(band: _Band, fixed: np.ndarray) -> None:
+    """Identity rows and columns of the Newton matrix at the fixed speeds."""
+    band.ab[:, fixed] = 0.0
+    band.ab[1, np.flatnonzero(fixed[1:])] = 0.0
+    band.ab[2, np.flatnonzero(fixed[2:])] = 0.0
+    band.ab[0, fixed] = 1.0
+    for k in np.flatnonzero(fixed):
+        if k >= 1:
+            band.ab[1, k - 1] = 0.0
+        if k >= 2:
+            band.ab[2, k - 2] = 0.0
 
 
 def _slack_reset(ev: _Eval, mu: float, nu: float) -> np.ndarray:
@@ -938,6 +983,8 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         # ----- the Newton system
         band = _Band(n)
         ev.hess_f(band)
+        # the Lagrangian's per-interval 2×2 blocks, for the convexification below
+        blocks = [np.asarray(ev.obj.h00), np.asarray(ev.obj.h01), np.asarray(ev.obj.h11)]
         sig = z / s
         sig_sum = sig[0] + sig[1]
         band.add_intervals(np.sum(sig_sum * rows.g0**2, axis=1),
@@ -950,6 +997,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             if kind == "time":
                 band.add_intervals(yi * data * ev.time.h00, yi * data * ev.time.h01,
                                    yi * data * ev.time.h11)
+                blocks = [blocks[0] + yi * data * ev.time.h00,
+                          blocks[1] + yi * data * ev.time.h01,
+                          blocks[2] + yi * data * ev.time.h11]
             elif kind == "diag":
                 band.ab[0] += yi * data
         if ev.c_t is not None:
@@ -1001,6 +1051,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         band.ab[0, free] += prox / np.maximum(v[free], 1e-300) ** 2
         delta = 0.0
         chol = None
+        convexified = False
         for _ in range(40):
             ab = band.ab.copy()
             if delta > 0:
@@ -1009,6 +1060,14 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 chol = cholesky_banded(ab, lower=True, check_finite=False)
                 break
             except LinAlgError:
+                if opt.convexify_blocks and not convexified:
+                    # First remedy: lift every interval's indefinite 2×2 block to PSD
+                    # (its negative eigenvalues to 0) — local, unlike δ I, so the
+                    # well-conditioned directions keep their Newton scaling.
+                    convexified = True
+                    band.add_intervals(*_psd_lift(*blocks))
+                    _fix_rows(band, fixed)
+                    continue
                 delta = max(1e-10 * scale_diag, delta_last / 3.0) if delta == 0 else delta * 8.0
         if chol is None:
             message = "Newton matrix could not be regularised"

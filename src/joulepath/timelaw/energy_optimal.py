@@ -151,7 +151,7 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                     # The energy falls with speed here (e.g. constant drive losses): the
                     # fixed time binds from below; T = T_fix as an equality row.
                     senses = 2
-                    res = banded_ipm.solve(problem, st, res.v, lo, hi, smoothing=smoothing,
+                    res = banded_ipm.solve(problem, st, v0, lo, hi, smoothing=smoothing,
                                            sense=0.0, options=banded_ipm.EQUALITY_OPTIONS)
         except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
             return None, f"fast solver: numerical failure ({type(e).__name__}: {e})"
