@@ -11,7 +11,7 @@ writes bench/results/check_growth.json and check_growth.png.
 The machine is shared (2 cores, four helpers): timings are noisy; the iteration counts
 are not.
 
-Run: .venv/bin/python bench/check_growth.py [--quick] [--models absolute,no_regen]
+Run: .venv/bin/python bench/check_growth.py [--quick] [--models absolute,no_regen,electrical]
 """
 
 from __future__ import annotations
@@ -37,13 +37,15 @@ OUT = Path(__file__).resolve().parent / "results"
 
 
 def ipm_run(problem: Problem) -> tuple[float, banded_ipm.Result]:
-    """One Structure + banded IPM solve from the initial guess: (seconds, result)."""
+    """Structure + banded IPM from the initial guess, as energy_optimal's fast back end
+    (a second solve with T = T_fix as an equality where the time binds from below)."""
     lo, hi = PathNLP.speed_box(problem)
     v0 = energy_optimal.initial_guess(problem)
     t0 = time.perf_counter()
     st = banded_ipm.Structure(problem)
     with np.errstate(all="ignore"):
-        res = banded_ipm.solve(problem, st, v0, lo, hi, smoothing=energy_optimal.SMOOTHING)
+        res, _ = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
+                                           smoothing=energy_optimal.SMOOTHING)
     return time.perf_counter() - t0, res
 
 
@@ -59,7 +61,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="N = 250, 1000, 4000, one run")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--models", default="absolute,no_regen")
+    parser.add_argument("--models", default="absolute,no_regen,electrical")
     args = parser.parse_args()
     grids = [250, 1000, 4000] if args.quick else [250, 500, 1000, 2000, 4000, 8000]
     repeats = 1 if args.quick else args.repeats

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -782,6 +782,13 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             return res
         cols = np.union1d(cols, more)
         v0, warm = res.v, None
+        # The nodes-only problem converged: this one is its neighbour, so do not fail
+        # fast (pick_place_arc: 28 iterations with the rows, the error falling slowly
+        # at the last barrier level for 10 of them, then quadratically).
+        base = options or Options()
+        options = replace(base, stall_window=max(base.stall_window, 40),
+                          mu_budget=max(base.mu_budget, 100),
+                          max_iter=max(base.max_iter, 150))
     res.success = False
     res.message = "acceleration rows inside the intervals still left out after three rounds"
     return res
@@ -951,6 +958,10 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         sd = max(1.0, (np.sum(z) + np.sum(zl) + np.sum(zu) + np.sum(np.abs(y)))
                  / max(1, z.size + 2 * n + y.size) / 100.0)
         err = max(float(np.max(np.abs(grad_l))) / sd, primal, comp / sd)
+        if _DEBUG:
+            kk = int(np.argmax(np.abs(grad_l)))
+            print(f"   dual {np.max(np.abs(grad_l)) / sd:.2e} at node {kk}/{n} b {v[kk]:.3e} "
+                  f"gf {gf[kk]:.2e} jz {jz[kk]:.2e} zl {zl[kk]:.2e} zu {zu[kk]:.2e}")
         at_min = mu <= mu_min * 1.0001
         acceptable = acceptable + 1 if at_min and err <= opt.acceptable_tol else 0
         if at_min and err <= opt.tol:
@@ -1027,18 +1038,8 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             r2.append(0.0)
             dvals.append(1.0 / sig_t)
         # fixed speeds: identity rows
-        band.ab[:, fixed] = 0.0
-        band.ab[1, np.flatnonzero(fixed[1:])] = 0.0
-        band.ab[2, np.flatnonzero(fixed[2:])] = 0.0
-        band.ab[0, fixed] = 1.0
+        _fix_rows(band, fixed)
         rhs[fixed] = 0.0
-        # off-diagonals that reach into a fixed node
-        fx = np.flatnonzero(fixed)
-        for k in fx:
-            if k >= 1:
-                band.ab[1, k - 1] = 0.0
-            if k >= 2:
-                band.ab[2, k - 2] = 0.0
         bmat = np.array(border).reshape(len(border), n)
         bmat[:, fixed] = 0.0
         if not np.all(np.isfinite(band.ab)) or not np.all(np.isfinite(rhs)):
@@ -1219,3 +1220,38 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                   iterations=iterations, mu=mu, solve_time=time.perf_counter() - t0,
                   objective=ev.f * fscale, state=state)
 
+
+def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
+                   hi: np.ndarray, *, smoothing: float,
+                   warm: dict[str, np.ndarray] | None = None) -> tuple[Result, int]:
+    """The energy-optimal solve of a problem, whichever side its fixed cycle time binds.
+
+    A fixed T is first written as the row T ≤ T_fix (it binds from above where the
+    energy rises with speed: the mechanical models); if the optimum is faster than
+    T_fix, the energy falls with speed (constant drive losses) and the problem is
+    solved again from v0 with T = T_fix as an equality (:data:`EQUALITY_OPTIONS`).
+
+    Args:
+        problem: the problem.
+        structure: its :class:`Structure`.
+        v0: start speeds, (N,) [m/s].
+        lo: lower speed bounds, (N,).
+        hi: upper speed bounds, (N,).
+        smoothing: the regulariser's weight [J s⁴/m²].
+        warm: the ``state`` of an earlier result on the same structure.
+
+    Returns:
+        (result, number of solves): iterations and time of both solves summed.
+    """
+    res = solve(problem, structure, v0, lo, hi, smoothing=smoothing, warm=warm)
+    ct = problem.cycle_time
+    if not (res.success and ct.kind == "fixed" and ct.value is not None):
+        return res, 1
+    t = float(np.sum(2.0 * structure.ds / (res.v[:-1] + res.v[1:])))
+    if t >= ct.value * (1.0 - 1e-7):
+        return res, 1
+    again = solve(problem, structure, v0, lo, hi, smoothing=smoothing, sense=0.0,
+                  options=EQUALITY_OPTIONS)
+    again.iterations += res.iterations
+    again.solve_time += res.solve_time
+    return again, 2

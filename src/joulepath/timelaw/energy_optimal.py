@@ -139,20 +139,10 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
         return None, f"not supported by the fast solver: {e}"
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
-    ct = problem.cycle_time
-    senses = 1
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         try:
-            res = banded_ipm.solve(problem, st, v0, lo, hi, smoothing=smoothing,
-                                   warm=warm_state)
-            if res.success and ct.kind == "fixed" and ct.value is not None:
-                t = Profile(problem.s, res.v**2).cycle_time
-                if t < ct.value * (1.0 - 1e-7):
-                    # The energy falls with speed here (e.g. constant drive losses): the
-                    # fixed time binds from below; T = T_fix as an equality row.
-                    senses = 2
-                    res = banded_ipm.solve(problem, st, v0, lo, hi, smoothing=smoothing,
-                                           sense=0.0, options=banded_ipm.EQUALITY_OPTIONS)
+            res, senses = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
+                                                    smoothing=smoothing, warm=warm_state)
         except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
             return None, f"fast solver: numerical failure ({type(e).__name__}: {e})"
     if not res.success:
