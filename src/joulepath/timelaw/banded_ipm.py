@@ -439,6 +439,14 @@ class Options:
     mu_budget: int = 25
 
 
+#: Fractions of the indefinite blocks' negative eigenvalues tried as the first
+#: remedy of an indefinite Newton matrix (see solve). Partial lifts (1/16, 1/4, 1)
+#: took fewer iterations on electrical at N = 2000 (85 instead of 137) but led the
+#: 3-DOF thesis circle at N = 400 into another basin, 6e-5 above IPOPT's optimum (the
+#: problem is not convex there); the full lift reached IPOPT's optimum or a lower one
+#: on every case measured.
+LIFT_FRACTIONS = (1.0,)
+
 #: Settings of the solve with T = T_fix as an equality, when the fixed time binds from
 #: below (energy falling with speed, e.g. constant drive losses): the Lagrangian is
 #: indefinite far from the optimum (the time-domain quadrature of the mechanical power
@@ -1052,22 +1060,32 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         band.ab[0, free] += prox / np.maximum(v[free], 1e-300) ** 2
         delta = 0.0
         chol = None
-        convexified = False
+        # First remedy for an indefinite matrix: lift the indefinite 2×2 blocks of the
+        # intervals towards PSD by the smallest of LIFT_FRACTIONS of their negative
+        # eigenvalues that makes the matrix positive definite — local, unlike δ I, so
+        # the well-conditioned directions keep their Newton scaling (the price: a
+        # modified Newton step converges linearly where the true blocks are indefinite;
+        # electrical at N = 2000 takes 104 iterations at the first barrier level).
+        lifts = list(LIFT_FRACTIONS) if opt.convexify_blocks else []
+        lift = None
+        base_ab = band.ab
         for _ in range(40):
-            ab = band.ab.copy()
+            ab = base_ab.copy()
             if delta > 0:
                 ab[0, free] += delta
             try:
                 chol = cholesky_banded(ab, lower=True, check_finite=False)
                 break
             except LinAlgError:
-                if opt.convexify_blocks and not convexified:
-                    # First remedy: lift every interval's indefinite 2×2 block to PSD
-                    # (its negative eigenvalues to 0) — local, unlike δ I, so the
-                    # well-conditioned directions keep their Newton scaling.
-                    convexified = True
-                    band.add_intervals(*_psd_lift(*blocks))
-                    _fix_rows(band, fixed)
+                if lifts:
+                    if lift is None:
+                        lift = _psd_lift(*blocks)
+                    theta = lifts.pop(0)
+                    lifted = _Band(n)
+                    lifted.ab = band.ab.copy()
+                    lifted.add_intervals(theta * lift[0], theta * lift[1], theta * lift[2])
+                    _fix_rows(lifted, fixed)
+                    base_ab = lifted.ab
                     continue
                 delta = max(1e-10 * scale_diag, delta_last / 3.0) if delta == 0 else delta * 8.0
         if chol is None:
