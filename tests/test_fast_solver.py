@@ -267,6 +267,27 @@ def test_infeasible_cycle_time_is_infeasible_with_fast_backend(irb3: Robot,
     assert "below the time-optimal minimum" in sol.reason
 
 
+def test_torque_below_gravity_is_infeasible_with_the_place(irb3: Robot,
+                                                           thesis_circle: Circle) -> None:
+    # No time law can hold joint 2 against gravity: the fast attempt fails, the fallback
+    # says infeasible, naming the limit, the joint and where along the path (oracle: the
+    # gravity torque of the path dynamics, which exceeds the lowered limit).
+    import dataclasses
+
+    jp = JointPath.from_cartesian(irb3, thesis_circle, n=60)
+    g2 = float(np.max(np.abs(Problem.from_path(irb3, jp).dynamics.g[:, 1])))
+    tau = irb3.limits.tau_max.copy()
+    tau[1] = 0.5 * g2
+    robot = dataclasses.replace(irb3, limits=dataclasses.replace(irb3.limits, tau_max=tau))
+    problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
+                                cycle_time=CycleTime.fixed(10.0))
+    sol = energy_optimal.solve(problem, backend="fast")
+    assert sol.status is Status.INFEASIBLE and sol.profile is None
+    assert "'joint_2'" in sol.reason and "holds the robot" in sol.reason
+    assert "s in [" in sol.reason or "s = " in sol.reason
+    assert sol.info["fallback_reason"]
+
+
 def test_unknown_backend_is_refused(irb3: Robot, thesis_circle: Circle) -> None:
     from joulepath.errors import InvalidInput
 

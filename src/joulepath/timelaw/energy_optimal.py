@@ -236,9 +236,13 @@ def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: fl
         info["jerk_rows"] = [problem.robot.joint_names[j] for j in sorted(jerk_joints)]
     if res.return_status in ("Infeasible_Problem_Detected", "Restoration_Failed") and \
             not res.success:
-        return failed(NAME, Status.INFEASIBLE, "IPOPT found no time law that meets every "
-                      f"limit ({res.return_status}); check torque limits against gravity "
-                      "and the cycle time", elapsed, res.iterations, **info)
+        from joulepath.timelaw.time_optimal import diagnose_infeasible
+
+        # Name the limit, the joint and the place where a cause can be found.
+        why = diagnose_infeasible(problem, "IPOPT found no time law that meets every "
+                                  f"limit ({res.return_status}); check torque limits "
+                                  "against gravity and the cycle time")
+        return failed(NAME, Status.INFEASIBLE, why, elapsed, res.iterations, **info)
     v = np.maximum(res.v, 0.0)
     if problem.boundary == "rest":
         v[[0, -1]] = 0.0
