@@ -796,7 +796,10 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         base = options or Options()
         options = replace(base, stall_window=max(base.stall_window, 40),
                           mu_budget=max(base.mu_budget, 100),
-                          max_iter=max(base.max_iter, 150))
+                          max_iter=max(base.max_iter, 150),
+                          # from the nodes-only optimum: a barrier 10× lower (COPP's
+                          # problem, w = 100, N = 1000: 54 → 42 iterations in all)
+                          mu_init=0.1 * base.mu_init)
     res.success = False
     res.message = "acceleration rows inside the intervals still left out after three rounds"
     return res
