@@ -435,6 +435,8 @@ class Options:
     # max_iter, before the caller's IPOPT fallback.
     stall_window: int = 8
     progress_factor: float = 0.5
+    # ... and the (scaled, barrier) objective has fallen by less than this fraction.
+    objective_progress: float = 1e-3
     # ... or when one barrier level has taken this many iterations (slow but not flat).
     mu_budget: int = 25
 
@@ -929,6 +931,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
     message = "iteration limit"
     success = False
     history: list[float] = []
+    f_history: list[float] = []
 
     def merit_parts(e: _Eval, vv: np.ndarray, ss: np.ndarray, sst: float) -> tuple[float,
                                                                                     float]:
@@ -969,10 +972,6 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         sd = max(1.0, (np.sum(z) + np.sum(zl) + np.sum(zu) + np.sum(np.abs(y)))
                  / max(1, z.size + 2 * n + y.size) / 100.0)
         err = max(float(np.max(np.abs(grad_l))) / sd, primal, comp / sd)
-        if _DEBUG:
-            kk = int(np.argmax(np.abs(grad_l)))
-            print(f"   dual {np.max(np.abs(grad_l)) / sd:.2e} at node {kk}/{n} b {v[kk]:.3e} "
-                  f"gf {gf[kk]:.2e} jz {jz[kk]:.2e} zl {zl[kk]:.2e} zu {zu[kk]:.2e}")
         at_min = mu <= mu_min * 1.0001
         acceptable = acceptable + 1 if at_min and err <= opt.acceptable_tol else 0
         if at_min and err <= opt.tol:
@@ -982,7 +981,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             success, message = True, "converged to the acceptable tolerance"
             break
         if err <= opt.kappa * mu and not at_min:
-            history = []
+            history, f_history = [], []
             mu_ref = mu / mu_unit
             mu = max(mu_min, mu_unit * min(0.2 * mu_ref, mu_ref**1.5))
             ev = evaluate(v, None, True)
@@ -990,9 +989,16 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             ev = evaluate(v, zh)
             continue
         history.append(err)
+        f_history.append(ev.f)
         window = history[-opt.stall_window - 1:]
+        # Flat error and a flat objective: a stall. A flat error alone is not one when
+        # the objective still falls (short steps cut by the fraction to the boundary
+        # move the equality multipliers slowly; random joint paths fell back so after
+        # 8 iterations with the objective down 16 %).
+        f_window = f_history[-opt.stall_window - 1:]
         if (len(window) > opt.stall_window
-                and opt.progress_factor * max(window) <= min(window)):
+                and opt.progress_factor * max(window) <= min(window)
+                and f_window[0] - f_window[-1] <= opt.objective_progress * abs(f_window[0])):
             message = (f"stagnated (error {err:.1e} flat over {opt.stall_window} "
                        f"iterations at mu {mu:.1e})")
             break
