@@ -694,10 +694,10 @@ def _restore_time(st: Structure, b: np.ndarray, c_target: float, t_max: float,
     return out
 
 
-#: Interior rows of a joint are written when the start uses more than this fraction of
-#: its acceleration limit between the nodes (as energy_optimal.SCREEN_UTILISATION)...
-INTERIOR_SCREEN = 0.5
-#: ... or when a solution comes this close to it in a row that was left out.
+#: Interior rows of a joint are written when a solution comes this close to its
+#: acceleration limit inside an interval. Writing them from the start where the start
+#: uses more than 50 % of it (as the reference screens) was measured worse: a Pareto
+#: front of 8 points on the 3-DOF circle (N = 200) answered 3 of 8 fast instead of 5.
 INTERIOR_NEAR = 1.0 - 1e-3
 
 
@@ -744,11 +744,11 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
           interior: bool = True) -> Result:
     """Minimise the energy NLP from v0, with the IPOPT reference's interior rows.
 
-    The acceleration rows inside the intervals (:class:`_InteriorRows`) are screened as
-    the reference screens its limit rows: those of joints the start uses beyond
-    :data:`INTERIOR_SCREEN` are written; when a solution comes within
-    :data:`INTERIOR_NEAR` of a row left out, that joint's rows are added and the problem
-    is solved again from there (at most three rounds; then the result is a failure).
+    The acceleration rows inside the intervals (:class:`_InteriorRows`) are added where
+    they bind: the nodes-only problem is solved first; when its solution comes within
+    :data:`INTERIOR_NEAR` of a row inside an interval, that joint's rows are added and
+    the problem is solved again from there (at most three rounds; then the result is a
+    failure).
 
     Args:
         problem: the problem (cycle time, boundary).
@@ -769,8 +769,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     if inner is None or not inner.joints.size:
         return _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
                            options=options, warm=warm, sense=sense)
-    util = inner.utilisation(np.asarray(v0, dtype=float) ** 2)
-    cols = np.flatnonzero(util > INTERIOR_SCREEN)
+    cols = np.zeros(0, dtype=int)
     iterations = 0
     t0 = time.perf_counter()
     names = problem.robot.joint_names
