@@ -1267,17 +1267,29 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
         warm: the ``state`` of an earlier result on the same structure.
 
     Returns:
-        (result, number of solves): iterations and time of both solves summed.
+        (result, number of solves): iterations and time of both solves summed. A solve
+        that stopped at the acceptable tolerance only is unsuccessful (the caller falls
+        back to the reference: a random path where the error stayed at 2–4e-8 against
+        tol 1e-8 is Solve_Succeeded for IPOPT, so the fast answer would have been the
+        weaker verdict for the same optimum).
     """
-    res = solve(problem, structure, v0, lo, hi, smoothing=smoothing, warm=warm)
+    res = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, warm=warm))
     ct = problem.cycle_time
     if not (res.success and ct.kind == "fixed" and ct.value is not None):
         return res, 1
     t = float(np.sum(2.0 * structure.ds / (res.v[:-1] + res.v[1:])))
     if t >= ct.value * (1.0 - 1e-7):
         return res, 1
-    again = solve(problem, structure, v0, lo, hi, smoothing=smoothing, sense=0.0,
-                  options=EQUALITY_OPTIONS)
+    again = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, sense=0.0,
+                         options=EQUALITY_OPTIONS))
     again.iterations += res.iterations
     again.solve_time += res.solve_time
     return again, 2
+
+
+def _exact(res: Result) -> Result:
+    """The result, unsuccessful unless it converged to the tolerance itself."""
+    if res.success and res.message != "converged":
+        res.success = False
+        res.message = f"{res.message} only"
+    return res
