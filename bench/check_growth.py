@@ -138,6 +138,10 @@ def plot(rows: list[dict[str, Any]], models: list[str], summary: dict[str, Any],
     ax.set_ylabel("time [s]")
     ax.set_title("banded IPM, IRB 1600 6-DOF circle")
     ax.legend(fontsize=8)
+    grids = sorted({r["N"] for r in rows})
+    for a in (ax, ax2):
+        a.set_xticks(grids, [str(g) for g in grids])
+        a.minorticks_off()
     ax2.set_xlabel("grid points N")
     ax2.set_ylabel("IPM iterations")
     ax2.set_ylim(bottom=0)
