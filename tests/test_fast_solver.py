@@ -147,6 +147,34 @@ def test_fast_matches_ipopt_rest_to_rest(irb6: Robot, thesis_circle: Circle,
     np.testing.assert_allclose(np.sqrt(fast.profile.b), np.sqrt(ref.profile.b), atol=1e-4)
 
 
+@pytest.mark.parametrize("dof", [3, 6])
+def test_fast_electrical_matches_ipopt_with_time_binding_from_below(
+        irb3: Robot, irb6: Robot, thesis_circle: Circle, dof: int) -> None:
+    # With drive losses the energy falls with speed: the fixed cycle time binds from
+    # below (the free optimum takes 1.7–2.1 s of the 10 s), so the fast back end solves
+    # again with T = T_fix as an equality; before, it always fell back to IPOPT.
+    tool = np.eye(4)
+    tool[2, 3] = 0.1
+    robot = irb6.with_tool(tool) if dof == 6 else irb3
+    jp = JointPath.from_cartesian(robot, thesis_circle, n=100)
+    problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
+                                cycle_time=CycleTime.fixed(10.0), energy_model=Electrical())
+    fast = energy_optimal.solve(problem, backend="fast")
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.status is Status.OPTIMAL, fast.reason
+    assert fast.info["cycle_time_senses"] == 2
+    assert abs(fast.cycle_time - 10.0) <= 1e-8
+    assert fast.energy <= ref.energy * (1 + 1e-6)
+    if fast.energy < ref.energy * (1 - 1e-6):
+        # A better local optimum of the same NLP (it is not convex here), not a
+        # relaxation: the reference started from it stays there.
+        again = energy_optimal.solve(problem, backend="ipopt", warm_start=fast.profile)
+        assert again.status is Status.OPTIMAL, again.reason
+        assert abs(again.energy - fast.energy) <= 1e-6 * fast.energy
+
+
 @settings(max_examples=3, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 10_000), factor=st.floats(1.3, 3.0),
@@ -170,6 +198,52 @@ def test_fast_is_never_worse_than_ipopt_on_random_paths(irb3: Robot, seed: int,
     assert ref.ok and fast.ok, (ref.reason, fast.reason)
     assert fast.energy <= ref.energy * (1 + 1e-6)
     assert fast.info["backend"] == "fast" or fast.info["fallback_reason"]
+    # Same problem as the reference: the acceleration limits also hold inside the
+    # intervals (the rows IPOPT writes with interior=True), evaluated here from the
+    # joint path's own interpolant, not from the solver's row coefficients.
+    assert fast.profile is not None
+    assert _interior_utilisation(problem, fast.profile.b) <= 1.0 + 1e-6
+
+
+def _interior_utilisation(problem: Problem, b: np.ndarray) -> float:
+    """max |q̈| / q̈_max at the NLP's interior points, with b linear inside each interval."""
+    from joulepath.timelaw._nlp import INTERIOR
+
+    jp = problem.path
+    dq, ddq = jp.inside(INTERIOR)  # (N − 1, P, dof)
+    a = (np.diff(b) / (2.0 * np.diff(jp.s)))[:, None, None]
+    b_in = ((1.0 - INTERIOR)[None, :] * b[:-1, None] + INTERIOR[None, :] * b[1:, None])
+    qdd = dq * a + ddq * b_in[:, :, None]
+    return float(np.max(np.abs(qdd) / problem.joint_limits.qdd_max))
+
+
+def test_interior_rows_bind_and_both_back_ends_solve_the_same_problem() -> None:
+    # pick_place_arc: the nodes-only optimum exceeds an acceleration limit inside an
+    # interval, so the rows IPOPT writes there bind; the fast back end must answer the
+    # same problem (rows added, or a fallback that says why), never the relaxed one.
+    from pathlib import Path
+
+    from joulepath.scenario import build, load_scenario
+    from joulepath.scenario.runner import comparison_problem
+
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "pick_place_arc.yaml"
+    problem, _ = comparison_problem(build(load_scenario(path), path.parent))
+    st_ = banded_ipm.Structure(problem)
+    lo, hi = PathNLP.speed_box(problem)
+    with np.errstate(all="ignore"):
+        nodes_only = banded_ipm.solve(problem, st_, energy_optimal.initial_guess(problem),
+                                      lo, hi, smoothing=energy_optimal.SMOOTHING,
+                                      interior=False)
+    assert nodes_only.success, nodes_only.message
+    assert _interior_utilisation(problem, nodes_only.v**2) > 1.0 + 1e-6
+    fast = energy_optimal.solve(problem, backend="fast")
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL and fast.ok, (ref.reason, fast.reason)
+    assert fast.profile is not None and ref.profile is not None
+    assert _interior_utilisation(problem, fast.profile.b) <= 1.0 + 1e-6
+    assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy
+    if fast.info["backend"] != "fast":
+        assert "inside the intervals" in fast.info["fallback_reason"]
 
 
 def test_unsupported_feature_falls_back_with_reason(irb3: Robot,
@@ -191,6 +265,27 @@ def test_infeasible_cycle_time_is_infeasible_with_fast_backend(irb3: Robot,
         cycle_time=CycleTime.fixed(0.5 * fastest.cycle_time)), backend="fast")
     assert sol.status is Status.INFEASIBLE and sol.profile is None
     assert "below the time-optimal minimum" in sol.reason
+
+
+def test_torque_below_gravity_is_infeasible_with_the_place(irb3: Robot,
+                                                           thesis_circle: Circle) -> None:
+    # No time law can hold joint 2 against gravity: the fast attempt fails, the fallback
+    # says infeasible, naming the limit, the joint and where along the path (oracle: the
+    # gravity torque of the path dynamics, which exceeds the lowered limit).
+    import dataclasses
+
+    jp = JointPath.from_cartesian(irb3, thesis_circle, n=60)
+    g2 = float(np.max(np.abs(Problem.from_path(irb3, jp).dynamics.g[:, 1])))
+    tau = irb3.limits.tau_max.copy()
+    tau[1] = 0.5 * g2
+    robot = dataclasses.replace(irb3, limits=dataclasses.replace(irb3.limits, tau_max=tau))
+    problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
+                                cycle_time=CycleTime.fixed(10.0))
+    sol = energy_optimal.solve(problem, backend="fast")
+    assert sol.status is Status.INFEASIBLE and sol.profile is None
+    assert "'joint_2'" in sol.reason and "holds the robot" in sol.reason
+    assert "s in [" in sol.reason or "s = " in sol.reason
+    assert sol.info["fallback_reason"]
 
 
 def test_unknown_backend_is_refused(irb3: Robot, thesis_circle: Circle) -> None:

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
@@ -72,8 +72,20 @@ class Options:
 
     tol: float = 1e-8
     acceptable_tol: float = 1e-6
+    # Barrier levels on a grid of `mu_intervals` intervals; on N − 1 intervals the
+    # barrier parameter is μ · min(1, mu_intervals / (N − 1)). Every barrier term (hinge slacks,
+    # limit rows, speed box) belongs to one interval or node, so the barrier is a
+    # quadrature of a continuous one and its weight per term must fall like Δs: with a
+    # fixed μ the barrier's share of the objective grew ∝ N (at N = 2000 it was 70 % of
+    # the scaled objective at μ_init) and the solves at N ≥ 2000 stalled after the first
+    # barrier decrease; scaled, the iteration count no longer grows with N. Coarser
+    # grids keep μ itself (a larger one made weld_seam, N = 408, stall).
     mu_init: float = 1e-5
     mu_min: float = 1e-11
+    mu_intervals: int = 1000
+    # When the Newton matrix is indefinite, first lift the indefinite per-interval
+    # blocks of the Lagrangian to PSD, then (if still needed) add δ I.
+    convexify_blocks: bool = True
     max_iter: int = 60
     kappa: float = 10.0
     # Fail fast: give up when the optimality error has stayed within a factor
@@ -82,8 +94,29 @@ class Options:
     # max_iter, before the caller's IPOPT fallback.
     stall_window: int = 8
     progress_factor: float = 0.5
+    # ... and the (scaled, barrier) objective has fallen by less than this fraction.
+    objective_progress: float = 1e-3
     # ... or when one barrier level has taken this many iterations (slow but not flat).
     mu_budget: int = 25
+
+
+#: Fractions of the indefinite blocks' negative eigenvalues tried as the first
+#: remedy of an indefinite Newton matrix (see solve). Partial lifts (1/16, 1/4, 1)
+#: took fewer iterations on electrical at N = 2000 (85 instead of 137) but led the
+#: 3-DOF thesis circle at N = 400 into another basin, 6e-5 above IPOPT's optimum (the
+#: problem is not convex there); the full lift reached IPOPT's optimum or a lower one
+#: on every case measured.
+LIFT_FRACTIONS = (1.0,)
+
+#: Settings of the solve with T = T_fix as an equality, when the fixed time binds from
+#: below (energy falling with speed, e.g. constant drive losses): the Lagrangian is
+#: indefinite far from the optimum (the time-domain quadrature of the mechanical power
+#: τ q' v Δt/2 has strongly indefinite 2×2 blocks at low speed, and T's multiplier
+#: cancels the convexity of the drive losses' P0 T), so the regularised steps are short
+#: and the solve needs 100–200 iterations, not 10–20: a larger budget (measured on the
+#: thesis circle, N = 400: 134 iterations; the barrier row T ≥ T_fix instead did not
+#: converge in 300).
+EQUALITY_OPTIONS = Options(max_iter=400, mu_budget=300, stall_window=40)
 
 
 def _central_duals(ev: _Eval, mu: float) -> np.ndarray:
@@ -122,6 +155,48 @@ def _bordered_solve(chol: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, r1: n
     return x1 - kb @ w, w
 
 
+def _psd_lift(h00: np.ndarray, h01: np.ndarray, h11: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What to add to symmetric 2×2 blocks [[h00, h01], [h01, h11]] to make them PSD.
+
+    Σ over the negative eigenvalues λ of −λ u uᵀ (u the unit eigenvector), per block.
+    """
+    a, c_, d = np.broadcast_arrays(h00, h01, h11)
+    h00, h01, h11 = np.asarray(a), np.asarray(c_), np.asarray(d)
+    mid = 0.5 * (h00 + h11)
+    rad = np.sqrt(0.25 * (h00 - h11) ** 2 + h01 * h01)
+    out = [np.zeros_like(mid), np.zeros_like(mid), np.zeros_like(mid)]
+    for lam in (mid - rad, mid + rad):
+        neg = lam < 0
+        if not np.any(neg):
+            continue
+        # eigenvector (h01, λ − h00), or (λ − h11, h01), whichever is better scaled
+        u0, u1 = h01, lam - h00
+        w0, w1 = lam - h11, h01
+        use_w = u0 * u0 + u1 * u1 < w0 * w0 + w1 * w1
+        u0, u1 = np.where(use_w, w0, u0), np.where(use_w, w1, u1)
+        nrm = u0 * u0 + u1 * u1
+        ok = neg & (nrm > 0)
+        c = np.where(ok, -lam / np.where(nrm > 0, nrm, 1.0), 0.0)
+        out[0] += c * u0 * u0
+        out[1] += c * u0 * u1
+        out[2] += c * u1 * u1
+    return out[0], out[1], out[2]
+
+
+def _fix_rows(band: _Band, fixed: np.ndarray) -> None:
+    """Identity rows and columns of the Newton matrix at the fixed speeds."""
+    band.ab[:, fixed] = 0.0
+    band.ab[1, np.flatnonzero(fixed[1:])] = 0.0
+    band.ab[2, np.flatnonzero(fixed[2:])] = 0.0
+    band.ab[0, fixed] = 1.0
+    for k in np.flatnonzero(fixed):
+        if k >= 1:
+            band.ab[1, k - 1] = 0.0
+        if k >= 2:
+            band.ab[2, k - 2] = 0.0
+
+
 def _slack_reset(ev: _Eval, mu: float, nu: float) -> np.ndarray:
     """The limit-row slacks that minimise the merit function at ev's point, (2, M, R).
 
@@ -139,10 +214,11 @@ def _restore_time(st: Structure, b: np.ndarray, c_target: float, t_max: float,
     """B scaled uniformly so that 1 − T(b)/T_max equals its linearised value c_target.
 
     Scaling b by λ² divides T by λ exactly and keeps the cyclic conditions; it is the
-    exact second-order correction of the curved cycle-time row. Returns b unchanged when
-    the scaled profile would leave the speed box or the target is not positive.
+    exact second-order correction of the curved cycle-time row (c_target = 0 with
+    sense 1: T = T_max, the equality). Returns b unchanged when the target is negative;
+    the scaled profile is clipped to the speed box.
     """
-    if not c_target > 0:
+    if c_target < 0:
         return b
     top = np.where(np.isfinite(hi), hi - 1e-9 * np.abs(hi), np.inf)
     bottom = lo + 1e-9 * np.maximum(np.abs(lo), 1e-30)
@@ -157,9 +233,122 @@ def _restore_time(st: Structure, b: np.ndarray, c_target: float, t_max: float,
     return out
 
 
+#: Interior rows of a joint are written when a solution comes this close to its
+#: acceleration limit inside an interval. Writing them from the start where the start
+#: uses more than 50 % of it (as the reference screens) was measured worse: a Pareto
+#: front of 8 points on the 3-DOF circle (N = 200) answered 3 of 8 fast instead of 5.
+INTERIOR_NEAR = 1.0 - 1e-3
+
+
+class _InteriorRows:
+    """Joint-acceleration rows |q̈(σ)| ≤ q̈_max at the INTERIOR points inside each interval.
+
+    The same rows as the IPOPT reference (:class:`~joulepath.timelaw._nlp.PathNLP` with
+    ``interior=True``): on the interpolant the trajectory follows,
+    q̈(σ) = q'(σ) a_k + q''(σ) ((1 − σ) b_k + σ b_{k+1}), linear in (b_k, b_{k+1}).
+    Coefficients a_coef, b_coef: (M, P, J) over the acceleration-limited joints J, scaled
+    by the limits.
+    """
+
+    def __init__(self, problem: Problem, st: Structure) -> None:
+        from joulepath.timelaw._nlp import INTERIOR
+
+        joints = st.acc_joints
+        self.joints = joints
+        in_dq, in_ddq = problem.dynamics.path.inside(INTERIOR)  # (M, P, dof)
+        sg = INTERIOR[None, :, None]
+        inv = (0.5 / st.ds)[:, None, None]
+        lim = st.qdd_max[joints]
+        dq, ddq = in_dq[..., joints], in_ddq[..., joints]
+        self.a_coef = (-dq * inv + ddq * (1.0 - sg)) / lim
+        self.b_coef = (dq * inv + ddq * sg) / lim
+
+    def utilisation(self, b: np.ndarray) -> np.ndarray:
+        """Utilisation max |q̈(σ)| / q̈_max per acceleration-limited joint, (J,)."""
+        if not self.joints.size:
+            return np.zeros(0)
+        val = self.a_coef * b[:-1, None, None] + self.b_coef * b[1:, None, None]
+        return np.asarray(np.max(np.abs(val), axis=(0, 1)))
+
+    def rows(self, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(g0, g1) of the rows of the joints at positions ``cols``, each (M, P·len(cols))."""
+        m = self.a_coef.shape[0]
+        return (self.a_coef[..., cols].reshape(m, -1),
+                self.b_coef[..., cols].reshape(m, -1))
+
+
 def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
           hi: np.ndarray, *, smoothing: float, options: Options | None = None,
-          warm: dict[str, np.ndarray] | None = None, sense: float = 1.0) -> Result:
+          warm: dict[str, np.ndarray] | None = None, sense: float = 1.0,
+          interior: bool = True) -> Result:
+    """Minimise the energy NLP from v0, with the IPOPT reference's interior rows.
+
+    The acceleration rows inside the intervals (:class:`_InteriorRows`) are added where
+    they bind: the nodes-only problem is solved first; when its solution comes within
+    :data:`INTERIOR_NEAR` of a row inside an interval, that joint's rows are added and
+    the problem is solved again from there (at most three rounds; then the result is a
+    failure).
+
+    Args:
+        problem: the problem (cycle time, boundary).
+        structure: its :class:`Structure`.
+        v0: start speeds, (N,) [m/s].
+        lo: lower speed bounds, (N,).
+        hi: upper speed bounds, (N,).
+        smoothing: the regulariser's weight [J s⁴/m²].
+        options: solver settings.
+        warm: the ``state`` of an earlier result on the same structure.
+        sense: how a fixed cycle time is written (see :func:`_solve_rows`).
+        interior: whether to write the interior rows (False: nodes only).
+
+    Returns:
+        The result of the last round, its iterations those of all rounds.
+    """
+    inner = _InteriorRows(problem, structure) if interior else None
+    if inner is None or not inner.joints.size:
+        return _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
+                           options=options, warm=warm, sense=sense)
+    cols = np.zeros(0, dtype=int)
+    iterations = 0
+    t0 = time.perf_counter()
+    names = problem.robot.joint_names
+    for _ in range(3):
+        res = _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
+                          options=options, warm=warm, sense=sense, interior=(inner, cols))
+        iterations += res.iterations
+        res.iterations = iterations
+        res.solve_time = time.perf_counter() - t0
+        if not res.success:
+            if cols.size:
+                res.message = (f"{res.message} with the acceleration rows inside the "
+                               f"intervals of {[names[j] for j in inner.joints[cols]]}")
+            return res
+        util = inner.utilisation(res.v**2)
+        util[cols] = 0.0
+        more = np.flatnonzero(util > INTERIOR_NEAR)
+        if not more.size:
+            return res
+        cols = np.union1d(cols, more)
+        v0, warm = res.v, None
+        # The nodes-only problem converged: this one is its neighbour, so do not fail
+        # fast (pick_place_arc: 28 iterations with the rows, the error falling slowly
+        # at the last barrier level for 10 of them, then quadratically).
+        base = options or Options()
+        options = replace(base, stall_window=max(base.stall_window, 40),
+                          mu_budget=max(base.mu_budget, 100),
+                          max_iter=max(base.max_iter, 150),
+                          # from the nodes-only optimum: a barrier 10× lower (COPP's
+                          # problem, w = 100, N = 1000: 54 → 42 iterations in all)
+                          mu_init=0.1 * base.mu_init)
+    res.success = False
+    res.message = "acceleration rows inside the intervals still left out after three rounds"
+    return res
+
+
+def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
+                hi: np.ndarray, *, smoothing: float, options: Options | None = None,
+                warm: dict[str, np.ndarray] | None = None, sense: float = 1.0,
+                interior: tuple[_InteriorRows, np.ndarray] | None = None) -> Result:
     """Minimise the energy NLP from v0 (see the module docstring).
 
     Args:
@@ -172,7 +361,10 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         options: solver settings.
         warm: the ``state`` of an earlier result on the same structure (duals, barrier).
         sense: +1 to write a fixed cycle time as T ≤ T_fix, −1 as T ≥ T_fix (the caller
-            checks that the row binds and retries with the other sense if not).
+            checks that the row binds and retries with the other sense if not), 0 as
+            the equality T = T_fix (a bordered row of the Newton system).
+        interior: the interior rows and which of their joints (positions in
+            ``rows.joints``) to write as limit rows.
     """
     opt = options or Options()
     t0 = time.perf_counter()
@@ -191,17 +383,59 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     ct = problem.cycle_time
     t_ref = ct.value if ct.kind == "fixed" else None
 
-    mu = opt.mu_init if warm is None else float(warm["mu"])
+    # μ in the units of a grid of opt.mu_intervals intervals (see Options).
+    mu_unit = min(1.0, opt.mu_intervals / max(n - 1, 1))
+    mu_min = opt.mu_min * mu_unit
+    mu = opt.mu_init * mu_unit if warm is None else float(warm["mu"])
     fscale = 1.0
-    ev = _Eval(st, problem, v, 1e-12, 1.0, 0.0, t_ref, None, sense)
+    equality = sense == 0 and ct.value is not None
+    t_fix = float(ct.value) if equality else 0.0  # type: ignore[arg-type]
+    extra = interior[0].rows(interior[1]) if interior is not None and interior[1].size \
+        else None
+    zero_in = np.zeros_like(extra[0]) if extra is not None else None
+    if equality:
+        # Start on T = T_fix (uniform scaling keeps the cyclic rows): a Newton step from
+        # a start far off the curved row fails the line search (3-DOF thesis circle: the
+        # free optimum's T is 17 % of T_fix).
+        v = _restore_time(st, v, 0.0, t_fix, lo, hi, free, 1.0)
+
+    def evaluate(b: np.ndarray, duals: np.ndarray | None, values_only: bool = False
+                 ) -> _Eval:
+        """_Eval at b, plus the interior rows and T = T_fix as an equality (sense 0)."""
+        e = _Eval(st, problem, b, mu, fscale, smoothing, t_ref, duals, sense or 1.0,
+                  values_only)
+        if extra is not None:
+            # the interior rows, linear in b: appended to the limit rows
+            f_in = extra[0] * b[:-1, None] + extra[1] * b[1:, None]
+            if values_only:
+                e.row_f = np.concatenate([e.row_f, f_in], axis=1)
+            else:
+                r = e.rows
+                shape = np.shape(r.f)
+                e.rows = Q(np.concatenate([r.f, f_in], axis=1),
+                           np.concatenate([np.broadcast_to(r.g0, shape), extra[0]], axis=1),
+                           np.concatenate([np.broadcast_to(r.g1, shape), extra[1]], axis=1),
+                           np.concatenate([np.broadcast_to(r.h00, shape), zero_in], axis=1),
+                           0.0,
+                           np.concatenate([np.broadcast_to(r.h11, shape), zero_in], axis=1))
+                e.row_f = e.rows.f
+        if equality:
+            e.c_t = None
+            e.e = np.append(e.e, e.t_total / t_fix - 1.0)
+            e.E = np.vstack([e.E, _grad(n, e.time.g0, e.time.g1)[None, :] / t_fix]
+                            if not values_only else [e.E, np.zeros((1, n))])
+            e.e_hess = [*e.e_hess, ("time", 1.0 / t_fix)]
+        return e
+
+    ev = _Eval(st, problem, v, 1e-12, 1.0, 0.0, t_ref, None, sense or 1.0)
     fscale = max(abs(ev.f), 1e-8)
     if warm is not None:
         fscale = float(warm["fscale"])
-    ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, None, sense, True)
+    ev = evaluate(v, None, True)
     zh = _central_duals(ev, mu)
     if warm is not None and "zh" in warm and warm["zh"].shape == zh.shape:
         zh = warm["zh"].copy()
-    ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, zh, sense)
+    ev = evaluate(v, zh)
 
     c = np.stack([1.0 - ev.rows.f, 1.0 + ev.rows.f])
     s = np.maximum(c, 1e-2)
@@ -224,7 +458,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             # Start strictly inside the cycle-time row: scale the start's speed.
             v = v * (1.0 + sense * (1e-3 - ev.c_t)) ** 2
             v = np.where(fixed, lo, v)
-            ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, None, sense)
+            ev = evaluate(v, None)
         s_t = max(float(ev.c_t or 0.0), 1e-12)
         z_t = mu / s_t
     nu = 1.0
@@ -235,6 +469,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     message = "iteration limit"
     success = False
     history: list[float] = []
+    f_history: list[float] = []
 
     def merit_parts(e: _Eval, vv: np.ndarray, ss: np.ndarray, sst: float) -> tuple[float,
                                                                                     float]:
@@ -275,7 +510,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         sd = max(1.0, (np.sum(z) + np.sum(zl) + np.sum(zu) + np.sum(np.abs(y)))
                  / max(1, z.size + 2 * n + y.size) / 100.0)
         err = max(float(np.max(np.abs(grad_l))) / sd, primal, comp / sd)
-        at_min = mu <= opt.mu_min * 1.0001
+        at_min = mu <= mu_min * 1.0001
         acceptable = acceptable + 1 if at_min and err <= opt.acceptable_tol else 0
         if at_min and err <= opt.tol:
             success, message = True, "converged"
@@ -284,16 +519,24 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             success, message = True, "converged to the acceptable tolerance"
             break
         if err <= opt.kappa * mu and not at_min:
-            history = []
-            mu = max(opt.mu_min, min(0.2 * mu, mu**1.5))
-            ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, None, sense, True)
+            history, f_history = [], []
+            mu_ref = mu / mu_unit
+            mu = max(mu_min, mu_unit * min(0.2 * mu_ref, mu_ref**1.5))
+            ev = evaluate(v, None, True)
             zh = _clip_duals(zh, ev, mu)
-            ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, zh, sense)
+            ev = evaluate(v, zh)
             continue
         history.append(err)
+        f_history.append(ev.f)
         window = history[-opt.stall_window - 1:]
+        # Flat error and a flat objective: a stall. A flat error alone is not one when
+        # the objective still falls (short steps cut by the fraction to the boundary
+        # move the equality multipliers slowly; random joint paths fell back so after
+        # 8 iterations with the objective down 16 %).
+        f_window = f_history[-opt.stall_window - 1:]
         if (len(window) > opt.stall_window
-                and opt.progress_factor * max(window) <= min(window)):
+                and opt.progress_factor * max(window) <= min(window)
+                and f_window[0] - f_window[-1] <= opt.objective_progress * abs(f_window[0])):
             message = (f"stagnated (error {err:.1e} flat over {opt.stall_window} "
                        f"iterations at mu {mu:.1e})")
             break
@@ -306,6 +549,8 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         # ----- the Newton system
         band = _Band(n)
         ev.hess_f(band)
+        # the Lagrangian's per-interval 2×2 blocks, for the convexification below
+        blocks = [np.asarray(ev.obj.h00), np.asarray(ev.obj.h01), np.asarray(ev.obj.h11)]
         sig = z / s
         sig_sum = sig[0] + sig[1]
         band.add_intervals(np.sum(sig_sum * rows.g0**2, axis=1),
@@ -318,6 +563,9 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             if kind == "time":
                 band.add_intervals(yi * data * ev.time.h00, yi * data * ev.time.h01,
                                    yi * data * ev.time.h11)
+                blocks = [blocks[0] + yi * data * ev.time.h00,
+                          blocks[1] + yi * data * ev.time.h01,
+                          blocks[2] + yi * data * ev.time.h11]
             elif kind == "diag":
                 band.ab[0] += yi * data
         if ev.c_t is not None:
@@ -345,18 +593,8 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             r2.append(0.0)
             dvals.append(1.0 / sig_t)
         # fixed speeds: identity rows
-        band.ab[:, fixed] = 0.0
-        band.ab[1, np.flatnonzero(fixed[1:])] = 0.0
-        band.ab[2, np.flatnonzero(fixed[2:])] = 0.0
-        band.ab[0, fixed] = 1.0
+        _fix_rows(band, fixed)
         rhs[fixed] = 0.0
-        # off-diagonals that reach into a fixed node
-        fx = np.flatnonzero(fixed)
-        for k in fx:
-            if k >= 1:
-                band.ab[1, k - 1] = 0.0
-            if k >= 2:
-                band.ab[2, k - 2] = 0.0
         bmat = np.array(border).reshape(len(border), n)
         bmat[:, fixed] = 0.0
         if not np.all(np.isfinite(band.ab)) or not np.all(np.isfinite(rhs)):
@@ -369,14 +607,33 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         band.ab[0, free] += prox / np.maximum(v[free], 1e-300) ** 2
         delta = 0.0
         chol = None
+        # First remedy for an indefinite matrix: lift the indefinite 2×2 blocks of the
+        # intervals towards PSD by the smallest of LIFT_FRACTIONS of their negative
+        # eigenvalues that makes the matrix positive definite — local, unlike δ I, so
+        # the well-conditioned directions keep their Newton scaling (the price: a
+        # modified Newton step converges linearly where the true blocks are indefinite;
+        # electrical at N = 2000 takes 104 iterations at the first barrier level).
+        lifts = list(LIFT_FRACTIONS) if opt.convexify_blocks else []
+        lift = None
+        base_ab = band.ab
         for _ in range(40):
-            ab = band.ab.copy()
+            ab = base_ab.copy()
             if delta > 0:
                 ab[0, free] += delta
             try:
                 chol = cholesky_banded(ab, lower=True, check_finite=False)
                 break
             except LinAlgError:
+                if lifts:
+                    if lift is None:
+                        lift = _psd_lift(*blocks)
+                    theta = lifts.pop(0)
+                    lifted = _Band(n)
+                    lifted.ab = band.ab.copy()
+                    lifted.add_intervals(theta * lift[0], theta * lift[1], theta * lift[2])
+                    _fix_rows(lifted, fixed)
+                    base_ab = lifted.ab
+                    continue
                 delta = max(1e-10 * scale_diag, delta_last / 3.0) if delta == 0 else delta * 8.0
         if chol is None:
             message = "Newton matrix could not be regularised"
@@ -441,11 +698,14 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             vt = v + alpha * dv
             st_ = s + alpha * ds_
             stt = s_t + alpha * dst
-            et = _Eval(st, problem, vt, mu, fscale, smoothing, t_ref, None, sense, True)
-            if ev.c_t is not None and et.c_t is not None and et.c_t < stt:
-                vr = _restore_time(st, vt, stt, float(ct.value), lo, hi,  # type: ignore[arg-type]
-                                   free, sense)
-                er = _Eval(st, problem, vr, mu, fscale, smoothing, t_ref, None, sense, True)
+            et = evaluate(vt, None, True)
+            restore = ev.c_t is not None and et.c_t is not None and et.c_t < stt
+            if restore or (equality and abs(et.e[-1]) > 1e-15):
+                # the exact correction of the curved row: T back on its linearisation
+                vr = (_restore_time(st, vt, stt, float(ct.value), lo, hi,  # type: ignore[arg-type]
+                                    free, sense) if restore else
+                      _restore_time(st, vt, 0.0, t_fix, lo, hi, free, 1.0))
+                er = evaluate(vr, None, True)
                 # move the slacks with the rows so the restoration adds no infeasibility
                 sr = st_ + np.stack([et.row_f - er.row_f, er.row_f - et.row_f])
                 if np.all(sr > 0):
@@ -470,8 +730,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
                 corr[fixed] = 0.0
                 vs = vt + corr
                 if np.all(vs[free] > lo[free]) and np.all(vs[has_hi] < hi[has_hi]):
-                    es = _Eval(st, problem, vs, mu, fscale, smoothing, t_ref, None, sense,
-                                   True)
+                    es = evaluate(vs, None, True)
                     jd_s = rows.g0 * (alpha * dv + corr)[:-1, None] + \
                         rows.g1 * (alpha * dv + corr)[1:, None]
                     ss_ = s + np.stack([-jd_s, jd_s]) + alpha * (c - s)
@@ -489,7 +748,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             vt = v + alpha * dv
             st_ = s + alpha * ds_
             stt = s_t + alpha * dst
-            et = _Eval(st, problem, vt, mu, fscale, smoothing, t_ref, None, sense, True)
+            et = evaluate(vt, None, True)
         # Steps the merit function can no longer resolve (round-off) count as stalls.
         stalls = stalls + 1 if alpha < 1e-6 else 0
         if alpha >= 0.999 * a_p:
@@ -508,7 +767,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         z = z + a_d * dz
         if zh.size:
             zh = _clip_duals(zh + a_d * dzh, ev, mu)
-        ev = _Eval(st, problem, v, mu, fscale, smoothing, t_ref, zh, sense)
+        ev = evaluate(v, zh)
         zl = zl + a_d * dzl
         zu = zu + a_d * dzu
         z_t = z_t + a_d * dzt
@@ -525,3 +784,51 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     return Result(v=np.sqrt(np.maximum(v, 0.0)), success=success, message=message,
                   iterations=iterations, mu=mu, solve_time=time.perf_counter() - t0,
                   objective=ev.f * fscale, state=state)
+
+
+def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
+                   hi: np.ndarray, *, smoothing: float,
+                   warm: dict[str, np.ndarray] | None = None) -> tuple[Result, int]:
+    """The energy-optimal solve of a problem, whichever side its fixed cycle time binds.
+
+    A fixed T is first written as the row T ≤ T_fix (it binds from above where the
+    energy rises with speed: the mechanical models); if the optimum is faster than
+    T_fix, the energy falls with speed (constant drive losses) and the problem is
+    solved again from v0 with T = T_fix as an equality (:data:`EQUALITY_OPTIONS`).
+
+    Args:
+        problem: the problem.
+        structure: its :class:`Structure`.
+        v0: start speeds, (N,) [m/s].
+        lo: lower speed bounds, (N,).
+        hi: upper speed bounds, (N,).
+        smoothing: the regulariser's weight [J s⁴/m²].
+        warm: the ``state`` of an earlier result on the same structure.
+
+    Returns:
+        (result, number of solves): iterations and time of both solves summed. A solve
+        that stopped at the acceptable tolerance only is unsuccessful (the caller falls
+        back to the reference: a random path where the error stayed at 2–4e-8 against
+        tol 1e-8 is Solve_Succeeded for IPOPT, so the fast answer would have been the
+        weaker verdict for the same optimum).
+    """
+    res = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, warm=warm))
+    ct = problem.cycle_time
+    if not (res.success and ct.kind == "fixed" and ct.value is not None):
+        return res, 1
+    t = float(np.sum(2.0 * structure.ds / (res.v[:-1] + res.v[1:])))
+    if t >= ct.value * (1.0 - 1e-7):
+        return res, 1
+    again = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, sense=0.0,
+                         options=EQUALITY_OPTIONS))
+    again.iterations += res.iterations
+    again.solve_time += res.solve_time
+    return again, 2
+
+
+def _exact(res: Result) -> Result:
+    """The result, unsuccessful unless it converged to the tolerance itself."""
+    if res.success and res.message != "converged":
+        res.success = False
+        res.message = f"{res.message} only"
+    return res

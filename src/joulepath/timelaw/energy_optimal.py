@@ -2,8 +2,9 @@
 
 Two back ends solve the same NLP: ``"fast"`` (default), the banded interior-point method
 of :mod:`joulepath.timelaw.banded_ipm`, and ``"ipopt"``, the CasADi + IPOPT reference
-(the fast one converges on absolute/no_regen, cyclic and rest to rest; electrical with
-drive losses still falls back). The fast one falls back to the reference —
+(the fast one converges on absolute/no_regen, cyclic and rest to rest, and on electrical
+with drive losses, where the fixed time binds from below and is solved as an equality).
+The fast one falls back to the reference —
 and says why in ``solution.info["fallback_reason"]`` — for problems it does not model
 (jerk limits, an energy model or friction law without the terms it needs) or when it
 does not converge to a verified answer; it never returns a wrong one.
@@ -147,22 +148,10 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
         st = structure if structure is not None else banded_ipm.Structure(problem, rows)
     except banded_ipm.Unsupported as e:
         return None, f"not supported by the fast solver: {e}"
-    ct = problem.cycle_time
-
     def attempt(st: banded_ipm.Structure) -> tuple[banded_ipm.Result, int]:
         """One solve of the time law on a structure: (result, cycle-time senses tried)."""
-        res = banded_ipm.solve(problem, st, v0, lo, hi, smoothing=smoothing, warm=warm_state)
-        if res.success and ct.kind == "fixed" and ct.value is not None:
-            t = Profile(problem.s, res.v**2).cycle_time
-            if t < ct.value * (1.0 - 1e-7):
-                # The energy falls with speed here (e.g. constant drive losses): the
-                # fixed time binds from below.
-                again = banded_ipm.solve(problem, st, res.v, lo, hi, smoothing=smoothing,
-                                         sense=-1.0)
-                again.iterations += res.iterations
-                again.solve_time += res.solve_time
-                return again, 2
-        return res, 1
+        return banded_ipm.solve_time_law(problem, st, v0, lo, hi, smoothing=smoothing,
+                                         warm=warm_state)
 
     senses = rounds = iterations = 0
     ipm_time = 0.0
@@ -280,9 +269,13 @@ def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: fl
         info["jerk_rows"] = [problem.robot.joint_names[j] for j in sorted(jerk_joints)]
     if res.return_status in ("Infeasible_Problem_Detected", "Restoration_Failed") and \
             not res.success:
-        return failed(NAME, Status.INFEASIBLE, "IPOPT found no time law that meets every "
-                      f"limit ({res.return_status}); check torque limits against gravity "
-                      "and the cycle time", elapsed, res.iterations, **info)
+        from joulepath.timelaw.time_optimal import diagnose_infeasible
+
+        # Name the limit, the joint and the place where a cause can be found.
+        why = diagnose_infeasible(problem, "IPOPT found no time law that meets every "
+                                  f"limit ({res.return_status}); check torque limits "
+                                  "against gravity and the cycle time")
+        return failed(NAME, Status.INFEASIBLE, why, elapsed, res.iterations, **info)
     v = np.maximum(res.v, 0.0)
     if problem.boundary == "rest":
         v[[0, -1]] = 0.0
