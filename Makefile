@@ -44,9 +44,14 @@ test: lint typecheck pytest
 # Benchmarks print tables and write bench/results/*.json (minutes; not part of test).
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[dev,bench]'
-	MPLBACKEND=Agg $(BIN)/python bench/bench_timelaws.py
+	MPLBACKEND=Agg $(BIN)/python bench/bench_solver.py
+	MPLBACKEND=Agg $(BIN)/python bench/check_growth.py
+	MPLBACKEND=Agg $(BIN)/python bench/check_electrical.py
+	MPLBACKEND=Agg $(BIN)/python bench/check_scenarios_fast.py
 	MPLBACKEND=Agg $(BIN)/python bench/bench_copp.py
 	MPLBACKEND=Agg $(BIN)/python bench/bench_joint_path.py
+	MPLBACKEND=Agg $(BIN)/python bench/bench_placement.py
+	MPLBACKEND=Agg $(BIN)/python bench/bench_timelaws.py
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info
