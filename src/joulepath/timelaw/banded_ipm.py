@@ -119,6 +119,14 @@ LIFT_FRACTIONS = (1.0,)
 EQUALITY_OPTIONS = Options(max_iter=400, mu_budget=300, stall_window=40)
 
 
+#: Fraction to the boundary of the cycle-time row's slack. That slack is the row's
+#: value, 1 − T/T_max, recomputed after every step (the restoration puts T on it), so
+#: it cannot be resolved below the round-off of T (~1e-16 relative); with τ = 1 − μ a
+#: step could take it from 9e-7 to 1e-17 (no_regen, thesis circle 6-DOF N = 1000 at
+#: μ = 1e-11), where it read 2.2e-16, its dual jumped to 5e4 and the solve stalled.
+TIME_SLACK_TAU = 0.99
+
+
 def _central_duals(ev: _Eval, mu: float) -> np.ndarray:
     """Hinge duals at their central values (μ/t*, μ/(t* − x)), (2, 2, M, G)."""
     if not ev.hinge_tr:
@@ -675,7 +683,8 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
 
         a_p = min(max_step(s.ravel(), ds_.ravel()), max_step(dl[free], ddl[free]),
                   max_step(du[has_hi], ddu[has_hi]),
-                  max_step(np.array([s_t]), np.array([dst])) if ev.c_t is not None else 1.0)
+                  max_step(np.array([s_t]), np.array([dst]), TIME_SLACK_TAU)
+                  if ev.c_t is not None else 1.0)
         a_d = min(max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0,
                   max_step(z.ravel(), dz.ravel()), max_step(zl[free], dzl[free]),
                   max_step(zu[has_hi], dzu[has_hi]),
