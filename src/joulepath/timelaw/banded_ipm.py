@@ -83,6 +83,9 @@ class Options:
     mu_init: float = 1e-5
     mu_min: float = 1e-11
     mu_intervals: int = 1000
+    # Barrier update μ ← min(mu_linear μ, μ^mu_power) (in the units above).
+    mu_linear: float = 0.2
+    mu_power: float = 1.5
     # When the Newton matrix is indefinite, first lift the indefinite per-interval
     # blocks of the Lagrangian to PSD, then (if still needed) add δ I.
     convexify_blocks: bool = True
@@ -116,7 +119,14 @@ LIFT_FRACTIONS = (1.0,)
 #: and the solve needs 100–200 iterations, not 10–20: a larger budget (measured on the
 #: thesis circle, N = 400: 134 iterations; the barrier row T ≥ T_fix instead did not
 #: converge in 300).
-EQUALITY_OPTIONS = Options(max_iter=400, mu_budget=300, stall_window=40)
+#: Its barrier falls more gently (superlinear power 1.2, not 1.5: μ = 1e-5, 1e-6, 6e-8,
+#: 2e-9, … instead of 1e-5, 3e-8, 1e-11): after the merge with the limit rows screened out,
+#: the 3-DOF thesis circle at N = 400 went from the 1e-5 central point straight to 3e-8
+#: and settled in another strict local minimum, 6.1e-5 above IPOPT's (the first solve's
+#: start and every other setting as before; with every limit row written it happened
+#: to reach IPOPT's); with 1.2 it reaches IPOPT's (+7.6e-10), the 13 other electrical
+#: circle cases measured (3/6-DOF, N = 100 … 2000) reach the same optima as before.
+EQUALITY_OPTIONS = Options(max_iter=400, mu_budget=300, stall_window=40, mu_power=1.2)
 
 
 #: Fraction to the boundary of the cycle-time row's slack. That slack is the row's
@@ -529,7 +539,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         if err <= opt.kappa * mu and not at_min:
             history, f_history = [], []
             mu_ref = mu / mu_unit
-            mu = max(mu_min, mu_unit * min(0.2 * mu_ref, mu_ref**1.5))
+            mu = max(mu_min, mu_unit * min(opt.mu_linear * mu_ref, mu_ref**opt.mu_power))
             ev = evaluate(v, None, True)
             zh = _clip_duals(zh, ev, mu)
             ev = evaluate(v, zh)
