@@ -64,6 +64,8 @@ class Result:
     solve_time: float
     objective: float
     state: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    # stopped because the row T <= T_max is far from binding (Options.time_exit)
+    time_not_binding: bool = False
 
 
 @dataclass
@@ -101,6 +103,9 @@ class Options:
     objective_progress: float = 1e-3
     # ... or when one barrier level has taken this many iterations (slow but not flat).
     mu_budget: int = 25
+    # Stop (Result.time_not_binding) when a barrier level is reached with the row
+    # T ≤ T_max slack by more than this fraction (None: solve on).
+    time_exit: float | None = None
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
@@ -135,6 +140,14 @@ EQUALITY_OPTIONS = Options(max_iter=400, mu_budget=300, stall_window=40, mu_powe
 #: step could take it from 9e-7 to 1e-17 (no_regen, thesis circle 6-DOF N = 1000 at
 #: μ = 1e-11), where it read 2.2e-16, its dual jumped to 5e4 and the solve stalled.
 TIME_SLACK_TAU = 0.99
+
+
+#: Settings of the first solve of a fixed cycle time (the row T ≤ T_fix): it stops at
+#: the first barrier level where T is more than 1 % below T_fix, since the energy then
+#: falls with speed and the equality solve follows from the caller's start anyway
+#: (electrical, thesis circle 6-DOF N = 1000: T = 0.17 T_fix at μ = 1e-5). A binding row
+#: has a slack of order μ/z_T there, far below 1 %.
+FIRST_OPTIONS = Options(time_exit=1e-2)
 
 
 def _central_duals(ev: _Eval, mu: float) -> np.ndarray:
@@ -537,6 +550,10 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             success, message = True, "converged to the acceptable tolerance"
             break
         if err <= opt.kappa * mu and not at_min:
+            if opt.time_exit is not None and ev.c_t is not None and sense > 0 \
+                    and ev.c_t > opt.time_exit:
+                message = "the cycle-time row does not bind"
+                break
             history, f_history = [], []
             mu_ref = mu / mu_unit
             mu = max(mu_min, mu_unit * min(opt.mu_linear * mu_ref, mu_ref**opt.mu_power))
@@ -802,7 +819,8 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
     state = {"z": z, "zh": zh, "mu": np.array(mu), "fscale": np.array(fscale)}
     return Result(v=np.sqrt(np.maximum(v, 0.0)), success=success, message=message,
                   iterations=iterations, mu=mu, solve_time=time.perf_counter() - t0,
-                  objective=ev.f * fscale, state=state)
+                  objective=ev.f * fscale, state=state,
+                  time_not_binding=message == "the cycle-time row does not bind")
 
 
 def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
@@ -831,13 +849,16 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
         tol 1e-8 is Solve_Succeeded for IPOPT, so the fast answer would have been the
         weaker verdict for the same optimum).
     """
-    res = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, warm=warm))
     ct = problem.cycle_time
-    if not (res.success and ct.kind == "fixed" and ct.value is not None):
-        return res, 1
-    t = float(np.sum(2.0 * structure.ds / (res.v[:-1] + res.v[1:])))
-    if t >= ct.value * (1.0 - 1e-7):
-        return res, 1
+    fixed = ct.kind == "fixed" and ct.value is not None
+    res = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, warm=warm,
+                       options=FIRST_OPTIONS if fixed else None))
+    if not res.time_not_binding:
+        if not (res.success and fixed):
+            return res, 1
+        t = float(np.sum(2.0 * structure.ds / (res.v[:-1] + res.v[1:])))
+        if t >= ct.value * (1.0 - 1e-7):  # type: ignore[operator]
+            return res, 1
     again = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, sense=0.0,
                          options=EQUALITY_OPTIONS))
     again.iterations += res.iterations
