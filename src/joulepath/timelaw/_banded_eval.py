@@ -338,14 +338,7 @@ class Structure:
                 np.array_equal(hit.b, b):
             return hit
         sp = _Speeds(b)
-        parts = None
-        if self.friction_slope is not None:
-            fric: Arr = self.friction_slope * sp.v_own
-        elif self.friction_general:
-            parts = [f(v) for f, v in zip(self.friction, (sp.v0, sp.v1), strict=True)]
-            fric = np.stack([p[0] for p in parts])
-        else:
-            fric = None
+        fric, parts = self._friction(sp)
         tau = self.tau_own * sp.b_own + self.tau_other * sp.b_other + self.tau_const
         if fric is not None:
             tau = tau + fric
@@ -370,13 +363,32 @@ class Structure:
             t, r = _hinge_slack(h, x, mu)
             val = h * t - mu * np.log(t * r)  # one log: t, r ∈ (0, ∞) stay far from overflow
             total += float(np.sum(val))
-        rows = self.row_a * sp.b0[:, None] + self.row_b * sp.b1[:, None] + self.row_c
-        if fric is not None:
-            self._add_tau_rows(rows, fric)
+        rows = self._rows(sp, fric)
         out = _Values(np.array(b), mu, scale, sp, fric, parts, tau, u, power, dt, w, lin, x,
                       h, t, r, val, rows, total)
         self._values_cache = {key: out}
         return out
+
+    def _friction(self, sp: _Speeds) -> tuple[Arr, list[Any] | None]:
+        """Friction torque at both ends (2, M, dof) or None, and the general laws' parts."""
+        if self.friction_slope is not None:
+            return self.friction_slope * sp.v_own, None
+        if self.friction_general:
+            parts = [f(v) for f, v in zip(self.friction, (sp.v0, sp.v1), strict=True)]
+            return np.stack([p[0] for p in parts]), parts
+        return None, None
+
+    def _rows(self, sp: _Speeds, fric: Arr) -> np.ndarray:
+        """The limit rows' values (2, M, R) at the speeds sp with friction torque fric."""
+        rows = self.row_a * sp.b0[:, None] + self.row_b * sp.b1[:, None] + self.row_c
+        if fric is not None:
+            self._add_tau_rows(rows, fric)
+        return rows
+
+    def row_values(self, b: np.ndarray) -> np.ndarray:
+        """The limit rows' values (2, M, R) at b alone (as :meth:`values` computes them)."""
+        sp = _Speeds(b)
+        return self._rows(sp, self._friction(sp)[0])
 
     def derivatives(self, vals: _Values, duals: np.ndarray | None
                     ) -> tuple[Q, Q, Q, Hinges | None]:

@@ -734,13 +734,31 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             vt = v + alpha * dv
             st_ = s + alpha * ds_
             stt = s_t + alpha * dst
-            et = evaluate(vt, None, True)
-            restore = ev.c_t is not None and et.c_t is not None and et.c_t < stt
-            if restore or (equality and abs(et.e[-1]) > 1e-15):
+            if equality:
+                # T = T_fix: the trial point is always restored (below), so only its
+                # cycle time and row values are needed, not a whole evaluation.
+                restored: _Eval | None = None
+                t_trial = float(np.sum(2.0 * st.ds / (np.sqrt(np.maximum(vt[:-1], 0.0))
+                                                      + np.sqrt(np.maximum(vt[1:], 0.0)))))
+                if abs(t_trial / t_fix - 1.0) > 1e-15:
+                    vr = _restore_time(st, vt, 0.0, t_fix, lo, hi, free, 1.0)
+                    er = evaluate(vr, None, True)
+                    f_t = st.row_values(vt)
+                    if extra is not None:
+                        f_t = np.concatenate(
+                            [f_t, extra[0] * vt[:-1, None] + extra[1] * vt[1:, None]], axis=1)
+                    sr = st_ + np.stack([f_t - er.row_f, er.row_f - f_t])
+                    if np.all(sr > 0):
+                        vt, st_, restored = vr, sr, er
+                et = restored if restored is not None else evaluate(vt, None, True)
+                restore = False
+            else:
+                et = evaluate(vt, None, True)
+                restore = ev.c_t is not None and et.c_t is not None and et.c_t < stt
+            if restore:
                 # the exact correction of the curved row: T back on its linearisation
-                vr = (_restore_time(st, vt, stt, float(ct.value), lo, hi,  # type: ignore[arg-type]
-                                    free, sense) if restore else
-                      _restore_time(st, vt, 0.0, t_fix, lo, hi, free, 1.0))
+                vr = _restore_time(st, vt, stt, float(ct.value), lo, hi,  # type: ignore[arg-type]
+                                   free, sense)
                 er = evaluate(vr, None, True)
                 # move the slacks with the rows so the restoration adds no infeasibility
                 sr = st_ + np.stack([et.row_f - er.row_f, er.row_f - et.row_f])
