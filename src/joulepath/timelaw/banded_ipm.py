@@ -103,9 +103,11 @@ class Options:
     objective_progress: float = 1e-3
     # ... or when one barrier level has taken this many iterations (slow but not flat).
     mu_budget: int = 25
-    # Stop (Result.time_not_binding) when a barrier level is reached with the row
-    # T ≤ T_max slack by more than this fraction (None: solve on).
+    # Stop (Result.time_not_binding) at an iterate with an optimality error below
+    # time_exit_error where the row T ≤ T_max is slack by more than the fraction
+    # time_exit (None: solve on).
     time_exit: float | None = None
+    time_exit_error: float = 1e-1
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
@@ -143,10 +145,12 @@ TIME_SLACK_TAU = 0.99
 
 
 #: Settings of the first solve of a fixed cycle time (the row T ≤ T_fix): it stops at
-#: the first barrier level where T is more than 1 % below T_fix, since the energy then
-#: falls with speed and the equality solve follows from the caller's start anyway
-#: (electrical, thesis circle 6-DOF N = 1000: T = 0.17 T_fix at μ = 1e-5). A binding row
-#: has a slack of order μ/z_T there, far below 1 %.
+#: the first iterate near a barrier optimum (error ≤ 0.1) where T is more than 1 %
+#: below T_fix, since the energy then falls with speed and the equality solve follows
+#: from the caller's start anyway (electrical, thesis circle 6-DOF N = 1000: T =
+#: 0.17 T_fix). The answer does not depend on it: for a fixed T the equality solve is
+#: always valid, the first solve is only its faster path where the row binds (the
+#: mechanical models: energy rising with speed, the slack of order μ/z_T ≪ 1 %).
 FIRST_OPTIONS = Options(time_exit=1e-2)
 
 
@@ -549,11 +553,11 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         if acceptable >= 5 or (stalls >= 3 and acceptable):
             success, message = True, "converged to the acceptable tolerance"
             break
+        if opt.time_exit is not None and ev.c_t is not None and sense > 0 \
+                and ev.c_t > opt.time_exit and err <= opt.time_exit_error:
+            message = "the cycle-time row does not bind"
+            break
         if err <= opt.kappa * mu and not at_min:
-            if opt.time_exit is not None and ev.c_t is not None and sense > 0 \
-                    and ev.c_t > opt.time_exit:
-                message = "the cycle-time row does not bind"
-                break
             history, f_history = [], []
             mu_ref = mu / mu_unit
             mu = max(mu_min, mu_unit * min(opt.mu_linear * mu_ref, mu_ref**opt.mu_power))
