@@ -324,3 +324,45 @@ def test_rnea_many_is_pointwise_rnea(irb6: Robot) -> None:
     np.testing.assert_allclose(tau, ref, rtol=0, atol=1e-12)
     with pytest.raises(InvalidInput, match="qd"):
         irb6.rnea_many(q, qd[:3], qdd)
+
+
+def test_fast_electrical_3dof_n400_reaches_the_reference_optimum(irb3: Robot,
+                                                                thesis_circle: Circle) -> None:
+    # After kernels' row screening (no limit row written at T = 10 s) the T = T_fix solve
+    # settled in another strict local minimum here, 6.1e-5 above IPOPT's; the gentler
+    # barrier decrease of EQUALITY_OPTIONS reaches IPOPT's optimum again.
+    jp = JointPath.from_cartesian(irb3, thesis_circle, n=400)
+    problem = Problem.from_path(irb3, jp, boundary="cyclic", min_speed=0.01,
+                                cycle_time=CycleTime.fixed(10.0), energy_model=Electrical())
+    fast = energy_optimal.solve(problem, backend="fast")
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.status is Status.OPTIMAL, fast.reason
+    assert fast.energy <= ref.energy * (1 + 1e-6)
+
+
+def test_screened_no_regen_circle_converges_to_the_tolerance(irb6: Robot,
+                                                             thesis_circle: Circle) -> None:
+    # The cycle-time slack is the row's value 1 − T/T_max: with a fraction to the boundary
+    # of 1 − μ a step took it to round-off (2e-16) at μ = 1e-11, and this solve stalled at
+    # the acceptable level only (the fast call then solved again with every row). The
+    # answer is checked against the limits it left out and the time law's cycle time.
+    tool = np.eye(4)
+    tool[2, 3] = 0.1
+    robot = irb6.with_tool(tool)
+    jp = JointPath.from_cartesian(robot, thesis_circle, n=1000)
+    problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
+                                cycle_time=CycleTime.fixed(10.0), energy_model=NoRegen())
+    lo, hi = PathNLP.speed_box(problem)
+    v0 = energy_optimal.initial_guess(problem)
+    rows = energy_optimal._screen(problem, v0, energy_optimal.SCREEN_UTILISATION)
+    structure = banded_ipm.Structure(problem, rows)
+    with np.errstate(all="ignore"):
+        res, senses = banded_ipm.solve_time_law(problem, structure, v0, lo, hi,
+                                                smoothing=energy_optimal.SMOOTHING)
+    assert res.success and res.message == "converged"
+    assert senses == 1
+    t = float(np.sum(2.0 * np.diff(problem.s) / (res.v[:-1] + res.v[1:])))
+    assert abs(t - 10.0) <= 1e-6
+    assert not energy_optimal._screen(problem, res.v, 1.0 - 1e-3) - rows
