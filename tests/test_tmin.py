@@ -81,3 +81,34 @@ def test_no_time_law_is_infeasible(irb3: Robot,
     with pytest.raises(InfeasibleProblem, match="T_min"):
         tmin.minimum_time(weak)
     assert tmin.minimum_time_of(weak).t_min is None
+
+
+def test_cyclic_t_min_where_the_reachable_sets_pinch() -> None:
+    """A moved thesis circle whose controllable sets pinch to a point at one node.
+
+    The forward pass took the midpoint of a pinched set above the next controllable set,
+    so the next stage's reachable set was empty by rounding and the cyclic T_min was
+    reported as 'no common end speed allows a cyclic motion' although the energy-optimal
+    law exists at 9.4 s. Oracle: toppra on the same problem (its friction is the
+    Coulomb part only, and speed-dependent friction is small here: agreement to 1e-6).
+    """
+    from joulepath.placement import PlacementContext, Pose
+    from joulepath.scenario import parse_scenario
+
+    sc = parse_scenario({
+        "robot": {"builtin": "irb1600", "simplified": True},
+        "path": {"segments": [{"circle": {"center": [0.6, 0.0, 0.13], "radius": 0.15,
+                                          "start": [0.75, 0.0, 0.13]}}]},
+        "cycle_time": {"kind": "industrial"}, "industrial": {"speed": 0.1},
+        "boundary": "cyclic", "min_speed": 0.01, "grid": 200,
+        "methods": ["energy_optimal"], "certificate": {"enabled": False},
+        "pareto": {"enabled": False}, "placement": {"dx": [-0.3, 0.3]}})
+    ctx = PlacementContext(sc)
+    pose = Pose(dx=-0.06247670460772106, dy=-0.08843706475073812,
+                dz=-0.08081250051222544, yaw=-3.0880359143344345)
+    problem = ctx.problem(JointPath.from_cartesian(ctx.robot, ctx.placed(pose), n=200))
+    ours = tmin.minimum_time_of(problem, jerk=False)
+    assert ours.t_min is not None, ours.reason
+    oracle = time_optimal.solve(problem.with_(cycle_time=CycleTime.free()))
+    assert oracle.ok
+    assert ours.t_min == pytest.approx(oracle.info["t_min_s"], rel=1e-6)
