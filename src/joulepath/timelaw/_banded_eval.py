@@ -18,6 +18,11 @@ about a third of that for the values the line search needs.
 
 The hinges h·max(x, 0) of the energy models are eliminated in closed form: their
 epigraph slack t* minimises h t − μ log t − μ log(t − x) (:func:`_hinge_slack`).
+
+Why this module is longer than ~500 lines: the precomputed coefficients
+(:class:`Structure`) and the iterate built from them (:class:`_Eval`) are one fused
+computation whose arrays are laid out for each other; split, each half would have to
+document the other's index conventions (ends, own/other node, hinge groups).
 """
 
 from __future__ import annotations

@@ -26,6 +26,12 @@ hand-written interior-point method that uses its structure:
 Globalisation is an ℓ1 merit function with backtracking and one second-order correction,
 Hessian regularisation by a multiple of the identity when the Cholesky factorisation
 fails (the problem is not convex), and the monotone barrier update of IPOPT.
+
+Why this module is longer than ~500 lines: it is one algorithm — the iteration
+(:func:`_solve_rows`, a single loop whose line search, restoration and barrier update
+share its state), the two ways a fixed cycle time is written (:func:`solve_time_law`)
+and the interior rows it adds (:class:`_InteriorRows`); the evaluation of an iterate,
+the other half, is already :mod:`joulepath.timelaw._banded_eval`.
 """
 
 from __future__ import annotations
