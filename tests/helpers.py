@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -64,3 +65,35 @@ def arm_urdf(*, with_inertials: bool = True, effort: float = 200.0,
                      '<child link="payload"/><origin xyz="0 0 0" rpy="0 0 0"/></joint>')
     parts.append("</robot>")
     return "\n".join(parts)
+
+
+
+def banded_fd(ev: Callable[[np.ndarray], Any], b: np.ndarray, idx: np.ndarray,
+              h: float = 1e-7) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The banded solver's gradient and Hessian at b, and their central differences.
+
+    Args:
+        ev: b ↦ the solver's ``_Eval`` at b (``f``, ``grad_f``, ``hess_f``).
+        b: the point, (N,).
+        idx: the unknowns to differentiate along, (K,).
+        h: the difference step.
+
+    Returns:
+        ``(e0, g, hess, g_fd, h_fd)``: the evaluation at b, its gradient (N,) and dense
+        Hessian (N, N) (expanded from the lower band), the differenced gradient (K,) and
+        Hessian rows (K, N).
+    """
+    from joulepath.timelaw import banded_ipm
+
+    n = b.size
+    e0 = ev(b)
+    g = e0.grad_f(n)
+    band = banded_ipm._Band(n)
+    e0.hess_f(band)
+    hess = (np.diag(band.ab[0]) + np.diag(band.ab[1, :-1], -1) + np.diag(band.ab[1, :-1], 1)
+            + np.diag(band.ab[2, :-2], -2) + np.diag(band.ab[2, :-2], 2))
+    eye = np.eye(n)
+    pairs = [(ev(b + h * eye[i]), ev(b - h * eye[i])) for i in idx]
+    g_fd = np.array([(p.f - m.f) / (2 * h) for p, m in pairs])
+    h_fd = np.array([(p.grad_f(n) - m.grad_f(n)) / (2 * h) for p, m in pairs])
+    return e0, g, hess, g_fd, h_fd

@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from helpers import banded_fd
 from joulepath import JointPath
 from joulepath.dynamics.rnea_batch import rnea_batch
 from joulepath.energy import Absolute, Electrical, NoRegen
@@ -51,19 +52,11 @@ def test_derivatives_match_finite_differences(irb3: Robot, thesis_circle: Circle
     def ev(x: np.ndarray, duals: np.ndarray | None = None) -> banded_ipm._Eval:
         return banded_ipm._Eval(st, problem, x, 1e-3, 1.0, 1e-3, 10.0, duals)
 
-    e0 = ev(b)
-    g = e0.grad_f(n)
-    band = banded_ipm._Band(n)
-    e0.hess_f(band)
-    hess = (np.diag(band.ab[0]) + np.diag(band.ab[1, :-1], -1) + np.diag(band.ab[1, :-1], 1)
-            + np.diag(band.ab[2, :-2], -2) + np.diag(band.ab[2, :-2], 2))
     h = 1e-7
     idx = np.flatnonzero(free)
-    eye = np.eye(n)
-    g_fd = np.array([(ev(b + h * eye[i]).f - ev(b - h * eye[i]).f) / (2 * h) for i in idx])
-    h_fd = np.array([(ev(b + h * eye[i]).grad_f(n) - ev(b - h * eye[i]).grad_f(n)) / (2 * h)
-                     for i in idx])[:, idx]
-    assert np.all(np.isfinite(g)) and np.all(np.isfinite(band.ab))
+    e0, g, hess, g_fd, h_fd = banded_fd(ev, b, idx, h)
+    h_fd = h_fd[:, idx]
+    assert np.all(np.isfinite(g)) and np.all(np.isfinite(hess))
     assert np.max(np.abs(g[idx] - g_fd)) <= 1e-6 * np.max(np.abs(g))
     assert np.max(np.abs(hess[np.ix_(idx, idx)] - h_fd)) <= 1e-6 * np.max(np.abs(hess))
     if boundary == "rest":

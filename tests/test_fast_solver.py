@@ -13,6 +13,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from helpers import banded_fd
 from joulepath import JointPath
 from joulepath.energy import Absolute, CopperLoss, Electrical, NoRegen
 from joulepath.friction import (
@@ -92,17 +93,7 @@ def test_banded_derivatives_match_finite_differences(irb6: Robot, circle6: Joint
     def ev(x: np.ndarray) -> banded_ipm._Eval:
         return banded_ipm._Eval(st_, problem, x, 1e-3, 1.0, 1e-3, 10.0)
 
-    e0 = ev(b)
-    g = e0.grad_f(n)
-    band = banded_ipm._Band(n)
-    e0.hess_f(band)
-    hess = (np.diag(band.ab[0]) + np.diag(band.ab[1, :-1], -1) + np.diag(band.ab[1, :-1], 1)
-            + np.diag(band.ab[2, :-2], -2) + np.diag(band.ab[2, :-2], 2))
-    h = 1e-7
-    eye = np.eye(n)
-    g_fd = np.array([(ev(b + h * eye[i]).f - ev(b - h * eye[i]).f) / (2 * h) for i in range(n)])
-    h_fd = np.array([(ev(b + h * eye[i]).grad_f(n) - ev(b - h * eye[i]).grad_f(n)) / (2 * h)
-                     for i in range(n)])
+    _, g, hess, g_fd, h_fd = banded_fd(ev, b, np.arange(n))
     assert np.max(np.abs(g - g_fd)) <= 1e-6 * np.max(np.abs(g))
     assert np.max(np.abs(hess - h_fd)) <= 1e-6 * np.max(np.abs(hess))
 
