@@ -302,9 +302,10 @@ def forward(st: Stages, k_lo: np.ndarray, k_hi: np.ndarray,
             if yl - yh > TOL * (abs(yl) + 1e-2 * scale) + 1e-300:
                 return np.array(b), k
             # Sets pinched to a point (within rounding): their midpoint, kept inside the
-            # next controllable set — a midpoint above it left the next stage's
-            # reachable set empty by rounding (placement study, 6 of 1005 cyclic paths).
-            yh = min(0.5 * (yh + yl), y_hi[k])
+            # next controllable set [y_lo, y_hi] — a midpoint above it left the next
+            # stage's reachable set empty by rounding (placement study, 6 of 1005
+            # cyclic paths).
+            yh = min(max(0.5 * (yh + yl), y_lo[k]), y_hi[k])
         x = yh if yh > 0.0 else 0.0
         b[k + 1] = x
     return np.array(b), -1
