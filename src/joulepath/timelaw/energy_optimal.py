@@ -148,11 +148,6 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
         st = structure if structure is not None else banded_ipm.Structure(problem, rows)
     except banded_ipm.Unsupported as e:
         return None, f"not supported by the fast solver: {e}"
-    def attempt(st: banded_ipm.Structure) -> tuple[banded_ipm.Result, int]:
-        """One solve of the time law on a structure: (result, cycle-time senses tried)."""
-        return banded_ipm.solve_time_law(problem, st, v0, lo, hi, smoothing=smoothing,
-                                         warm=warm_state)
-
     senses = rounds = iterations = 0
     ipm_time = 0.0
     res: banded_ipm.Result | None = None
@@ -160,7 +155,8 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
         while True:
             rounds += 1
             try:
-                res, senses = attempt(st)
+                res, senses = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
+                                                        smoothing=smoothing, warm=warm_state)
                 iterations += res.iterations
                 ipm_time += res.solve_time
             except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
@@ -183,10 +179,9 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
         profile = Profile(problem.s, v**2)
     except InvalidInput as e:
         return None, f"fast solver returned an unusable profile: {e}"
-    exact = res.message == "converged"
-    sol = evaluate(problem, profile, NAME, Status.OPTIMAL if exact else Status.FEASIBLE,
+    # solve_time_law succeeds only at the tolerance itself (acceptable-only is a failure).
+    sol = evaluate(problem, profile, NAME, Status.OPTIMAL,
                    solve_time=time.perf_counter() - t_start, iterations=iterations,
-                   reason="" if exact else f"fast solver {res.message}",
                    backend="fast", ipm_time_s=ipm_time, ipm_state=res.state,
                    cycle_time_senses=senses, nlp_rounds=rounds,
                    limit_rows=sorted(f"{k}:{problem.robot.joint_names[j]}"
