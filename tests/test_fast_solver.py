@@ -357,3 +357,71 @@ def test_screened_no_regen_circle_converges_to_the_tolerance(irb6: Robot,
     t = float(np.sum(2.0 * np.diff(problem.s) / (res.v[:-1] + res.v[1:])))
     assert abs(t - 10.0) <= 1e-6
     assert not energy_optimal._screen(problem, res.v, 1.0 - 1e-3) - rows
+
+
+def _copp_problem(irb3: Robot, thesis_circle: Circle, n: int, w: float) -> Problem:
+    """COPP's problem (bench/bench_copp.py): time + copper losses, frictionless, rest."""
+    import dataclasses
+
+    robot = dataclasses.replace(irb3, friction=())
+    jp = JointPath.from_cartesian(robot, thesis_circle, n=n)
+    return Problem.from_path(robot, jp, boundary="rest", min_speed=0.0,
+                             cycle_time=CycleTime.free(), energy_model=CopperLoss(w))
+
+
+def test_scaled_start_is_the_best_uniform_scaling(irb3: Robot, thesis_circle: Circle) -> None:
+    # Oracle: brute force over the scale λ, priced by profile_energy (not the banded
+    # evaluation the scaling minimises). At w = 1 W no limit row caps λ.
+    from joulepath.energy import profile_energy
+    from joulepath.profile import Profile
+
+    problem = _copp_problem(irb3, thesis_circle, 120, 1.0)
+    lo, hi = PathNLP.speed_box(problem)
+    v0 = energy_optimal.initial_guess(problem)
+    v1 = banded_ipm.scaled_start(problem, v0, lo, hi)
+    lam = v1[1:-1] / v0[1:-1]
+    assert np.ptp(lam) <= 1e-12 * lam[0]  # a uniform scaling
+
+    def energy(v: np.ndarray) -> float:
+        return profile_energy(problem.dynamics, Profile(problem.s, v * v),
+                              problem.energy_model).total
+
+    grid = np.exp(np.linspace(np.log(0.5), np.log(50.0), 4001))
+    best = min(energy(g * v0) for g in grid if np.all(g * v0 <= hi))
+    assert energy(v1) <= best * (1 + 1e-5)
+    assert energy(v1) < 0.5 * energy(v0)  # the 0.1 m/s default start is far off
+
+
+@pytest.mark.parametrize("w", [10.0, 100.0])
+def test_fast_matches_ipopt_on_copps_problem(irb3: Robot, thesis_circle: Circle,
+                                             w: float) -> None:
+    # Time + copper losses (convex in b), free cycle time, from the scaled start; at
+    # w = 100 W torque and acceleration limits bind.
+    problem = _copp_problem(irb3, thesis_circle, 150, w)
+    fast = energy_optimal.solve(problem, backend="fast")
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    assert fast.ok, fast.reason
+    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    # issue 10's "same optimum": ≤ 1e-6 relative or lower (at w = 100 W the fast answer
+    # is 1.8e-7 above IPOPT's, with or without the scaled start)
+    assert fast.energy <= ref.energy * (1 + 1e-6)
+    assert ref.profile is not None and fast.profile is not None
+    np.testing.assert_allclose(np.sqrt(fast.profile.b), np.sqrt(ref.profile.b), atol=1e-3)
+
+
+def test_fast_matches_ipopt_absolute_with_a_time_bound(irb3: Robot,
+                                                      thesis_circle: Circle) -> None:
+    # T ≤ T_max (the scaled start must respect it): the absolute model with friction.
+    jp = JointPath.from_cartesian(irb3, thesis_circle, n=150)
+    problem = Problem.from_path(irb3, jp, boundary="rest", min_speed=0.01,
+                                cycle_time=CycleTime.at_most(3.0), energy_model=Absolute())
+    lo, hi = PathNLP.speed_box(problem)
+    v1 = banded_ipm.scaled_start(problem, energy_optimal.initial_guess(problem), lo, hi)
+    assert float(np.sum(2.0 * np.diff(problem.s) / (v1[:-1] + v1[1:]))) <= 3.0
+    fast = energy_optimal.solve(problem, backend="fast")
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    assert fast.ok, fast.reason
+    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy

@@ -39,6 +39,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
@@ -726,6 +727,21 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                   max_step(z.ravel(), dz.ravel()), max_step(zl[free], dzl[free]),
                   max_step(zu[has_hi], dzu[has_hi]),
                   max_step(np.array([z_t]), np.array([dzt])) if ev.c_t is not None else 1.0)
+        if _TRACE:
+            # which block's fraction to the boundary limits the step, and where
+            parts = {"rows": max_step(s.ravel(), ds_.ravel()),
+                     "lo": max_step(dl[free], ddl[free]), "hi": max_step(du[has_hi], ddu[has_hi]),
+                     "zh": max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0,
+                     "z": max_step(z.ravel(), dz.ravel()), "zl": max_step(zl[free], dzl[free]),
+                     "zu": max_step(zu[has_hi], dzu[has_hi])}
+            which = min(parts, key=parts.__getitem__)
+            print(f"    limits: {which} {parts[which]:.2e} a_d {a_d:.2e}")
+            if which == "rows":
+                neg = ds_ < 0
+                ratio = np.where(neg, -s / np.where(neg, ds_, -1.0), np.inf)
+                i = np.unravel_index(int(np.argmin(ratio)), ratio.shape)
+                print(f"    row (end, interval, row) {tuple(int(k) for k in i)} s {s[i]:.2e} "
+                      f"ds {ds_[i]:.2e} z {z[i]:.2e} dz {dz[i]:.2e} mu/s {mu / s[i]:.2e}")
 
         # ----- line search on the ℓ1 merit function
         bar0, inf0 = merit_parts(ev, v, s, s_t)
@@ -900,3 +916,87 @@ def _exact(res: Result) -> Result:
         res.success = False
         res.message = f"{res.message} only"
     return res
+
+
+# ------------------------------------------------------------------ the scaled start
+#: Whether a free or bounded cycle time starts from the caller's start profile scaled
+#: uniformly to its best speed (:func:`scaled_start`). COPP's problem (3-DOF thesis
+#: circle, time + copper losses, rest to rest, bench/bench_copp.py): the default start
+#: (0.1 m/s plateau) is 7–8× slower than the optimum; Newton steps in b grow a speed by
+#: a bounded factor per iteration where the 1/√b of the cycle time dominates, and the
+#: rows screened at the slow start missed the limits that bind, so a second solve with
+#: every row followed. Scaled: 15/15/77/15/49/80 → 7/8/34/7/19/36 iterations
+#: (N = 250, 1000; w = 1, 10, 100 W), same optima (≤ 1.4e-10 relative).
+SCALED_START = True
+
+#: The scaled start keeps every finite limit row at most this fraction of its limit
+#: (a start near a row's bound makes the first steps short).
+SCALED_START_ROWS = 0.95
+
+
+def scaled_start(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                 ) -> np.ndarray:
+    """V0 scaled by the factor λ that minimises the objective along λ v0.
+
+    Only for a free cycle time or a bound T ≤ T_max (a fixed one fixes λ): scaling the
+    speeds by λ divides the cycle time by λ exactly, so min over λ of the objective at
+    λ² b0 is a one-dimensional problem (convex for the rigid-body models in b, see
+    Verscheure et al. 2009), solved by :func:`scipy.optimize.minimize_scalar` on log λ
+    within the speed box, T ≤ T_max and the limit rows (each at most
+    :data:`SCALED_START_ROWS` of its limit; the largest such λ by bisection).
+
+    Args:
+        problem: the problem.
+        v0: start speeds, (N,) [m/s].
+        lo: lower speed bounds, (N,) [m/s].
+        hi: upper speed bounds, (N,) [m/s].
+
+    Returns:
+        The scaled speeds (N,) [m/s]; v0 itself when there is nothing to scale (fixed
+        cycle time, a start standing still, rows already over the cap at the smallest λ,
+        or a model the banded solver does not evaluate).
+    """
+    from scipy.optimize import minimize_scalar
+
+    ct = problem.cycle_time
+    v0 = np.asarray(v0, dtype=float)
+    moving = (v0 > 0) & (hi > lo)
+    if ct.kind == "fixed" or not np.any(moving):
+        return v0
+    try:
+        st = Structure(problem)
+    except Unsupported:
+        return v0
+    b0 = v0 * v0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_hi = float(np.min(np.log(hi[moving] / v0[moving])))
+        x_lo = float(np.max(np.log(np.maximum(lo[moving], 0.0) / v0[moving]),
+                            initial=-np.inf))
+    x_lo = max(x_lo, np.log(1e-3))
+    x_hi = min(x_hi, np.log(1e3))
+    if ct.kind == "max" and ct.value is not None:
+        t0 = float(np.sum(2.0 * st.ds / (v0[:-1] + v0[1:])))
+        x_lo = max(x_lo, float(np.log(t0 / (ct.value * (1.0 - 1e-3)))))
+    if not x_lo < x_hi:
+        return v0
+
+    def values(x: float) -> Any:
+        return st.values(b0 * np.exp(2.0 * x), 1e-12, 1.0)
+
+    def rows_ok(x: float) -> bool:
+        r = values(x).rows
+        return not r.size or float(np.max(np.abs(r))) <= SCALED_START_ROWS
+
+    if not rows_ok(x_lo):
+        return v0
+    if not rows_ok(x_hi):
+        a, b = x_lo, x_hi
+        while b - a > 1e-2:
+            mid = 0.5 * (a + b)
+            a, b = (mid, b) if rows_ok(mid) else (a, mid)
+        x_hi = a
+    if x_hi - x_lo < 1e-2:
+        return np.asarray(v0 * np.exp(x_lo))
+    best = minimize_scalar(lambda x: values(x).f, bounds=(x_lo, x_hi), method="bounded",
+                           options={"xatol": 1e-2})
+    return np.asarray(v0 * np.exp(float(best.x)))

@@ -136,6 +136,8 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     t_start = time.perf_counter()
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
+    if warm_start is None and banded_ipm.SCALED_START:
+        v0 = banded_ipm.scaled_start(problem, v0, lo, hi)
     # As in the IPOPT reference, torque and acceleration limits far from binding at the
     # start are first left out (each row costs slacks and duals at both ends of every
     # interval, most of an iteration's work); verify() checks every limit regardless.
