@@ -403,9 +403,10 @@ def test_fast_matches_ipopt_on_copps_problem(irb3: Robot, thesis_circle: Circle,
     assert ref.status is Status.OPTIMAL, ref.reason
     assert fast.ok, fast.reason
     assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
-    # issue 10's "same optimum": ≤ 1e-6 relative or lower (at w = 100 W the fast answer
-    # is 1.8e-7 above IPOPT's, with or without the scaled start)
-    assert fast.energy <= ref.energy * (1 + 1e-6)
+    # The problem is convex in b: one optimum. (At w = 100 W the interior-rows round
+    # from cold duals ended 1.8e-7 above IPOPT's; with the node rows' duals carried
+    # over, banded_ipm.INTERIOR_WARM, 4.7e-9.)
+    assert fast.energy <= ref.energy * (1 + 1e-7)
     assert ref.profile is not None and fast.profile is not None
     np.testing.assert_allclose(np.sqrt(fast.profile.b), np.sqrt(ref.profile.b), atol=1e-3)
 

@@ -282,6 +282,20 @@ def _restore_time(st: Structure, b: np.ndarray, c_target: float, t_max: float,
 INTERIOR_NEAR = 1.0 - 1e-3
 
 
+#: The solve with the interior rows added starts from the nodes-only optimum at this
+#: fraction of the barrier's initial value, with the node rows' duals of that optimum
+#: (INTERIOR_WARM; the interior rows' duals start central). COPP's problem (w = 100 W,
+#: N = 1000, from the scaled start; energy relative to IPOPT's): cold duals, fraction
+#: 0.1: 36 iterations in all, +1.3e-6 (1 → 0.1 had taken 54 → 42 before the scaled
+#: start); 0.01: 39, +3.3e-8; 0.001: 42, ≈ +3e-8; warm duals 0.1: 35; 0.01: 36;
+#: 0.001: 32, +1.4e-8. N = 250: 34 (+2.6e-7) → 31 (+4.5e-9); pick_place_arc 133 → 142
+#: (same energy to 1e-11). The cold 0.1 solve ends at a point that passes the
+#: convergence test 1.3e-6 above the optimum of this convex problem; the others agree
+#: with IPOPT to ~1e-8.
+INTERIOR_MU = 1e-3
+INTERIOR_WARM = True
+
+
 class _InteriorRows:
     """Joint-acceleration rows |q̈(σ)| ≤ q̈_max at the INTERIOR points inside each interval.
 
@@ -372,16 +386,25 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             return res
         cols = np.union1d(cols, more)
         v0, warm = res.v, None
+        base = options or Options()
+        if INTERIOR_WARM:
+            # the node rows' duals carried over (the interior rows' start central)
+            r_nodes = structure.row_a.shape[1]
+            z_new = np.full((2, structure.n - 1, r_nodes + inner.a_coef.shape[1] * cols.size),
+                            np.nan)
+            z_new[..., :r_nodes] = res.state["z"][..., :r_nodes]
+            mu_unit = min(1.0, base.mu_intervals / max(structure.n - 1, 1))
+            warm = {"z": z_new, "zh": res.state["zh"], "fscale": res.state["fscale"],
+                    "mu": np.array(INTERIOR_MU * base.mu_init * mu_unit)}
         # The nodes-only problem converged: this one is its neighbour, so do not fail
         # fast (pick_place_arc: 28 iterations with the rows, the error falling slowly
         # at the last barrier level for 10 of them, then quadratically).
-        base = options or Options()
         options = replace(base, stall_window=max(base.stall_window, 40),
                           mu_budget=max(base.mu_budget, 100),
                           max_iter=max(base.max_iter, 150),
                           # from the nodes-only optimum: a barrier 10× lower (COPP's
                           # problem, w = 100, N = 1000: 54 → 42 iterations in all)
-                          mu_init=0.1 * base.mu_init)
+                          mu_init=INTERIOR_MU * base.mu_init)
     res.success = False
     res.message = "acceleration rows inside the intervals still left out after three rounds"
     return res
@@ -483,7 +506,8 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
     s = np.maximum(c, 1e-2)
     z = mu / s
     if warm is not None and warm["z"].shape == z.shape:
-        z = np.maximum(warm["z"], 1e-12)
+        # NaN: a row without a warm dual (e.g. interior rows just added) keeps μ/s
+        z = np.where(np.isnan(warm["z"]), z, np.maximum(warm["z"], 1e-12))
     dl = np.where(free, v - lo, 1.0)
     du = np.where(has_hi, hi - v, 1.0)
     zl = np.where(free, mu / dl, 0.0)
