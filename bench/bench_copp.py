@@ -290,7 +290,7 @@ def print_table(rows: list[dict[str, Any]]) -> None:
     """The side-by-side table."""
     head = (f"{'N':>5} {'w[W]':>6} {'solver':>9} {'status':>14} {'T[s]':>9} "
             f"{'J own':>11} {'J common':>11} {'J copp-rule':>11} {'verify':>6} "
-            f"{'t_solve[s]':>10} {'rep':>3}")
+            f"{'t_solve[s]':>10} {'rep':>3} {'it':>4}")
     print(head)
     print("-" * len(head))
     for r in rows:
@@ -304,7 +304,7 @@ def print_table(rows: list[dict[str, Any]]) -> None:
                   f"{d['own_objective']:>11.5f} {d['common']['objective']:>11.5f} "
                   f"{d['copp_rule_objective']:>11.5f} "
                   f"{'ok' if d['verify']['passed'] else 'FAIL':>6} "
-                  f"{d['solve_s_median']:>10.4f} {d['repeats']:>3}")
+                  f"{d['solve_s_median']:>10.4f} {d['repeats']:>3} {d['iterations']:>4}")
         if "ratio_fast_solve_time" in r:
             print(f"{'':>5} {'':>6} {'fast/copp':>9} {'':>14} {'':>9} {'':>11} "
                   f"{r['ratio_fast_objective_common']:>11.6f} {'':>11} {'':>6} "
