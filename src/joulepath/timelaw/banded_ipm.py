@@ -115,6 +115,13 @@ class Options:
     # time_exit (None: solve on).
     time_exit: float | None = None
     time_exit_error: float = 1e-1
+    # Sufficient decrease (Armijo) measured against the exact change of the slack and
+    # speed-box barriers along the step, −μ Σ log((x + α dx)/x), instead of their
+    # linearisation −μ α Σ dx/x (not in the equality solve, sense 0). A slack at ~μ/z
+    # that the step moves by many times itself made the linear term predict a decrease
+    # 1e5× the real one, and full Newton steps were cut to 1e-4–3e-2
+    # (bench/SOLVER_NOTES.md, round 5).
+    exact_barrier_decrease: bool = True
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
@@ -224,6 +231,18 @@ def _psd_lift(h00: np.ndarray, h01: np.ndarray, h11: np.ndarray
         out[1] += c * u0 * u1
         out[2] += c * u1 * u1
     return out[0], out[1], out[2]
+
+
+def _exact_decrease(alpha: float, dphi: float, lin_bar: float, mu: float,
+                    ratios: tuple[np.ndarray, ...]) -> float:
+    """The merit function's model decrease at step alpha (≤ 0), barriers exact.
+
+    dphi is the directional derivative, lin_bar the part of it that is the slack and box
+    barriers' linearisation; ratios are their dx/x. −μ Σ log(1 + α dx/x) replaces
+    −μ α Σ dx/x (Options.exact_barrier_decrease).
+    """
+    bars = -mu * sum(float(np.sum(np.log1p(alpha * r))) for r in ratios)
+    return min(alpha * (dphi - lin_bar) + bars, 0.0)
 
 
 def _fix_rows(band: _Band, fixed: np.ndarray) -> None:
@@ -777,10 +796,19 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 nu = nu_need + 1.0
         phi0 = bar0 + nu * inf0
         dphi = dbar - nu * inf0
+        exact = opt.exact_barrier_decrease and not equality
+        if exact:
+            # the slack and box barriers' part of dbar, replaced by their exact change
+            lin_bar = float((np.where(has_hi, mu / du, 0.0) - np.where(free, mu / dl, 0.0)) @ dv
+                            - np.sum(mu / s * ds_))
+            ratios = (ds_.ravel() / s.ravel(), ddl[free] / dl[free], ddu[has_hi] / du[has_hi])
+
         alpha = a_p
         accepted = False
         soc_done = False
         for _ in range(40):
+            armijo = 1e-4 * (_exact_decrease(alpha, dphi, lin_bar, mu, ratios) if exact
+                             else alpha * min(dphi, 0.0))
             vt = v + alpha * dv
             st_ = s + alpha * ds_
             stt = s_t + alpha * dst
@@ -815,14 +843,14 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 if np.all(sr > 0):
                     vt, st_, et = vr, sr, er
             bt, it = merit_parts(et, vt, st_, stt)
-            if bt + nu * it > phi0 + 1e-4 * alpha * min(dphi, 0.0) + 1e-12 * abs(phi0):
+            if bt + nu * it > phi0 + armijo + 1e-12 * abs(phi0):
                 # The rows' curvature made the step infeasible: try the slacks that
                 # minimise the merit function at the trial point (slack reset).
                 sr_ = _slack_reset(et, mu, nu)
                 br, ir = merit_parts(et, vt, sr_, stt)
                 if br + nu * ir < bt + nu * it:
                     st_, bt, it = sr_, br, ir
-            if bt + nu * it <= phi0 + 1e-4 * alpha * min(dphi, 0.0) + 1e-12 * abs(phi0):
+            if bt + nu * it <= phi0 + armijo + 1e-12 * abs(phi0):
                 accepted = True
                 break
             if not soc_done and alpha == a_p and it > inf0 and border:
@@ -840,7 +868,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                     ss_ = s + np.stack([-jd_s, jd_s]) + alpha * (c - s)
                     if np.all(ss_ > 0):
                         bs, is_ = merit_parts(es, vs, ss_, stt)
-                        if bs + nu * is_ <= phi0 + 1e-4 * alpha * min(dphi, 0.0):
+                        if bs + nu * is_ <= phi0 + armijo:
                             vt, st_, et = vs, ss_, es
                             accepted = True
                             break
