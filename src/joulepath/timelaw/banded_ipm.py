@@ -1,14 +1,18 @@
 r"""The fast energy-optimal solver: a primal-dual interior-point method on a banded system.
 
-The NLP is the one :mod:`joulepath.timelaw._nlp` writes for CasADi/IPOPT — unknowns the
-path speeds v_k = ṡ_k, b = v², a_k = (b_{k+1} − b_k)/(2Δs_k), the energy of
+The NLP is the one :mod:`joulepath.timelaw._nlp` writes for CasADi/IPOPT — there the unknowns
+are the path speeds v_k = ṡ_k, b = v², a_k = (b_{k+1} − b_k)/(2Δs_k), the energy of
 :func:`joulepath.energy.profile_energy`, the smoothing term of
 :mod:`joulepath.timelaw.energy_optimal`, torque and acceleration limits at both ends of
 every interval, box bounds on v, cycle time and boundary conditions — solved by a
-hand-written interior-point method that uses its structure:
+hand-written interior-point method that uses its structure. Its unknowns are b = v²
+(not v): torques and accelerations are affine in b, and time plus rigid-body copper
+losses are convex in b (Verscheure et al. 2009), so on COPP's frictionless problem the
+Newton matrix is positive definite at every iterate (no lift, no δ I; measured,
+bench/SOLVER_NOTES.md round 5).
 
-* every torque, acceleration and power term of interval k depends on (v_k, v_{k+1})
-  alone, and has the form A v_k² + B v_{k+1}² + C + τ_f(v_end): its gradient and Hessian
+* every torque, acceleration and power term of interval k depends on (b_k, b_{k+1})
+  alone, and has the form A b_k + B b_{k+1} + C + τ_f(√b_end): its gradient and Hessian
   are 2-vectors and 2×2 blocks, all evaluated at once with NumPy
   (:mod:`joulepath.timelaw._banded_eval`: values, gradients and the banded Hessian of
   one iterate in a few fused array passes over precomputed coefficients);
@@ -18,14 +22,17 @@ hand-written interior-point method that uses its structure:
   the linear algebra;
 * limit rows get slacks and duals (primal-dual, infeasible start) that are eliminated
   per row;
-* what is left is a symmetric pentadiagonal matrix in v (tridiagonal plus the smoothing
+* what is left is a symmetric pentadiagonal matrix in b (tridiagonal plus the smoothing
   term's second differences), factorised by :func:`scipy.linalg.cholesky_banded` in O(N),
   bordered by the few dense rows of the cycle time and the cyclic boundary, which are
   solved through their Schur complement.
 
 Globalisation is an ℓ1 merit function with backtracking and one second-order correction,
 Hessian regularisation by a multiple of the identity when the Cholesky factorisation
-fails (the problem is not convex), and the monotone barrier update of IPOPT.
+fails (the problem is not convex), and the monotone barrier update of IPOPT; the
+sufficient-decrease test uses the exact change of the slack and box barriers
+(:attr:`Options.exact_barrier_decrease`). A free or bounded cycle time starts from the
+caller's start scaled to its best uniform speed (:func:`scaled_start`).
 
 Why this module is longer than ~500 lines: it is one algorithm — the iteration
 (:func:`_solve_rows`, a single loop whose line search, restoration and barrier update
