@@ -129,6 +129,15 @@ class Options:
     # 1e5× the real one, and full Newton steps were cut to 1e-4–3e-2
     # (bench/SOLVER_NOTES.md, round 5).
     exact_barrier_decrease: bool = True
+    # Mehrotra's second-order correction of the rows' and the speed box's
+    # complementarity, kept where it lengthens the step (never in the equality solve).
+    # None: on unless the cycle time is fixed. Measured: COPP's problem (free T)
+    # w = 100 W 27/28 → 23/24 iterations (N = 250/1000), w = 10 W N = 1000 18 → 16;
+    # pick_place_arc (T ≤ T_max) and weld_seam unchanged; but on the fixed-T thesis
+    # circle (6-DOF, N = 1000) absolute 10 → 9 and no_regen 9 → 11, growth N = 250 …
+    # 8000 absolute 15/11/10/13/13/10 → 15/12/9/9/9/9, no_regen 8/11/15/15/9/9 →
+    # 8/11/10/14/16/9 (bench/SOLVER_NOTES.md, round 5).
+    corrector: bool | None = None
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
@@ -563,6 +572,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
     history: list[float] = []
     f_history: list[float] = []
 
+    corrector = (opt.corrector if opt.corrector is not None else ct.kind != "fixed") \
+        and not equality
+
     def merit_parts(e: _Eval, vv: np.ndarray, ss: np.ndarray, sst: float) -> tuple[float,
                                                                                     float]:
         """(barrier objective, ℓ1 infeasibility) at a point."""
@@ -741,26 +753,10 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                       ) -> tuple[np.ndarray, np.ndarray]:
             return _bordered_solve(chol, bmat, np.array(dvals), r1, r2v)
 
-        dv, wsol = kkt_solve(rhs, np.array(r2))
-        dv[fixed] = 0.0
-        y_new = wsol[: ev.e.shape[0]] if ev.e.size else y
-
-        # ----- steps of slacks and duals
-        jd = rows.g0 * dv[:-1, None] + rows.g1 * dv[1:, None]
-        dc = np.stack([-jd, jd])
-        ds_ = dc + (c - s)
-        dz = (mu - s * z - z * ds_) / s
-        ddl = np.where(free, dv, 0.0)
-        ddu = np.where(has_hi, -dv, 0.0)
-        dzl = np.where(free, (mu - zl * dl - zl * ddl) / dl, 0.0)
-        dzu = np.where(has_hi, (mu - zu * du - zu * ddu) / du, 0.0)
-        if ev.c_t is not None:
-            dct = float(ev.g_t @ dv)
-            dst = dct + (ev.c_t - s_t)
-            dzt = (mu - s_t * z_t - z_t * dst) / s_t
-        else:
-            dst = dzt = 0.0
-        dzh = _hinge_dual_step(ev, zh, dv, mu)
+        # The Newton step; with Options.corrector also Mehrotra's second-order
+        # correction of the complementarity of the limit rows and the speed box,
+        # (s + ds)(z + dz) = μ − ds·dz (same μ, same factorisation), kept where it
+        # lets the step go further.
         tau = max(0.99, 1.0 - mu)
 
         def max_step(x: np.ndarray, dx: np.ndarray, tau: float = tau) -> float:
@@ -769,14 +765,61 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 return 1.0
             return float(min(1.0, np.min(-tau * x[neg] / dx[neg])))
 
-        a_p = min(max_step(s.ravel(), ds_.ravel()), max_step(dl[free], ddl[free]),
-                  max_step(du[has_hi], ddu[has_hi]),
-                  max_step(np.array([s_t]), np.array([dst]), TIME_SLACK_TAU)
-                  if ev.c_t is not None else 1.0)
-        a_d = min(max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0,
-                  max_step(z.ravel(), dz.ravel()), max_step(zl[free], dzl[free]),
-                  max_step(zu[has_hi], dzu[has_hi]),
-                  max_step(np.array([z_t]), np.array([dzt])) if ev.c_t is not None else 1.0)
+        mu_r: float | np.ndarray = mu
+        mu_l: float | np.ndarray = mu
+        mu_u: float | np.ndarray = mu
+        first: tuple[Any, ...] | None = None
+        for attempt in range(2 if corrector else 1):
+            if attempt:
+                assert first is not None
+                d_r = -first[2] * first[3]  # −ds·dz of the predictor
+                d_l, d_u = -first[4] * first[6], -first[5] * first[7]
+                mu_r, mu_l, mu_u = mu + d_r, mu + d_l, mu + d_u
+                wc = d_r / s
+                wcd = wc[1] - wc[0]
+                rhs_c = rhs + _grad(n, np.sum(wcd * rows.g0, axis=1),
+                                    np.sum(wcd * rows.g1, axis=1))
+                rhs_c += np.where(free, d_l / dl, 0.0) - np.where(has_hi, d_u / du, 0.0)
+                rhs_c[fixed] = 0.0
+                dv, wsol = kkt_solve(rhs_c, np.array(r2))
+            else:
+                dv, wsol = kkt_solve(rhs, np.array(r2))
+            dv[fixed] = 0.0
+            y_new = wsol[: ev.e.shape[0]] if ev.e.size else y
+
+            # ----- steps of slacks and duals
+            jd = rows.g0 * dv[:-1, None] + rows.g1 * dv[1:, None]
+            dc = np.stack([-jd, jd])
+            ds_ = dc + (c - s)
+            dz = (mu_r - s * z - z * ds_) / s
+            ddl = np.where(free, dv, 0.0)
+            ddu = np.where(has_hi, -dv, 0.0)
+            dzl = np.where(free, (mu_l - zl * dl - zl * ddl) / dl, 0.0)
+            dzu = np.where(has_hi, (mu_u - zu * du - zu * ddu) / du, 0.0)
+            if ev.c_t is not None:
+                dct = float(ev.g_t @ dv)
+                dst = dct + (ev.c_t - s_t)
+                dzt = (mu - s_t * z_t - z_t * dst) / s_t
+            else:
+                dst = dzt = 0.0
+            dzh = _hinge_dual_step(ev, zh, dv, mu)
+
+            a_p = min(max_step(s.ravel(), ds_.ravel()), max_step(dl[free], ddl[free]),
+                      max_step(du[has_hi], ddu[has_hi]),
+                      max_step(np.array([s_t]), np.array([dst]), TIME_SLACK_TAU)
+                      if ev.c_t is not None else 1.0)
+            a_d = min(max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0,
+                      max_step(z.ravel(), dz.ravel()), max_step(zl[free], dzl[free]),
+                      max_step(zu[has_hi], dzu[has_hi]),
+                      max_step(np.array([z_t]), np.array([dzt]))
+                      if ev.c_t is not None else 1.0)
+            step = (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d)
+            if attempt == 0:
+                first = step
+                if a_p >= 1.0:
+                    break
+            elif first is not None and min(a_p, a_d) <= min(first[11], first[12]):
+                (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d) = first
         if _TRACE:
             # which block's fraction to the boundary limits the step, and where
             parts = {"rows": max_step(s.ravel(), ds_.ravel()),
