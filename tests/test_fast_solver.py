@@ -426,3 +426,28 @@ def test_fast_matches_ipopt_absolute_with_a_time_bound(irb3: Robot,
     assert fast.ok, fast.reason
     assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
     assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy
+
+
+@pytest.mark.parametrize("corrector,exact", [(True, True), (False, True), (False, False)])
+def test_line_search_and_corrector_options_reach_ipopts_optimum(
+        irb3: Robot, thesis_circle: Circle, corrector: bool, exact: bool) -> None:
+    # Options.corrector / exact_barrier_decrease change the path, not the answer: every
+    # combination ends at IPOPT's optimum of COPP's convex problem (limits binding).
+    from joulepath.energy import profile_energy
+    from joulepath.profile import Profile
+
+    problem = _copp_problem(irb3, thesis_circle, 150, 100.0)
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    lo, hi = PathNLP.speed_box(problem)
+    v0 = banded_ipm.scaled_start(problem, energy_optimal.initial_guess(problem), lo, hi)
+    opts = banded_ipm.Options(corrector=corrector, exact_barrier_decrease=exact)
+    with np.errstate(all="ignore"):
+        res = banded_ipm.solve(problem, banded_ipm.Structure(problem), v0, lo, hi,
+                               smoothing=energy_optimal.SMOOTHING, options=opts)
+    assert res.success and res.message == "converged", res.message
+    v = res.v.copy()
+    v[[0, -1]] = 0.0
+    energy = profile_energy(problem.dynamics, Profile(problem.s, v * v),
+                            problem.energy_model).total
+    assert abs(energy - ref.energy) <= 1e-7 * ref.energy
