@@ -1,14 +1,18 @@
 r"""The fast energy-optimal solver: a primal-dual interior-point method on a banded system.
 
-The NLP is the one :mod:`joulepath.timelaw._nlp` writes for CasADi/IPOPT — unknowns the
-path speeds v_k = ṡ_k, b = v², a_k = (b_{k+1} − b_k)/(2Δs_k), the energy of
+The NLP is the one :mod:`joulepath.timelaw._nlp` writes for CasADi/IPOPT — there the unknowns
+are the path speeds v_k = ṡ_k, b = v², a_k = (b_{k+1} − b_k)/(2Δs_k), the energy of
 :func:`joulepath.energy.profile_energy`, the smoothing term of
 :mod:`joulepath.timelaw.energy_optimal`, torque and acceleration limits at both ends of
 every interval, box bounds on v, cycle time and boundary conditions — solved by a
-hand-written interior-point method that uses its structure:
+hand-written interior-point method that uses its structure. Its unknowns are b = v²
+(not v): torques and accelerations are affine in b, and time plus rigid-body copper
+losses are convex in b (Verscheure et al. 2009), so on COPP's frictionless problem the
+Newton matrix is positive definite at every iterate (no lift, no δ I; measured,
+bench/SOLVER_NOTES.md round 5).
 
-* every torque, acceleration and power term of interval k depends on (v_k, v_{k+1})
-  alone, and has the form A v_k² + B v_{k+1}² + C + τ_f(v_end): its gradient and Hessian
+* every torque, acceleration and power term of interval k depends on (b_k, b_{k+1})
+  alone, and has the form A b_k + B b_{k+1} + C + τ_f(√b_end): its gradient and Hessian
   are 2-vectors and 2×2 blocks, all evaluated at once with NumPy
   (:mod:`joulepath.timelaw._banded_eval`: values, gradients and the banded Hessian of
   one iterate in a few fused array passes over precomputed coefficients);
@@ -18,14 +22,17 @@ hand-written interior-point method that uses its structure:
   the linear algebra;
 * limit rows get slacks and duals (primal-dual, infeasible start) that are eliminated
   per row;
-* what is left is a symmetric pentadiagonal matrix in v (tridiagonal plus the smoothing
+* what is left is a symmetric pentadiagonal matrix in b (tridiagonal plus the smoothing
   term's second differences), factorised by :func:`scipy.linalg.cholesky_banded` in O(N),
   bordered by the few dense rows of the cycle time and the cyclic boundary, which are
   solved through their Schur complement.
 
 Globalisation is an ℓ1 merit function with backtracking and one second-order correction,
 Hessian regularisation by a multiple of the identity when the Cholesky factorisation
-fails (the problem is not convex), and the monotone barrier update of IPOPT.
+fails (the problem is not convex), and the monotone barrier update of IPOPT; the
+sufficient-decrease test uses the exact change of the slack and box barriers
+(:attr:`Options.exact_barrier_decrease`). A free or bounded cycle time starts from the
+caller's start scaled to its best uniform speed (:func:`scaled_start`).
 
 Why this module is longer than ~500 lines: it is one algorithm — the iteration
 (:func:`_solve_rows`, a single loop whose line search, restoration and barrier update
@@ -39,6 +46,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
@@ -114,6 +122,22 @@ class Options:
     # time_exit (None: solve on).
     time_exit: float | None = None
     time_exit_error: float = 1e-1
+    # Sufficient decrease (Armijo) measured against the exact change of the slack and
+    # speed-box barriers along the step, −μ Σ log((x + α dx)/x), instead of their
+    # linearisation −μ α Σ dx/x (not in the equality solve, sense 0). A slack at ~μ/z
+    # that the step moves by many times itself made the linear term predict a decrease
+    # 1e5× the real one, and full Newton steps were cut to 1e-4–3e-2
+    # (bench/SOLVER_NOTES.md, round 5).
+    exact_barrier_decrease: bool = True
+    # Mehrotra's second-order correction of the rows' and the speed box's
+    # complementarity, kept where it lengthens the step (never in the equality solve).
+    # None: on unless the cycle time is fixed. Measured: COPP's problem (free T)
+    # w = 100 W 27/28 → 23/24 iterations (N = 250/1000), w = 10 W N = 1000 18 → 16;
+    # pick_place_arc (T ≤ T_max) and weld_seam unchanged; but on the fixed-T thesis
+    # circle (6-DOF, N = 1000) absolute 10 → 9 and no_regen 9 → 11, growth N = 250 …
+    # 8000 absolute 15/11/10/13/13/10 → 15/12/9/9/9/9, no_regen 8/11/15/15/9/9 →
+    # 8/11/10/14/16/9 (bench/SOLVER_NOTES.md, round 5).
+    corrector: bool | None = None
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
@@ -225,6 +249,18 @@ def _psd_lift(h00: np.ndarray, h01: np.ndarray, h11: np.ndarray
     return out[0], out[1], out[2]
 
 
+def _exact_decrease(alpha: float, dphi: float, lin_bar: float, mu: float,
+                    ratios: tuple[np.ndarray, ...]) -> float:
+    """The merit function's model decrease at step alpha (≤ 0), barriers exact.
+
+    dphi is the directional derivative, lin_bar the part of it that is the slack and box
+    barriers' linearisation; ratios are their dx/x. −μ Σ log(1 + α dx/x) replaces
+    −μ α Σ dx/x (Options.exact_barrier_decrease).
+    """
+    bars = -mu * sum(float(np.sum(np.log1p(alpha * r))) for r in ratios)
+    return min(alpha * (dphi - lin_bar) + bars, 0.0)
+
+
 def _fix_rows(band: _Band, fixed: np.ndarray) -> None:
     """Identity rows and columns of the Newton matrix at the fixed speeds."""
     band.ab[:, fixed] = 0.0
@@ -279,6 +315,20 @@ def _restore_time(st: Structure, b: np.ndarray, c_target: float, t_max: float,
 #: uses more than 50 % of it (as the reference screens) was measured worse: a Pareto
 #: front of 8 points on the 3-DOF circle (N = 200) answered 3 of 8 fast instead of 5.
 INTERIOR_NEAR = 1.0 - 1e-3
+
+
+#: The solve with the interior rows added starts from the nodes-only optimum at this
+#: fraction of the barrier's initial value, with the node rows' duals of that optimum
+#: (INTERIOR_WARM; the interior rows' duals start central). COPP's problem (w = 100 W,
+#: N = 1000, from the scaled start; energy relative to IPOPT's): cold duals, fraction
+#: 0.1: 36 iterations in all, +1.3e-6 (1 → 0.1 had taken 54 → 42 before the scaled
+#: start); 0.01: 39, +3.3e-8; 0.001: 42, ≈ +3e-8; warm duals 0.1: 35; 0.01: 36;
+#: 0.001: 32, +1.4e-8. N = 250: 34 (+2.6e-7) → 31 (+4.5e-9); pick_place_arc 133 → 142
+#: (same energy to 1e-11). The cold 0.1 solve ends at a point that passes the
+#: convergence test 1.3e-6 above the optimum of this convex problem; the others agree
+#: with IPOPT to ~1e-8.
+INTERIOR_MU = 1e-3
+INTERIOR_WARM = True
 
 
 class _InteriorRows:
@@ -371,16 +421,25 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
             return res
         cols = np.union1d(cols, more)
         v0, warm = res.v, None
+        base = options or Options()
+        if INTERIOR_WARM:
+            # the node rows' duals carried over (the interior rows' start central)
+            r_nodes = structure.row_a.shape[1]
+            z_new = np.full((2, structure.n - 1, r_nodes + inner.a_coef.shape[1] * cols.size),
+                            np.nan)
+            z_new[..., :r_nodes] = res.state["z"][..., :r_nodes]
+            mu_unit = min(1.0, base.mu_intervals / max(structure.n - 1, 1))
+            warm = {"z": z_new, "zh": res.state["zh"], "fscale": res.state["fscale"],
+                    "mu": np.array(INTERIOR_MU * base.mu_init * mu_unit)}
         # The nodes-only problem converged: this one is its neighbour, so do not fail
         # fast (pick_place_arc: 28 iterations with the rows, the error falling slowly
         # at the last barrier level for 10 of them, then quadratically).
-        base = options or Options()
         options = replace(base, stall_window=max(base.stall_window, 40),
                           mu_budget=max(base.mu_budget, 100),
                           max_iter=max(base.max_iter, 150),
                           # from the nodes-only optimum: a barrier 10× lower (COPP's
                           # problem, w = 100, N = 1000: 54 → 42 iterations in all)
-                          mu_init=0.1 * base.mu_init)
+                          mu_init=INTERIOR_MU * base.mu_init)
     res.success = False
     res.message = "acceleration rows inside the intervals still left out after three rounds"
     return res
@@ -482,7 +541,8 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
     s = np.maximum(c, 1e-2)
     z = mu / s
     if warm is not None and warm["z"].shape == z.shape:
-        z = np.maximum(warm["z"], 1e-12)
+        # NaN: a row without a warm dual (e.g. interior rows just added) keeps μ/s
+        z = np.where(np.isnan(warm["z"]), z, np.maximum(warm["z"], 1e-12))
     dl = np.where(free, v - lo, 1.0)
     du = np.where(has_hi, hi - v, 1.0)
     zl = np.where(free, mu / dl, 0.0)
@@ -511,6 +571,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
     success = False
     history: list[float] = []
     f_history: list[float] = []
+
+    corrector = (opt.corrector if opt.corrector is not None else ct.kind != "fixed") \
+        and not equality
 
     def merit_parts(e: _Eval, vv: np.ndarray, ss: np.ndarray, sst: float) -> tuple[float,
                                                                                     float]:
@@ -690,26 +753,10 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                       ) -> tuple[np.ndarray, np.ndarray]:
             return _bordered_solve(chol, bmat, np.array(dvals), r1, r2v)
 
-        dv, wsol = kkt_solve(rhs, np.array(r2))
-        dv[fixed] = 0.0
-        y_new = wsol[: ev.e.shape[0]] if ev.e.size else y
-
-        # ----- steps of slacks and duals
-        jd = rows.g0 * dv[:-1, None] + rows.g1 * dv[1:, None]
-        dc = np.stack([-jd, jd])
-        ds_ = dc + (c - s)
-        dz = (mu - s * z - z * ds_) / s
-        ddl = np.where(free, dv, 0.0)
-        ddu = np.where(has_hi, -dv, 0.0)
-        dzl = np.where(free, (mu - zl * dl - zl * ddl) / dl, 0.0)
-        dzu = np.where(has_hi, (mu - zu * du - zu * ddu) / du, 0.0)
-        if ev.c_t is not None:
-            dct = float(ev.g_t @ dv)
-            dst = dct + (ev.c_t - s_t)
-            dzt = (mu - s_t * z_t - z_t * dst) / s_t
-        else:
-            dst = dzt = 0.0
-        dzh = _hinge_dual_step(ev, zh, dv, mu)
+        # The Newton step; with Options.corrector also Mehrotra's second-order
+        # correction of the complementarity of the limit rows and the speed box,
+        # (s + ds)(z + dz) = μ − ds·dz (same μ, same factorisation), kept where it
+        # lets the step go further.
         tau = max(0.99, 1.0 - mu)
 
         def max_step(x: np.ndarray, dx: np.ndarray, tau: float = tau) -> float:
@@ -718,14 +765,76 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 return 1.0
             return float(min(1.0, np.min(-tau * x[neg] / dx[neg])))
 
-        a_p = min(max_step(s.ravel(), ds_.ravel()), max_step(dl[free], ddl[free]),
-                  max_step(du[has_hi], ddu[has_hi]),
-                  max_step(np.array([s_t]), np.array([dst]), TIME_SLACK_TAU)
-                  if ev.c_t is not None else 1.0)
-        a_d = min(max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0,
-                  max_step(z.ravel(), dz.ravel()), max_step(zl[free], dzl[free]),
-                  max_step(zu[has_hi], dzu[has_hi]),
-                  max_step(np.array([z_t]), np.array([dzt])) if ev.c_t is not None else 1.0)
+        mu_r: float | np.ndarray = mu
+        mu_l: float | np.ndarray = mu
+        mu_u: float | np.ndarray = mu
+        first: tuple[Any, ...] | None = None
+        for attempt in range(2 if corrector else 1):
+            if attempt:
+                assert first is not None
+                d_r = -first[2] * first[3]  # −ds·dz of the predictor
+                d_l, d_u = -first[4] * first[6], -first[5] * first[7]
+                mu_r, mu_l, mu_u = mu + d_r, mu + d_l, mu + d_u
+                wc = d_r / s
+                wcd = wc[1] - wc[0]
+                rhs_c = rhs + _grad(n, np.sum(wcd * rows.g0, axis=1),
+                                    np.sum(wcd * rows.g1, axis=1))
+                rhs_c += np.where(free, d_l / dl, 0.0) - np.where(has_hi, d_u / du, 0.0)
+                rhs_c[fixed] = 0.0
+                dv, wsol = kkt_solve(rhs_c, np.array(r2))
+            else:
+                dv, wsol = kkt_solve(rhs, np.array(r2))
+            dv[fixed] = 0.0
+            y_new = wsol[: ev.e.shape[0]] if ev.e.size else y
+
+            # ----- steps of slacks and duals
+            jd = rows.g0 * dv[:-1, None] + rows.g1 * dv[1:, None]
+            dc = np.stack([-jd, jd])
+            ds_ = dc + (c - s)
+            dz = (mu_r - s * z - z * ds_) / s
+            ddl = np.where(free, dv, 0.0)
+            ddu = np.where(has_hi, -dv, 0.0)
+            dzl = np.where(free, (mu_l - zl * dl - zl * ddl) / dl, 0.0)
+            dzu = np.where(has_hi, (mu_u - zu * du - zu * ddu) / du, 0.0)
+            if ev.c_t is not None:
+                dct = float(ev.g_t @ dv)
+                dst = dct + (ev.c_t - s_t)
+                dzt = (mu - s_t * z_t - z_t * dst) / s_t
+            else:
+                dst = dzt = 0.0
+            dzh = _hinge_dual_step(ev, zh, dv, mu)
+
+            a_p = min(max_step(s.ravel(), ds_.ravel()), max_step(dl[free], ddl[free]),
+                      max_step(du[has_hi], ddu[has_hi]),
+                      max_step(np.array([s_t]), np.array([dst]), TIME_SLACK_TAU)
+                      if ev.c_t is not None else 1.0)
+            a_d = min(max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0,
+                      max_step(z.ravel(), dz.ravel()), max_step(zl[free], dzl[free]),
+                      max_step(zu[has_hi], dzu[has_hi]),
+                      max_step(np.array([z_t]), np.array([dzt]))
+                      if ev.c_t is not None else 1.0)
+            step = (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d)
+            if attempt == 0:
+                first = step
+                if a_p >= 1.0:
+                    break
+            elif first is not None and min(a_p, a_d) <= min(first[11], first[12]):
+                (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d) = first
+        if _TRACE:
+            # which block's fraction to the boundary limits the step, and where
+            parts = {"rows": max_step(s.ravel(), ds_.ravel()),
+                     "lo": max_step(dl[free], ddl[free]), "hi": max_step(du[has_hi], ddu[has_hi]),
+                     "zh": max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0,
+                     "z": max_step(z.ravel(), dz.ravel()), "zl": max_step(zl[free], dzl[free]),
+                     "zu": max_step(zu[has_hi], dzu[has_hi])}
+            which = min(parts, key=parts.__getitem__)
+            print(f"    limits: {which} {parts[which]:.2e} a_d {a_d:.2e}")
+            if which == "rows":
+                neg = ds_ < 0
+                ratio = np.where(neg, -s / np.where(neg, ds_, -1.0), np.inf)
+                i = np.unravel_index(int(np.argmin(ratio)), ratio.shape)
+                print(f"    row (end, interval, row) {tuple(int(k) for k in i)} s {s[i]:.2e} "
+                      f"ds {ds_[i]:.2e} z {z[i]:.2e} dz {dz[i]:.2e} mu/s {mu / s[i]:.2e}")
 
         # ----- line search on the ℓ1 merit function
         bar0, inf0 = merit_parts(ev, v, s, s_t)
@@ -737,10 +846,19 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 nu = nu_need + 1.0
         phi0 = bar0 + nu * inf0
         dphi = dbar - nu * inf0
+        exact = opt.exact_barrier_decrease and not equality
+        if exact:
+            # the slack and box barriers' part of dbar, replaced by their exact change
+            lin_bar = float((np.where(has_hi, mu / du, 0.0) - np.where(free, mu / dl, 0.0)) @ dv
+                            - np.sum(mu / s * ds_))
+            ratios = (ds_.ravel() / s.ravel(), ddl[free] / dl[free], ddu[has_hi] / du[has_hi])
+
         alpha = a_p
         accepted = False
         soc_done = False
         for _ in range(40):
+            armijo = 1e-4 * (_exact_decrease(alpha, dphi, lin_bar, mu, ratios) if exact
+                             else alpha * min(dphi, 0.0))
             vt = v + alpha * dv
             st_ = s + alpha * ds_
             stt = s_t + alpha * dst
@@ -775,14 +893,14 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 if np.all(sr > 0):
                     vt, st_, et = vr, sr, er
             bt, it = merit_parts(et, vt, st_, stt)
-            if bt + nu * it > phi0 + 1e-4 * alpha * min(dphi, 0.0) + 1e-12 * abs(phi0):
+            if bt + nu * it > phi0 + armijo + 1e-12 * abs(phi0):
                 # The rows' curvature made the step infeasible: try the slacks that
                 # minimise the merit function at the trial point (slack reset).
                 sr_ = _slack_reset(et, mu, nu)
                 br, ir = merit_parts(et, vt, sr_, stt)
                 if br + nu * ir < bt + nu * it:
                     st_, bt, it = sr_, br, ir
-            if bt + nu * it <= phi0 + 1e-4 * alpha * min(dphi, 0.0) + 1e-12 * abs(phi0):
+            if bt + nu * it <= phi0 + armijo + 1e-12 * abs(phi0):
                 accepted = True
                 break
             if not soc_done and alpha == a_p and it > inf0 and border:
@@ -800,7 +918,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                     ss_ = s + np.stack([-jd_s, jd_s]) + alpha * (c - s)
                     if np.all(ss_ > 0):
                         bs, is_ = merit_parts(es, vs, ss_, stt)
-                        if bs + nu * is_ <= phi0 + 1e-4 * alpha * min(dphi, 0.0):
+                        if bs + nu * is_ <= phi0 + armijo:
                             vt, st_, et = vs, ss_, es
                             accepted = True
                             break
@@ -900,3 +1018,87 @@ def _exact(res: Result) -> Result:
         res.success = False
         res.message = f"{res.message} only"
     return res
+
+
+# ------------------------------------------------------------------ the scaled start
+#: Whether a free or bounded cycle time starts from the caller's start profile scaled
+#: uniformly to its best speed (:func:`scaled_start`). COPP's problem (3-DOF thesis
+#: circle, time + copper losses, rest to rest, bench/bench_copp.py): the default start
+#: (0.1 m/s plateau) is 7–8× slower than the optimum; Newton steps in b grow a speed by
+#: a bounded factor per iteration where the 1/√b of the cycle time dominates, and the
+#: rows screened at the slow start missed the limits that bind, so a second solve with
+#: every row followed. Scaled: 15/15/77/15/49/80 → 7/8/34/7/19/36 iterations
+#: (N = 250, 1000; w = 1, 10, 100 W), same optima (≤ 1.4e-10 relative).
+SCALED_START = True
+
+#: The scaled start keeps every finite limit row at most this fraction of its limit
+#: (a start near a row's bound makes the first steps short).
+SCALED_START_ROWS = 0.95
+
+
+def scaled_start(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray
+                 ) -> np.ndarray:
+    """V0 scaled by the factor λ that minimises the objective along λ v0.
+
+    Only for a free cycle time or a bound T ≤ T_max (a fixed one fixes λ): scaling the
+    speeds by λ divides the cycle time by λ exactly, so min over λ of the objective at
+    λ² b0 is a one-dimensional problem (convex for the rigid-body models in b, see
+    Verscheure et al. 2009), solved by :func:`scipy.optimize.minimize_scalar` on log λ
+    within the speed box, T ≤ T_max and the limit rows (each at most
+    :data:`SCALED_START_ROWS` of its limit; the largest such λ by bisection).
+
+    Args:
+        problem: the problem.
+        v0: start speeds, (N,) [m/s].
+        lo: lower speed bounds, (N,) [m/s].
+        hi: upper speed bounds, (N,) [m/s].
+
+    Returns:
+        The scaled speeds (N,) [m/s]; v0 itself when there is nothing to scale (fixed
+        cycle time, a start standing still, rows already over the cap at the smallest λ,
+        or a model the banded solver does not evaluate).
+    """
+    from scipy.optimize import minimize_scalar
+
+    ct = problem.cycle_time
+    v0 = np.asarray(v0, dtype=float)
+    moving = (v0 > 0) & (hi > lo)
+    if ct.kind == "fixed" or not np.any(moving):
+        return v0
+    try:
+        st = Structure(problem)
+    except Unsupported:
+        return v0
+    b0 = v0 * v0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_hi = float(np.min(np.log(hi[moving] / v0[moving])))
+        x_lo = float(np.max(np.log(np.maximum(lo[moving], 0.0) / v0[moving]),
+                            initial=-np.inf))
+    x_lo = max(x_lo, np.log(1e-3))
+    x_hi = min(x_hi, np.log(1e3))
+    if ct.kind == "max" and ct.value is not None:
+        t0 = float(np.sum(2.0 * st.ds / (v0[:-1] + v0[1:])))
+        x_lo = max(x_lo, float(np.log(t0 / (ct.value * (1.0 - 1e-3)))))
+    if not x_lo < x_hi:
+        return v0
+
+    def values(x: float) -> Any:
+        return st.values(b0 * np.exp(2.0 * x), 1e-12, 1.0)
+
+    def rows_ok(x: float) -> bool:
+        r = values(x).rows
+        return not r.size or float(np.max(np.abs(r))) <= SCALED_START_ROWS
+
+    if not rows_ok(x_lo):
+        return v0
+    if not rows_ok(x_hi):
+        a, b = x_lo, x_hi
+        while b - a > 1e-2:
+            mid = 0.5 * (a + b)
+            a, b = (mid, b) if rows_ok(mid) else (a, mid)
+        x_hi = a
+    if x_hi - x_lo < 1e-2:
+        return np.asarray(v0 * np.exp(x_lo))
+    best = minimize_scalar(lambda x: values(x).f, bounds=(x_lo, x_hi), method="bounded",
+                           options={"xatol": 1e-2})
+    return np.asarray(v0 * np.exp(float(best.x)))
