@@ -887,11 +887,87 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
         t = float(np.sum(2.0 * structure.ds / (res.v[:-1] + res.v[1:])))
         if t >= ct.value * (1.0 - 1e-7):  # type: ignore[operator]
             return res, 1
-    again = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, sense=0.0,
-                         options=EQUALITY_OPTIONS))
+    again = _solve_equality(problem, structure, v0, lo, hi, smoothing=smoothing,
+                            coarse=warm is None)
     again.iterations += res.iterations
     again.solve_time += res.solve_time
     return again, 2
+
+
+#: Grid continuation of the T = T_fix solve (:func:`_solve_equality`): a grid of
+#: N ≥ COARSE_FROM points is first solved on max(COARSE_POINTS, N / COARSE_STEP) of its
+#: points (the problem sampled, :func:`~joulepath.timelaw.certificate.subsample`;
+#: recursively) up to the barrier level at which this grid's solve
+#: (:data:`FINE_OPTIONS`) then starts from that answer interpolated. None: off.
+COARSE_POINTS: int | None = 150
+COARSE_STEP = 8.0
+COARSE_FROM = 1000
+
+#: Settings of a T = T_fix solve from a coarser grid's answer: it starts near the
+#: optimum, at a lower barrier that falls faster than EQUALITY_OPTIONS'.
+FINE_OPTIONS = replace(EQUALITY_OPTIONS, mu_init=1e-6, mu_power=1.5)
+
+#: Settings of the coarsest grid's solve from the caller's start.
+COARSE_OPTIONS = EQUALITY_OPTIONS
+
+
+def _solve_equality(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
+                    hi: np.ndarray, *, smoothing: float, coarse: bool = True,
+                    stop_mu: float | None = None) -> Result:
+    """The solve with T = T_fix as an equality, from v0 or through coarser grids.
+
+    With :data:`COARSE_POINTS` set (and ``coarse``) and a fine enough grid, the problem
+    sampled on fewer grid points is solved first (recursively, from v0 at those
+    points) up to the barrier level at which this grid's solve starts; its speeds,
+    interpolated in b = v², start the solve on this grid (:data:`FINE_OPTIONS`). If
+    that fails, the grid is solved from v0 (:data:`EQUALITY_OPTIONS`) as without it;
+    iterations and time of every solve are summed.
+
+    Args:
+        problem: the problem (a fixed cycle time).
+        structure: its :class:`Structure` (a coarser grid's is built with the same
+            limit rows).
+        v0: the caller's start, (N,) [m/s].
+        lo: lower speed bounds, (N,).
+        hi: upper speed bounds, (N,).
+        smoothing: the regulariser's weight [J s⁴/m²].
+        coarse: whether a coarser grid may start it (False: a warm start was given).
+        stop_mu: stop on the central path at this barrier level (tolerance 1e-6): the
+            start of a finer grid's solve; None: solve to the end.
+    """
+    n = structure.n
+    spent = 0
+    spent_time = 0.0
+
+    def finish(options: Options) -> Options:
+        return options if stop_mu is None else replace(options, mu_min=stop_mu, tol=1e-6)
+
+    m = 0 if COARSE_POINTS is None else max(COARSE_POINTS, round(n / COARSE_STEP))
+    if coarse and m and n >= COARSE_FROM and n >= 1.5 * m:
+        from joulepath.timelaw._nlp import PathNLP
+        from joulepath.timelaw.certificate.subgrid import subsample
+
+        sub = subsample(problem, m)
+        lo_c, hi_c = PathNLP.speed_box(sub)
+        first = _solve_equality(sub, Structure(sub, structure.limit_rows),
+                                np.interp(sub.s, problem.s, v0), lo_c, hi_c,
+                                smoothing=smoothing, stop_mu=FINE_OPTIONS.mu_init)
+        spent, spent_time = first.iterations, first.solve_time
+        if first.success:
+            start = np.clip(np.sqrt(np.interp(problem.s, sub.s, first.v**2)), lo, hi)
+            fine = _exact(solve(problem, structure, start, lo, hi, smoothing=smoothing,
+                                sense=0.0, options=finish(FINE_OPTIONS)))
+            fine.iterations += spent
+            fine.solve_time += spent_time
+            if fine.success:
+                return fine
+            spent, spent_time = fine.iterations, fine.solve_time
+    res = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, sense=0.0,
+                       options=finish(EQUALITY_OPTIONS if stop_mu is None
+                                      else COARSE_OPTIONS)))
+    res.iterations += spent
+    res.solve_time += spent_time
+    return res
 
 
 def _exact(res: Result) -> Result:

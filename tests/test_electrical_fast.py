@@ -1,0 +1,57 @@
+"""The fast back end's electrical answer through the grid continuation, against IPOPT.
+
+With drive losses a fixed cycle time binds from below and is solved as the equality
+T = T_fix; on fine grids that solve starts from the same problem solved on a subset of
+the grid points (``banded_ipm.COARSE_POINTS``). Oracle: the CasADi/IPOPT reference on
+the full grid; the fast energy must be IPOPT's or lower (the problem is not convex, a
+lower local optimum is allowed), and it must come from the continuation.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from joulepath import JointPath
+from joulepath.energy import Electrical
+from joulepath.path import Circle
+from joulepath.robot import Robot
+from joulepath.timelaw import CycleTime, Problem, banded_ipm, energy_optimal
+from joulepath.timelaw.certificate import subgrid
+from joulepath.timelaw.solution import Status
+
+
+@pytest.mark.parametrize("regeneration", ["dc_bus", "regen"])
+def test_continuation_reaches_the_ipopt_optimum_or_a_lower_one(
+        irb6: Robot, thesis_circle: Circle, monkeypatch: pytest.MonkeyPatch,
+        regeneration: Any) -> None:
+    # The 6-DOF thesis circle (100 mm tool) on 250 points with a 100-point coarse grid:
+    # the code path the default takes for N ≥ 1000, at a size whose IPOPT reference is
+    # fast.
+    monkeypatch.setattr(banded_ipm, "COARSE_POINTS", 100)
+    monkeypatch.setattr(banded_ipm, "COARSE_FROM", 250)
+    sizes: list[int] = []
+    sample = subgrid.subsample
+
+    def spy(problem: Problem, n_s: int) -> Problem:
+        sizes.append(n_s)
+        return sample(problem, n_s)
+
+    monkeypatch.setattr(subgrid, "subsample", spy)
+    tool = np.eye(4)
+    tool[2, 3] = 0.1
+    robot = irb6.with_tool(tool)
+    jp = JointPath.from_cartesian(robot, thesis_circle, n=250)
+    problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
+                                cycle_time=CycleTime.fixed(10.0),
+                                energy_model=Electrical(regeneration))
+    fast = energy_optimal.solve(problem, backend="fast")
+    assert sizes == [100]
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.status is Status.OPTIMAL, fast.reason
+    assert abs(fast.cycle_time - 10.0) <= 1e-9 * 10.0
+    assert fast.energy <= ref.energy * (1 + 1e-6)
