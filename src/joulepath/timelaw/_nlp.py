@@ -33,7 +33,7 @@ from joulepath.errors import InvalidInput
 from joulepath.friction import FrictionModel
 from joulepath.friction.at_rest import friction_direction
 from joulepath.timelaw.jerk import jerk_rows
-from joulepath.timelaw.problem import Problem
+from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solution import Status
 
 #: Interior points (fractions of an interval) where the joint-acceleration rows are
@@ -216,7 +216,9 @@ class PathNLP:
             add(ca.vertcat(v[0] - v[-1], a[0] - a[-1]), 0.0, 0.0)
         ct = problem.cycle_time
         self.duration = duration
+        self._time_row: int | None = None
         if ct.value is not None:
+            self._time_row = len(g_list)
             add(duration, ct.value if ct.kind == "fixed" else 0.0, ct.value)
 
         self.x = x
@@ -359,6 +361,23 @@ class PathNLP:
                                                    joints=self._jerk_joints)])
         self.lbg[lo:hi] = -bound
         self.ubg[lo:hi] = bound
+
+    def set_cycle_time(self, cycle_time: CycleTime) -> None:
+        """New bounds of the cycle-time row (fixed T or T ≤ T_max), keeping the built NLP.
+
+        Only that row's bounds depend on the cycle time, so the next :meth:`solve`
+        reuses the IPOPT solver and its derivative functions (a Pareto front's points).
+
+        Raises:
+            InvalidInput: the NLP was built without a cycle-time row, or ``cycle_time``
+                is free.
+        """
+        if self._time_row is None or cycle_time.value is None:
+            raise InvalidInput("cycle_time", "a fixed or maximum cycle time, on an NLP built "
+                               "with one", str(cycle_time))
+        i = int(self._row_offsets[self._time_row])
+        self.lbg[i] = cycle_time.value if cycle_time.kind == "fixed" else 0.0
+        self.ubg[i] = cycle_time.value
 
     def solve(self, x0: np.ndarray, *, tol: float = 1e-8, max_iter: int = 3000,
               print_level: int = 0) -> NLPResult:

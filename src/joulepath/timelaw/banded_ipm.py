@@ -281,6 +281,16 @@ def _restore_time(st: Structure, b: np.ndarray, c_target: float, t_max: float,
 INTERIOR_NEAR = 1.0 - 1e-3
 
 
+#: Where a screened structure's nodes-only answer needs the interior rows of a joint
+#: whose node acceleration rows were screened out, return it as unsuccessful (the fast
+#: call then writes every row) instead of adding those rows from an answer that
+#: violates them: thesis circle 6-DOF N = 400 at 1.81 T_min, no row screened in at the
+#: start, the nodes-only optimum at 1.97 of joint 3's acceleration limit inside its
+#: intervals; with the interior rows added from there the solve stalled after 79
+#: iterations (steps cut to 1e-2 ... 1e-7 by the fraction to the boundary).
+INTERIOR_NEEDS_NODE_ROWS = True
+
+
 class _InteriorRows:
     """Joint-acceleration rows |q̈(σ)| ≤ q̈_max at the INTERIOR points inside each interval.
 
@@ -369,6 +379,17 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         more = np.flatnonzero(util > INTERIOR_NEAR)
         if not more.size:
             return res
+        if INTERIOR_NEEDS_NODE_ROWS and structure.limit_rows is not None:
+            bare = np.setdiff1d(inner.joints[more], structure.row_acc_joints)
+            if bare.size:
+                # Screened out at the nodes as well: the caller's screening writes every
+                # row again (from its start), which is cheaper than these rows from an
+                # answer that violates them (see INTERIOR_NEEDS_NODE_ROWS).
+                res.success = False
+                res.message = (f"acceleration inside the intervals of "
+                               f"{[names[j] for j in bare]} at {float(np.max(util)):.3g} of "
+                               f"the limit, whose node rows were screened out")
+                return res
         cols = np.union1d(cols, more)
         v0, warm = res.v, None
         # The nodes-only problem converged: this one is its neighbour, so do not fail
@@ -853,7 +874,8 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
 
 def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
                    hi: np.ndarray, *, smoothing: float,
-                   warm: dict[str, np.ndarray] | None = None) -> tuple[Result, int]:
+                   warm: dict[str, np.ndarray] | None = None,
+                   options: Options | None = None) -> tuple[Result, int]:
     """The energy-optimal solve of a problem, whichever side its fixed cycle time binds.
 
     A fixed T is first written as the row T ≤ T_fix (it binds from above where the
@@ -869,6 +891,9 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
         hi: upper speed bounds, (N,).
         smoothing: the regulariser's weight [J s⁴/m²].
         warm: the ``state`` of an earlier result on the same structure.
+        options: settings of the first solve (default :data:`FIRST_OPTIONS` for a
+            fixed cycle time, else :class:`Options`); the equality solve keeps
+            :data:`EQUALITY_OPTIONS`.
 
     Returns:
         (result, number of solves): iterations and time of both solves summed. A solve
@@ -879,8 +904,10 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
     """
     ct = problem.cycle_time
     fixed = ct.kind == "fixed" and ct.value is not None
+    if options is None:
+        options = FIRST_OPTIONS if fixed else None
     res = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, warm=warm,
-                       options=FIRST_OPTIONS if fixed else None))
+                       options=options))
     if not res.time_not_binding:
         if not (res.success and fixed):
             return res, 1

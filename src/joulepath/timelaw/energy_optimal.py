@@ -85,10 +85,67 @@ def initial_guess(problem: Problem) -> np.ndarray:
 BACKENDS = ("fast", "ipopt")
 
 
+@dataclasses.dataclass
+class Reuse:
+    """What repeated solves on one path, limits and energy model share (Pareto fronts).
+
+    Only the cycle time may differ between the problems solved with one ``Reuse``: the
+    path dynamics are the problem's own (shared by :meth:`Problem.with_`), the fast
+    solver's :class:`~joulepath.timelaw.banded_ipm.Structure` (every limit row, so no
+    screening per point) is built once, and the IPOPT reference keeps each NLP it built
+    (CasADi graph, derivative functions, IPOPT's sparsity) by its limit rows and
+    settings: a later fallback with the same rows only moves the cycle-time row's
+    bounds (:meth:`~joulepath.timelaw._nlp.PathNLP.set_cycle_time`). Thesis circle
+    6-DOF N = 400: the build is 2.3-3.6 s of a 3.5-5.9 s reference solve.
+
+    Attributes:
+        problem: the problem it was made for (any cycle time).
+        structure: the fast solver's structure with every row (None until first used,
+            or when the fast solver does not support the problem).
+        nlps: the reference's built NLPs by (limit rows, smoothing, tol, max_iter).
+    """
+
+    problem: Problem
+    structure: banded_ipm.Structure | None = None
+    nlps: dict[tuple[object, ...], PathNLP] = dataclasses.field(default_factory=dict)
+
+    def check(self, problem: Problem) -> None:
+        """Raise InvalidInput unless ``problem`` differs from :attr:`problem` in T only."""
+        p = self.problem
+        jerk_same = (problem.jerk_max is None and p.jerk_max is None) or (
+            problem.jerk_max is not None and p.jerk_max is not None
+            and np.array_equal(problem.jerk_max, p.jerk_max))
+        if not (problem.dynamics is p.dynamics and problem.energy_model is p.energy_model
+                and problem.limits is p.limits and problem.boundary == p.boundary
+                and problem.min_speed == p.min_speed and jerk_same
+                and problem.friction_range == p.friction_range):
+            raise InvalidInput("reuse", "a Reuse made for this problem (only the cycle time "
+                               "may differ)", "one made for another path, limits or model")
+
+    def fast_structure(self) -> banded_ipm.Structure:
+        """The shared structure (built on first use; raises Unsupported as Structure)."""
+        if self.structure is None:
+            self.structure = banded_ipm.Structure(self.problem)
+        return self.structure
+
+#: Settings of one more fast attempt with every row written, before the IPOPT fallback,
+#: when the last one stopped by the fail-fast rules ("stagnated": the error flat over
+#: a short window, or a barrier level's budget spent). Near T_min those rules stop
+#: solves that still converge: thesis circle 6-DOF N = 400 at 1.81 T_min, the error
+#: fell 8e-2 -> 5e-2 over 8 iterations at μ = 1e-11 (steps α ≈ a_p/2) and was declared
+#: flat; with a 40-iteration window the same solve converged in 64 iterations (0.3 s,
+#: against IPOPT's 5-13 s). Fixed cycle times only (where it was measured; with a free T
+#: and min_speed 0 the optimum is to stand still and a patient solve creeps towards
+#: it). None: no such retry.
+PATIENT_OPTIONS: banded_ipm.Options | None = banded_ipm.Options(
+    stall_window=40, mu_budget=150, max_iter=400, time_exit=1e-2)
+
+
 def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None = None,
           tol: float = 1e-8, max_iter: int = 3000, smoothing: float = SMOOTHING,
           structure: banded_ipm.Structure | None = None,
-          warm_state: dict[str, np.ndarray] | None = None) -> Solution:
+          warm_state: dict[str, np.ndarray] | None = None,
+          reuse: Reuse | None = None) -> Solution:
     """Minimise the problem's energy model over all time laws on the grid.
 
     Args:
@@ -98,6 +155,8 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
         structure: the fast solver's :class:`~joulepath.timelaw.banded_ipm.Structure`
             of this path, limits and energy model, if already built (Pareto fronts).
         warm_state: ``solution.info["ipm_state"]`` of a neighbouring fast solve.
+        reuse: what earlier solves of this path, limits and model built
+            (:class:`Reuse`; a Pareto front's points); filled in by this call.
         warm_start: a profile on the same grid to start from (e.g. the time-optimal one
             slowed to T); default :func:`initial_guess`.
         tol: IPOPT tolerance.
@@ -112,17 +171,24 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
     """
     if backend not in BACKENDS:
         raise InvalidInput("backend", "'fast' or 'ipopt'", repr(backend))
+    if reuse is not None:
+        reuse.check(problem)
     if backend == "ipopt":
         sol = _solve_ipopt(problem, warm_start=warm_start, tol=tol, max_iter=max_iter,
-                           smoothing=smoothing)
+                           smoothing=smoothing, reuse=reuse)
         sol.info["backend"] = "ipopt"
         return sol
     t_start = time.perf_counter()
+    if structure is None and reuse is not None:
+        try:
+            structure = reuse.fast_structure()
+        except banded_ipm.Unsupported:
+            structure = None  # _solve_fast says why
     fast, reason = _solve_fast(problem, warm_start, smoothing, structure, warm_state)
     if fast is not None:
         return fast
     sol = _solve_ipopt(problem, warm_start=warm_start, tol=tol, max_iter=max_iter,
-                       smoothing=smoothing)
+                       smoothing=smoothing, reuse=reuse)
     sol.info["backend"] = "ipopt"
     sol.info["fallback_reason"] = reason
     object.__setattr__(sol, "solve_time", time.perf_counter() - t_start)
@@ -151,12 +217,15 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     senses = rounds = iterations = 0
     ipm_time = 0.0
     res: banded_ipm.Result | None = None
+    options: banded_ipm.Options | None = None
+    retried = ""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         while True:
             rounds += 1
             try:
                 res, senses = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
-                                                        smoothing=smoothing, warm=warm_state)
+                                                        smoothing=smoothing, warm=warm_state,
+                                                        options=options)
                 iterations += res.iterations
                 ipm_time += res.solve_time
             except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
@@ -164,14 +233,23 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                     return None, f"fast solver: numerical failure ({type(e).__name__}: {e})"
                 res = None
             if st.limit_rows is None:
-                break
+                assert res is not None  # a numerical failure with every row returned above
+                if (res.success or options is not None or PATIENT_OPTIONS is None
+                        or problem.cycle_time.kind != "fixed"
+                        or not res.message.startswith("stagnated")):
+                    break
+                # Every row written and stopped by the fail-fast rules: once more, patient.
+                retried = f" (first: {res.message})"
+                options = PATIENT_OPTIONS
+                warm_state = None
+                continue
             if res is not None and res.success and not (
                     _screen(problem, np.maximum(res.v, 0.0), 1.0 - 1e-3) - st.limit_rows):
                 break
             st = banded_ipm.Structure(problem)  # every row, from the same start
     assert res is not None
     if not res.success:
-        return None, f"fast solver: {res.message} after {iterations} iterations"
+        return None, f"fast solver: {res.message}{retried} after {iterations} iterations"
     v = np.maximum(res.v, 0.0)
     if problem.boundary == "rest":
         v[[0, -1]] = 0.0
@@ -194,8 +272,9 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
 
 @casadi_serialised
 def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1e-8,
-                 max_iter: int = 3000, smoothing: float = SMOOTHING) -> Solution:
-    """The CasADi + IPOPT reference."""
+                 max_iter: int = 3000, smoothing: float = SMOOTHING,
+                 reuse: Reuse | None = None) -> Solution:
+    """The CasADi + IPOPT reference (its NLPs kept in ``reuse`` when given)."""
     t_start = time.perf_counter()
     n = problem.path.n
     t_min = _time_optimal_minimum(problem)
@@ -228,10 +307,20 @@ def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: fl
     while True:
         rounds += 1
         if nlp is None:
-            nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False, limit_rows=rows,
-                          interior=True,
-                          objective_extra=_smoothing(problem, x, smoothing),
-                          jerk_scale=jerk_scale, jerk_joints=jerk_joints)
+            # A kept NLP differs only in the cycle-time row's bounds (no jerk rows: their
+            # bounds are tightened per solve).
+            key = (frozenset(rows), ct.value is None, smoothing, tol, max_iter)
+            keep = reuse is not None and problem.jerk_max is None
+            nlp = reuse.nlps.get(key) if keep and reuse is not None else None
+            if nlp is not None and ct.value is not None:
+                nlp.set_cycle_time(ct)
+            if nlp is None:
+                nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False, limit_rows=rows,
+                              interior=True,
+                              objective_extra=_smoothing(problem, x, smoothing),
+                              jerk_scale=jerk_scale, jerk_joints=jerk_joints)
+                if keep and reuse is not None:
+                    reuse.nlps[key] = nlp
         else:
             nlp.rescale_jerk(jerk_scale)  # same rows, tighter jerk bounds: reuse the NLP
         res = nlp.solve(v0, tol=tol, max_iter=max_iter)

@@ -13,6 +13,16 @@ from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solution import Solution
 from joulepath.timelaw.tmin import minimum_time
 
+#: Start each point from its neighbour's profile scaled to the new cycle time (True), or
+#: from :func:`energy_optimal.initial_guess` as an independent solve does (False).
+#: Measured on the thesis circle 6-DOF, N = 400, 8 points from 1.001 to 4 T_min: the
+#: fast back end took 165 iterations over its 5 converged points warm, 177 cold (within
+#: the spread of starts 1e-15 apart, SOLVER_NOTES), 181 with the neighbour's duals and
+#: barrier as well, 195/197 warm with the barrier started at 1e-7/1e-8; the IPOPT
+#: fallbacks took 68/29/29 iterations warm against 47/25/26 cold. Cold starts also give
+#: every point exactly the answer of an independent solve.
+WARM_START = False
+
 
 @dataclass(frozen=True)
 class ParetoFront:
@@ -41,11 +51,13 @@ def pareto_front(problem: Problem, *, points: int = 8, max_factor: float = 4.0,
     T_min is the problem's (:func:`joulepath.timelaw.tmin.minimum_time`, our TOPP-RA pass
     with the jerk limits, computed once per path and limits).
 
-    The cycle times are spaced geometrically (the front bends most near T_min); each
-    point is warm-started from its neighbour. With ``backend="fast"`` what does not
-    change between the points is built once: the banded solver's structure (path
-    dynamics, row layout, friction laws) is shared, and each point starts from its
-    neighbour's profile scaled to the new time.
+    The cycle times are spaced geometrically (the front bends most near T_min). What
+    does not change between the points is built once (:class:`energy_optimal.Reuse`):
+    the path dynamics, the banded solver's structure (row layout, friction laws,
+    coefficients; every limit row, no screening per point) and, for the points that
+    fall back to IPOPT, the CasADi NLP (graph, derivatives, sparsity: only the
+    cycle-time row's bounds move). Each point starts as an independent solve does
+    (see :data:`WARM_START` for what neighbour starts measured).
 
     Args:
         problem: the problem (its cycle-time field is replaced per point).
@@ -69,19 +81,12 @@ def pareto_front(problem: Problem, *, points: int = 8, max_factor: float = 4.0,
     times = t_min * np.geomspace(1.0 + 1e-3, max_factor, points)
     sols: list[Solution] = []
     warm = None
-    structure = None
-    if backend == "fast":
-        from joulepath.timelaw import banded_ipm
-
-        try:
-            structure = banded_ipm.Structure(problem)
-        except banded_ipm.Unsupported:
-            structure = None  # each solve falls back and says why
+    reuse = energy_optimal.Reuse(problem)
     for i in range(points - 1, -1, -1):  # slow to fast: the slow end is the easier start
         sol = energy_optimal.solve(problem.with_(cycle_time=CycleTime.fixed(float(times[i]))),
-                                   warm_start=warm, backend=backend, structure=structure)
+                                   warm_start=warm, backend=backend, reuse=reuse)
         sols.append(sol)
-        if sol.ok and sol.profile is not None and i > 0:
+        if WARM_START and sol.ok and sol.profile is not None and i > 0:
             warm = sol.profile.scaled_to(float(times[i - 1]))
     sols.reverse()
     energies = np.array([s.energy if s.ok else np.nan for s in sols])
