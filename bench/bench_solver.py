@@ -11,8 +11,9 @@ Issue 10's table, in one run, medians (the machine is shared: timings are noisy)
    when it does not converge, and records why);
 2. growth: the banded solver alone (structure + IPM, no verification) from N = 250 to
    8000, with the fitted log-log exponent (only converged points are fitted), and a PNG;
-3. a Pareto front of 8 cycle times with the fast back end, shared structure and warm
-   starts, against 8 independent fast solves.
+3. a Pareto front of 8 cycle times with the fast back end (shared structure, IPOPT NLPs
+   kept for its fallbacks: :class:`energy_optimal.Reuse`) against 8 independent fast
+   solves at the same cycle times, N = 400 and 1000 (``--pareto-only`` runs just these).
 
 The table's fast column is the whole call the CLI makes; ``fast_ipm_s`` (the IPM
 iterations), ``fast_setup_s`` (row screening, structure, start) and ``fast_verify_s``
@@ -204,24 +205,63 @@ def plot_growth(rows: list[dict[str, Any]], slope: float | None, slope_it: float
     plt.close(fig)
 
 
-def pareto_row(n: int) -> dict[str, Any]:
+def pareto_row(n: int, repeats: int = 1) -> dict[str, Any]:
+    """A front of 8 cycle times (shared structure and NLPs) vs 8 independent solves.
+
+    Both sides run in the same process, alternating, ``repeats`` times (medians), with
+    T_min's cache cleared before each (the front computes T_min to place its points;
+    the independent solves' IPOPT fallbacks compute it for their early check).
+    """
+    from joulepath.timelaw import tmin
+
     robot, jp = circle_path(n)
     p = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01)
-    t0 = time.perf_counter()
-    front = pareto_front(p, points=8, backend="fast")
-    t_front = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    indep = [energy_optimal.solve(p.with_(cycle_time=CycleTime.fixed(float(t))),
-                                  backend="fast") for t in front.cycle_times]
-    t_indep = time.perf_counter() - t0
-    row = {"N": n, "points": 8, "front_s": t_front, "independent_s": t_indep,
+    fronts: list[float] = []
+    indeps: list[float] = []
+    t_mins: list[float] = []
+    front = indep = None
+    for _ in range(repeats):
+        tmin._CACHE.clear()
+        t0 = time.perf_counter()
+        front = pareto_front(p, points=8, backend="fast")
+        fronts.append(time.perf_counter() - t0)
+        tmin._CACHE.clear()
+        t0 = time.perf_counter()
+        t_min = tmin.minimum_time(p)
+        t_mins.append(time.perf_counter() - t0)
+        tmin._CACHE.clear()
+        t0 = time.perf_counter()
+        indep = [energy_optimal.solve(p.with_(cycle_time=CycleTime.fixed(float(t))),
+                                      backend="fast") for t in front.cycle_times]
+        indeps.append(time.perf_counter() - t0)
+    assert front is not None and indep is not None
+    t_front, t_indep = statistics.median(fronts), statistics.median(indeps)
+    e_indep = np.array([s.energy for s in indep])
+    row = {"N": n, "points": 8, "repeats": repeats, "t_min": t_min,
+           "cycle_times": front.cycle_times.tolist(),
+           "front_s": t_front, "independent_s": t_indep, "t_min_pass_s":
+           statistics.median(t_mins), "front_runs_s": fronts, "independent_runs_s": indeps,
            "ratio_independent_over_front": t_indep / t_front,
            "front_backends": [s.info.get("backend") for s in front.solutions],
            "independent_backends": [s.info.get("backend") for s in indep],
-           "max_energy_rel_diff": float(np.nanmax(np.abs(
-               front.energies - np.array([s.energy for s in indep])) / front.energies))}
-    print(f"pareto N={n}: 8 points with reuse {t_front:.2f} s, 8 independent {t_indep:.2f} s "
-          f"(ratio {t_indep / t_front:.2f}); backends {row['front_backends']}", flush=True)
+           "front_iterations": [s.iterations for s in front.solutions],
+           "independent_iterations": [s.iterations for s in indep],
+           "front_point_s": [s.solve_time for s in front.solutions],
+           "independent_point_s": [s.solve_time for s in indep],
+           "fallback_reasons": [s.info.get("fallback_reason", "") for s in front.solutions],
+           "energies": front.energies.tolist(),
+           "max_energy_rel_diff": float(np.nanmax(np.abs(front.energies - e_indep)
+                                                  / e_indep))}
+    n_fast = sum(b == "fast" for b in row["front_backends"])
+    n_fast_i = sum(b == "fast" for b in row["independent_backends"])
+    print(f"pareto N={n}: 8 points with reuse {t_front:.2f} s (T_min pass "
+          f"{row['t_min_pass_s']:.2f} s of it), 8 independent {t_indep:.2f} s, ratio "
+          f"{t_indep / t_front:.2f} (medians of {repeats}); fast {n_fast}/8 (independent "
+          f"{n_fast_i}/8), energies equal to {row['max_energy_rel_diff']:.1e}", flush=True)
+    for t, b, it, ti, r in zip(front.cycle_times / t_min, row["front_backends"],
+                               row["front_iterations"], row["front_point_s"],
+                               row["fallback_reasons"], strict=True):
+        print(f"  {t:6.3f} T_min  {b:5s} {it:4d} it {ti:7.3f} s  {r[:100]}", flush=True)
     return row
 
 
@@ -234,7 +274,22 @@ def main() -> None:
                         help="repetitions of the fast and toppra timings (median)")
     parser.add_argument("--ipopt-repeats", type=int, default=None,
                         help="repetitions of the IPOPT reference (default --repeats)")
+    parser.add_argument("--pareto-only", action="store_true",
+                        help="only the Pareto rows (N = 400 and 1000), into the JSON's "
+                             "'pareto' / 'pareto_1000'")
+    parser.add_argument("--pareto-repeats", type=int, default=1,
+                        help="repetitions of each Pareto row (median)")
     args = parser.parse_args()
+    if args.pareto_only:
+        rows = {"pareto": pareto_row(400, args.pareto_repeats),
+                "pareto_1000": pareto_row(1000, args.pareto_repeats)}
+        OUT.mkdir(parents=True, exist_ok=True)
+        previous = json.loads((OUT / "bench_solver.json").read_text()) \
+            if (OUT / "bench_solver.json").exists() else {}
+        previous.update(rows)
+        (OUT / "bench_solver.json").write_text(json.dumps(previous, indent=2, default=float))
+        print(f"\nwrote the Pareto rows into {OUT / 'bench_solver.json'}")
+        return
     repeats = 1 if args.quick else max(args.repeats, 1)
     ipopt_repeats = repeats if args.ipopt_repeats is None else max(args.ipopt_repeats, 1)
     grids = [250, 1000, 4000] if args.quick else [250, 500, 1000, 2000, 4000, 8000]
@@ -258,13 +313,15 @@ def main() -> None:
     slope_it = fit_exponent(growth, "per_iteration_ms")
     print(f"fitted exponent (converged points): total {slope}, per iteration {slope_it}")
     print("\n== Pareto front reuse ==", flush=True)
-    pareto = pareto_row(400)
+    pareto = pareto_row(400, 1 if args.quick else 3)
+    pareto_1000 = pareto_row(1000, 1)
     OUT.mkdir(parents=True, exist_ok=True)
     plot_growth(growth, slope, slope_it, OUT / "bench_solver_growth.png")
     out = {"note": "medians; machine shared by four helpers (2 cores), timings noisy; "
                    "ratios from the same run",
            "table": table, "growth": growth, "growth_exponent": slope,
            "growth_exponent_per_iteration": slope_it, "pareto": pareto,
+           "pareto_1000": pareto_1000,
            "total_runtime_s": time.perf_counter() - t_start}
     (OUT / "bench_solver.json").write_text(json.dumps(out, indent=2, default=float))
     print(f"\nwrote {OUT / 'bench_solver.json'} and bench_solver_growth.png")

@@ -128,6 +128,15 @@ class Reuse:
             self.structure = banded_ipm.Structure(self.problem)
         return self.structure
 
+#: Where the fast call from :func:`initial_guess` fails, try once more from the
+#: time-optimal profile (T_min's, cached; the IPOPT fallback needs that pass anyway)
+#: slowed to T, which meets every limit, before falling back. Random 3-DOF waypoint
+#: paths, min_speed 0, 1.3/2/3 T_min (bench/check_coverage.py): 15/24 fast without, the
+#: 8 that ended "cycle-time row left its domain after 6 iterations" (a failed line
+#: search from a start violating the limits) converge from it, 7/9 of the failures
+#: fast, energies within 6.5e-9 of IPOPT's. Not used with a caller's warm start.
+TIME_OPTIMAL_START = True
+
 #: Settings of one more fast attempt with every row written, before the IPOPT fallback,
 #: when the last one stopped by the fail-fast rules ("stagnated": the error flat over
 #: a short window, or a barrier level's budget spent). Near T_min those rules stop
@@ -202,54 +211,28 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     t_start = time.perf_counter()
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
-    # As in the IPOPT reference, torque and acceleration limits far from binding at the
-    # start are first left out (each row costs slacks and duals at both ends of every
-    # interval, most of an iteration's work); verify() checks every limit regardless.
-    # If the answer comes close to a left-out limit, or that solve does not converge,
-    # the problem is solved again with every row from the same start (the rows added
-    # one round at a time, as IPOPT's path does, converged worse from the intermediate
-    # point). A structure passed in (Pareto fronts) keeps the rows it was built with.
-    rows = None if structure is not None else _screen(problem, v0, SCREEN_UTILISATION)
     try:
-        st = structure if structure is not None else banded_ipm.Structure(problem, rows)
+        att = _attempt(problem, v0, lo, hi, smoothing, structure, warm_state)
+        if not att.success and TIME_OPTIMAL_START and warm_start is None:
+            start = _time_optimal_start(problem)
+            if start is not None:
+                # Where the constant-speed start is poor (limits binding near T_min,
+                # min_speed 0), the time-optimal profile slowed to T meets every limit.
+                again = _attempt(problem, start, lo, hi, smoothing, structure, None)
+                again.iterations += att.iterations
+                again.rounds += att.rounds
+                again.ipm_time += att.ipm_time
+                again.message += f" (from the constant-speed start: {att.message})"
+                att = again
     except banded_ipm.Unsupported as e:
         return None, f"not supported by the fast solver: {e}"
-    senses = rounds = iterations = 0
-    ipm_time = 0.0
-    res: banded_ipm.Result | None = None
-    options: banded_ipm.Options | None = None
-    retried = ""
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        while True:
-            rounds += 1
-            try:
-                res, senses = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
-                                                        smoothing=smoothing, warm=warm_state,
-                                                        options=options)
-                iterations += res.iterations
-                ipm_time += res.solve_time
-            except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
-                if st.limit_rows is None:
-                    return None, f"fast solver: numerical failure ({type(e).__name__}: {e})"
-                res = None
-            if st.limit_rows is None:
-                assert res is not None  # a numerical failure with every row returned above
-                if (res.success or options is not None or PATIENT_OPTIONS is None
-                        or problem.cycle_time.kind != "fixed"
-                        or not res.message.startswith("stagnated")):
-                    break
-                # Every row written and stopped by the fail-fast rules: once more, patient.
-                retried = f" (first: {res.message})"
-                options = PATIENT_OPTIONS
-                warm_state = None
-                continue
-            if res is not None and res.success and not (
-                    _screen(problem, np.maximum(res.v, 0.0), 1.0 - 1e-3) - st.limit_rows):
-                break
-            st = banded_ipm.Structure(problem)  # every row, from the same start
-    assert res is not None
-    if not res.success:
-        return None, f"fast solver: {res.message}{retried} after {iterations} iterations"
+    if att.fatal:
+        return None, att.fatal
+    res, st, iterations, rounds, ipm_time, senses = (att.res, att.structure, att.iterations,
+                                                     att.rounds, att.ipm_time, att.senses)
+    assert res is not None and st is not None
+    if not att.success:
+        return None, f"fast solver: {att.message} after {iterations} iterations"
     v = np.maximum(res.v, 0.0)
     if problem.boundary == "rest":
         v[[0, -1]] = 0.0
@@ -268,6 +251,98 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     if not sol.ok:
         return None, f"fast solver: {sol.reason}"
     return sol, ""
+
+
+@dataclasses.dataclass
+class _Attempt:
+    """One fast attempt from one start (see :func:`_attempt`)."""
+
+    res: banded_ipm.Result | None = None
+    structure: banded_ipm.Structure | None = None
+    iterations: int = 0
+    rounds: int = 0
+    ipm_time: float = 0.0
+    senses: int = 0
+    message: str = ""
+    fatal: str = ""
+
+    @property
+    def success(self) -> bool:
+        return self.res is not None and self.res.success and not self.fatal
+
+
+def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             smoothing: float, structure: banded_ipm.Structure | None,
+             warm_state: dict[str, np.ndarray] | None) -> _Attempt:
+    """The banded solve from v0: screened rows, every row, a patient retry.
+
+    Raises:
+        Unsupported: the fast solver does not model the problem.
+    """
+    # As in the IPOPT reference, torque and acceleration limits far from binding at the
+    # start are first left out (each row costs slacks and duals at both ends of every
+    # interval, most of an iteration's work); verify() checks every limit regardless.
+    # If the answer comes close to a left-out limit, or that solve does not converge,
+    # the problem is solved again with every row from the same start (the rows added
+    # one round at a time, as IPOPT's path does, converged worse from the intermediate
+    # point). A structure passed in (Pareto fronts) keeps the rows it was built with.
+    rows = None if structure is not None else _screen(problem, v0, SCREEN_UTILISATION)
+    st = structure if structure is not None else banded_ipm.Structure(problem, rows)
+    out = _Attempt(structure=st)
+    options: banded_ipm.Options | None = None
+    retried = ""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        while True:
+            out.rounds += 1
+            res: banded_ipm.Result | None
+            try:
+                res, out.senses = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
+                                                            smoothing=smoothing,
+                                                            warm=warm_state, options=options)
+                out.iterations += res.iterations
+                out.ipm_time += res.solve_time
+            except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
+                if st.limit_rows is None:
+                    out.fatal = (f"fast solver: numerical failure ({type(e).__name__}: "
+                                 f"{e})")
+                    out.message = out.fatal
+                    return out
+                res = None
+            out.res, out.structure = res, st
+            if st.limit_rows is None:
+                assert res is not None  # a numerical failure with every row returned above
+                if (res.success or options is not None or PATIENT_OPTIONS is None
+                        or problem.cycle_time.kind != "fixed"
+                        or not res.message.startswith("stagnated")):
+                    break
+                # Every row written and stopped by the fail-fast rules: once more, patient.
+                retried = f" (first: {res.message})"
+                options = PATIENT_OPTIONS
+                warm_state = None
+                continue
+            if res is not None and res.success and not (
+                    _screen(problem, np.maximum(res.v, 0.0), 1.0 - 1e-3) - st.limit_rows):
+                break
+            st = banded_ipm.Structure(problem)  # every row, from the same start
+    assert out.res is not None
+    out.message = f"{out.res.message}{retried}"
+    return out
+
+
+def _time_optimal_start(problem: Problem) -> np.ndarray | None:
+    """Speeds (N,) of the time-optimal profile slowed to the problem's T, or None.
+
+    The profile is T_min's (:func:`joulepath.timelaw.tmin.minimum_time_of`, cached: the
+    IPOPT fallback's early check runs the same pass). None for a free cycle time, a T
+    below T_min, or no time-optimal law.
+    """
+    ct = problem.cycle_time
+    if ct.value is None:
+        return None
+    m = minimum_time_of(problem, jerk=False)
+    if m.t_min is None or m.profile is None or ct.value < m.t_min:
+        return None
+    return np.sqrt(m.profile.scaled_to(float(ct.value)).b)
 
 
 @casadi_serialised

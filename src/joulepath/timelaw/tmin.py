@@ -23,6 +23,7 @@ import numpy as np
 
 from joulepath.dynamics.path_dynamics import PathDynamics
 from joulepath.errors import InfeasibleProblem, MethodFailed
+from joulepath.profile import Profile
 from joulepath.timelaw import topp
 from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solution import Status
@@ -36,11 +37,15 @@ class MinimumTime:
         t_min: T_min [s], or ``None`` when the pass found no time law.
         status: the pass's status (optimal when ``t_min`` is set).
         reason: why there is no T_min (empty otherwise).
+        profile: the time-optimal profile behind ``t_min`` (None without one); the
+            energy-optimal fast call starts from it, slowed to T, when its own start
+            failed (:data:`joulepath.timelaw.energy_optimal.TIME_OPTIMAL_START`).
     """
 
     t_min: float | None
     status: Status
     reason: str = ""
+    profile: Profile | None = None
 
 
 _Key = tuple[object, ...]
@@ -79,7 +84,7 @@ def minimum_time_of(problem: Problem, *, jerk: bool = True) -> MinimumTime:
     if hit is not None:
         return hit
     sol = topp.solve(problem.with_(cycle_time=CycleTime.free(), jerk_max=jerk_max))
-    out = (MinimumTime(sol.cycle_time, sol.status) if sol.ok else
+    out = (MinimumTime(sol.cycle_time, sol.status, profile=sol.profile) if sol.ok else
            MinimumTime(None, sol.status, sol.reason))
     with _LOCK:
         _CACHE.setdefault(problem.dynamics, {})[key] = out
