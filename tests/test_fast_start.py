@@ -1,12 +1,16 @@
-"""The fast back end's second start (the time-optimal profile slowed to T), IPOPT as oracle.
+"""The fast back end's retries before the IPOPT fallback, IPOPT as oracle.
 
 Random 3-DOF waypoint paths with min_speed 0 near T_min: from the constant-speed start
 the banded solve failed on 7 of these 8 at N = 60 (a line search from a start that
 violates the limits); from T_min's profile slowed to T, which meets every limit, all 8
-converge.
+converge. The thesis circle a hair above T_min ends at the error floor of an optimum on
+the kinks of |P| (acceptable only at μ_min = 1e-11); ending the barrier at
+``FLOOR_MU_MIN`` converges.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -48,3 +52,17 @@ def test_no_second_start_for_a_free_cycle_time(irb3: Robot) -> None:
     # slowed uniformly to T: the grid's cycle time is the requested one
     t = float(np.sum(2.0 * np.diff(fixed.s) / (v[:-1] + v[1:])))
     assert t == pytest.approx(1.5 * minimum_time(base), rel=1e-12)
+
+
+def test_circle_at_t_min_is_answered_fast(irb3: Robot,
+                                          thesis_joint_path: Callable[[int], JointPath]
+                                          ) -> None:
+    base = Problem.from_path(irb3, thesis_joint_path(100), boundary="cyclic",
+                             min_speed=0.01)
+    problem = base.with_(cycle_time=CycleTime.fixed(1.001 * minimum_time(base)))
+    fast = energy_optimal.solve(problem)
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.ok
+    assert fast.ok and fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    # the barrier ends at 1e-10, not 1e-11: measured +1.3e-7 above IPOPT's energy
+    assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy

@@ -875,7 +875,8 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
 def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
                    hi: np.ndarray, *, smoothing: float,
                    warm: dict[str, np.ndarray] | None = None,
-                   options: Options | None = None) -> tuple[Result, int]:
+                   options: Options | None = None,
+                   equality_options: Options | None = None) -> tuple[Result, int]:
     """The energy-optimal solve of a problem, whichever side its fixed cycle time binds.
 
     A fixed T is first written as the row T ≤ T_fix (it binds from above where the
@@ -892,8 +893,9 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
         smoothing: the regulariser's weight [J s⁴/m²].
         warm: the ``state`` of an earlier result on the same structure.
         options: settings of the first solve (default :data:`FIRST_OPTIONS` for a
-            fixed cycle time, else :class:`Options`); the equality solve keeps
-            :data:`EQUALITY_OPTIONS`.
+            fixed cycle time, else :class:`Options`).
+        equality_options: settings of the equality solve (default
+            :data:`EQUALITY_OPTIONS`).
 
     Returns:
         (result, number of solves): iterations and time of both solves summed. A solve
@@ -915,7 +917,7 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
         if t >= ct.value * (1.0 - 1e-7):  # type: ignore[operator]
             return res, 1
     again = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, sense=0.0,
-                         options=EQUALITY_OPTIONS))
+                         options=equality_options or EQUALITY_OPTIONS))
     again.iterations += res.iterations
     again.solve_time += res.solve_time
     return again, 2

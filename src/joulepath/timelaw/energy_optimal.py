@@ -137,6 +137,21 @@ class Reuse:
 #: fast, energies within 6.5e-9 of IPOPT's. Not used with a caller's warm start.
 TIME_OPTIMAL_START = True
 
+#: Where a fast solve ends "acceptable only" (its optimality error flat at 3-8e-8 against
+#: tol 1e-8 at μ_min = 1e-11), end the barrier at this μ_min instead, from that point and
+#: its duals. The floor is round-off: near T_min the optimum holds some joints' power at
+#: exactly zero over long stretches, on the kinks of |P|, where the eliminated hinge's
+#: curvature is ~h²/(4μ) and a 1e-16 round-off of b moves ∇f by 5e-8
+#: (bench/check_floor.py). At μ = 1e-10 the floor is 10x lower and the solve converges to
+#: tol 1e-8 with complementarity 1e-10 (IPOPT's optimality error counts both, and it
+#: stops at any μ where they are below tol). It is a second solve from the same start
+#: (a restart from the acceptable point re-initialises the binding rows' slacks and
+#: crawled). Measured energies against IPOPT's: thesis circle 6-DOF N = 400 at
+#: 1.001/1.22/1.49 T_min +1.1e-7/+4.4e-8/+5.6e-8 (at 1e-11, acceptable only:
+#: +3.8e-8/+6e-9/+5e-9), 3-DOF N = 100 at 1.001/1.44 T_min +1.3e-7/+1.7e-8. None: fall
+#: back to IPOPT instead.
+FLOOR_MU_MIN: float | None = 1e-10
+
 #: Settings of one more fast attempt with every row written, before the IPOPT fallback,
 #: when the last one stopped by the fail-fast rules ("stagnated": the error flat over
 #: a short window, or a barrier level's budget spent). Near T_min those rules stop
@@ -325,6 +340,30 @@ def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                 break
             st = banded_ipm.Structure(problem)  # every row, from the same start
     assert out.res is not None
+    if (FLOOR_MU_MIN is not None and not out.res.success and out.res.state
+            and out.res.message == "converged to the acceptable tolerance only"):
+        # The error floor of an optimum on the kinks of |P| (see FLOOR_MU_MIN): solve
+        # again from the same start, the barrier ending at FLOOR_MU_MIN (a restart from
+        # the acceptable point re-initialises the binding rows' slacks at 1e-2, 1e-2 of
+        # primal infeasibility, and crawled: measured, not used).
+        fixed = problem.cycle_time.kind == "fixed"
+        base = options or (banded_ipm.FIRST_OPTIONS if fixed else banded_ipm.Options())
+        options = dataclasses.replace(base, mu_min=FLOOR_MU_MIN)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            try:
+                res2, senses = banded_ipm.solve_time_law(
+                    problem, out.structure or st, v0, lo, hi, smoothing=smoothing,
+                    options=options, equality_options=dataclasses.replace(
+                        banded_ipm.EQUALITY_OPTIONS, mu_min=FLOOR_MU_MIN))
+                out.iterations += res2.iterations
+                out.ipm_time += res2.solve_time
+                out.rounds += 1
+                if res2.success:
+                    out.res, out.senses = res2, senses
+                    retried += (f" (ended at mu_min {FLOOR_MU_MIN:g}: the error stayed at "
+                                f"its floor at the default mu_min)")
+            except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+                pass
     out.message = f"{out.res.message}{retried}"
     return out
 
