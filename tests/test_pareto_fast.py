@@ -102,3 +102,18 @@ def test_reuse_is_for_one_problem(irb3: Robot,
     # only the cycle time differs: accepted
     sol = energy_optimal.solve(problem.with_(cycle_time=CycleTime.fixed(3.0)), reuse=reuse)
     assert sol.ok
+
+
+def test_shared_every_row_structure_gives_the_same_optima(
+        irb3: Robot, thesis_joint_path: Callable[[int], JointPath]) -> None:
+    """One structure with every row for all points (share_structure): same answers as
+    each point's own screened solve."""
+    problem = _problem(irb3, thesis_joint_path(60))
+    reuse = energy_optimal.Reuse(problem, share_structure=True)
+    for t in (3.0, 6.0):
+        point = problem.with_(cycle_time=CycleTime.fixed(t))
+        shared = energy_optimal.solve(point, reuse=reuse)
+        alone = energy_optimal.solve(point)
+        assert shared.info["backend"] == alone.info["backend"] == "fast"
+        assert shared.energy == pytest.approx(alone.energy, rel=1e-9)
+    assert reuse.structure is not None and reuse.structure.limit_rows is None

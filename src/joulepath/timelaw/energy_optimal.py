@@ -90,24 +90,29 @@ class Reuse:
     """What repeated solves on one path, limits and energy model share (Pareto fronts).
 
     Only the cycle time may differ between the problems solved with one ``Reuse``: the
-    path dynamics are the problem's own (shared by :meth:`Problem.with_`), the fast
-    solver's :class:`~joulepath.timelaw.banded_ipm.Structure` (every limit row, so no
-    screening per point) is built once, and the IPOPT reference keeps each NLP it built
-    (CasADi graph, derivative functions, IPOPT's sparsity) by its limit rows and
-    settings: a later fallback with the same rows only moves the cycle-time row's
-    bounds (:meth:`~joulepath.timelaw._nlp.PathNLP.set_cycle_time`). Thesis circle
-    6-DOF N = 400: the build is 2.3-3.6 s of a 3.5-5.9 s reference solve.
+    path dynamics are the problem's own (shared by :meth:`Problem.with_`), and the IPOPT
+    reference keeps each NLP it built (CasADi graph, derivative functions, IPOPT's
+    sparsity) by its limit rows and settings: a later fallback with the same rows only
+    moves the cycle-time row's bounds
+    (:meth:`~joulepath.timelaw._nlp.PathNLP.set_cycle_time`). Thesis circle 6-DOF
+    N = 400: the build is 2.3-3.6 s of a 3.5-5.9 s reference solve. With
+    ``share_structure`` the fast solver's
+    :class:`~joulepath.timelaw.banded_ipm.Structure` with every limit row is built once
+    and used for every point instead of each point's screened rows (see
+    :data:`joulepath.timelaw.pareto.SHARE_STRUCTURE` for what it measured).
 
     Attributes:
         problem: the problem it was made for (any cycle time).
         structure: the fast solver's structure with every row (None until first used,
             or when the fast solver does not support the problem).
         nlps: the reference's built NLPs by (limit rows, smoothing, tol, max_iter).
+        share_structure: use :attr:`structure` for every fast solve.
     """
 
     problem: Problem
     structure: banded_ipm.Structure | None = None
     nlps: dict[tuple[object, ...], PathNLP] = dataclasses.field(default_factory=dict)
+    share_structure: bool = False
 
     def check(self, problem: Problem) -> None:
         """Raise InvalidInput unless ``problem`` differs from :attr:`problem` in T only."""
@@ -203,7 +208,7 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
         sol.info["backend"] = "ipopt"
         return sol
     t_start = time.perf_counter()
-    if structure is None and reuse is not None:
+    if structure is None and reuse is not None and reuse.share_structure:
         try:
             structure = reuse.fast_structure()
         except banded_ipm.Unsupported:

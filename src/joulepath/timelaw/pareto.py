@@ -23,6 +23,14 @@ from joulepath.timelaw.tmin import minimum_time
 #: every point exactly the answer of an independent solve.
 WARM_START = False
 
+#: Solve every point on one fast-solver structure with every limit row (True), or screen
+#: each point's rows as an independent solve does (False). Measured (6-DOF circle, 8
+#: points 1.001-4 T_min, all answered fast): every row took fewer iterations (679 vs 815
+#: at N = 400, 803 vs 1054 at N = 1000: no screening round to redo) but each costs ~1.7x
+#: (11.5 vs 6.7 ms at N = 400), and far from T_min, where no row binds, 18-27 iterations
+#: cost 0.03 s screened against 0.2 s.
+SHARE_STRUCTURE = False
+
 
 @dataclass(frozen=True)
 class ParetoFront:
@@ -53,11 +61,12 @@ def pareto_front(problem: Problem, *, points: int = 8, max_factor: float = 4.0,
 
     The cycle times are spaced geometrically (the front bends most near T_min). What
     does not change between the points is built once (:class:`energy_optimal.Reuse`):
-    the path dynamics, the banded solver's structure (row layout, friction laws,
-    coefficients; every limit row, no screening per point) and, for the points that
-    fall back to IPOPT, the CasADi NLP (graph, derivatives, sparsity: only the
-    cycle-time row's bounds move). Each point starts as an independent solve does
-    (see :data:`WARM_START` for what neighbour starts measured).
+    the path dynamics, T_min and its time-optimal profile (the fast solver's second
+    start) and, for the points that fall back to IPOPT, the CasADi NLP (graph,
+    derivatives, sparsity: only the cycle-time row's bounds move). Each point starts and
+    screens its rows as an independent solve does (see :data:`WARM_START` and
+    :data:`SHARE_STRUCTURE` for what the alternatives measured), so every point is that
+    solve's answer.
 
     Args:
         problem: the problem (its cycle-time field is replaced per point).
@@ -81,7 +90,7 @@ def pareto_front(problem: Problem, *, points: int = 8, max_factor: float = 4.0,
     times = t_min * np.geomspace(1.0 + 1e-3, max_factor, points)
     sols: list[Solution] = []
     warm = None
-    reuse = energy_optimal.Reuse(problem)
+    reuse = energy_optimal.Reuse(problem, share_structure=SHARE_STRUCTURE)
     for i in range(points - 1, -1, -1):  # slow to fast: the slow end is the easier start
         sol = energy_optimal.solve(problem.with_(cycle_time=CycleTime.fixed(float(times[i]))),
                                    warm_start=warm, backend=backend, reuse=reuse)
