@@ -107,12 +107,16 @@ class Reuse:
             or when the fast solver does not support the problem).
         nlps: the reference's built NLPs by (limit rows, smoothing, tol, max_iter).
         share_structure: use :attr:`structure` for every fast solve.
+        floor_hint: how the last point was answered when it took the floor retry (see
+            :data:`FLOOR_MU_MIN`): its start and settings, tried first on the next
+            point (:data:`USE_FLOOR_HINT`).
     """
 
     problem: Problem
     structure: banded_ipm.Structure | None = None
     nlps: dict[tuple[object, ...], PathNLP] = dataclasses.field(default_factory=dict)
     share_structure: bool = False
+    floor_hint: tuple[str, banded_ipm.Options, banded_ipm.Options] | None = None
 
     def check(self, problem: Problem) -> None:
         """Raise InvalidInput unless ``problem`` differs from :attr:`problem` in T only."""
@@ -156,6 +160,10 @@ TIME_OPTIMAL_START = True
 #: +3.8e-8/+6e-9/+5e-9), 3-DOF N = 100 at 1.001/1.44 T_min +1.3e-7/+1.7e-8. None: fall
 #: back to IPOPT instead.
 FLOOR_MU_MIN: float | None = 1e-10
+
+#: In a Pareto front (a :class:`Reuse`), start a point at the stage that answered its
+#: neighbour when that was the floor retry (see :func:`_hinted`).
+USE_FLOOR_HINT = True
 
 #: Settings of one more fast attempt with every row written, before the IPOPT fallback,
 #: when the last one stopped by the fail-fast rules ("stagnated": the error flat over
@@ -213,7 +221,7 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
             structure = reuse.fast_structure()
         except banded_ipm.Unsupported:
             structure = None  # _solve_fast says why
-    fast, reason = _solve_fast(problem, warm_start, smoothing, structure, warm_state)
+    fast, reason = _solve_fast(problem, warm_start, smoothing, structure, warm_state, reuse)
     if fast is not None:
         return fast
     sol = _solve_ipopt(problem, warm_start=warm_start, tol=tol, max_iter=max_iter,
@@ -226,19 +234,30 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
 
 def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 structure: banded_ipm.Structure | None,
-                warm_state: dict[str, np.ndarray] | None) -> tuple[Solution | None, str]:
+                warm_state: dict[str, np.ndarray] | None,
+                reuse: Reuse | None = None) -> tuple[Solution | None, str]:
     """The banded interior-point solve, or (None, why not) when it must fall back."""
     t_start = time.perf_counter()
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
+    cold = warm_start is None and warm_state is None and structure is None
     try:
-        att = _attempt(problem, v0, lo, hi, smoothing, structure, warm_state)
+        hinted = _hinted(problem, v0, lo, hi, smoothing, reuse) if cold else None
+        if hinted is not None and hinted.success:
+            att = hinted
+        else:
+            att = _attempt(problem, v0, lo, hi, smoothing, structure, warm_state)
+            if hinted is not None:  # its iterations count
+                att.iterations += hinted.iterations
+                att.rounds += hinted.rounds
+                att.ipm_time += hinted.ipm_time
         if not att.success and TIME_OPTIMAL_START and warm_start is None:
             start = _time_optimal_start(problem)
             if start is not None:
                 # Where the constant-speed start is poor (limits binding near T_min,
                 # min_speed 0), the time-optimal profile slowed to T meets every limit.
                 again = _attempt(problem, start, lo, hi, smoothing, structure, None)
+                again.start = "time_optimal"
                 again.iterations += att.iterations
                 again.rounds += att.rounds
                 again.ipm_time += att.ipm_time
@@ -246,6 +265,9 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 att = again
     except banded_ipm.Unsupported as e:
         return None, f"not supported by the fast solver: {e}"
+    if reuse is not None and cold:
+        reuse.floor_hint = ((att.start, *att.floor) if att.success and att.floor is not None
+                            else None)
     if att.fatal:
         return None, att.fatal
     res, st, iterations, rounds, ipm_time, senses = (att.res, att.structure, att.iterations,
@@ -285,6 +307,10 @@ class _Attempt:
     senses: int = 0
     message: str = ""
     fatal: str = ""
+    # how the solve that answered started and ended, when it was the floor retry:
+    # (start, first-solve options, equality options) for Reuse.floor_hint
+    start: str = "guess"
+    floor: tuple[banded_ipm.Options, banded_ipm.Options] | None = None
 
     @property
     def success(self) -> bool:
@@ -354,23 +380,58 @@ def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
         fixed = problem.cycle_time.kind == "fixed"
         base = options or (banded_ipm.FIRST_OPTIONS if fixed else banded_ipm.Options())
         options = dataclasses.replace(base, mu_min=FLOOR_MU_MIN)
+        eq_options = dataclasses.replace(banded_ipm.EQUALITY_OPTIONS, mu_min=FLOOR_MU_MIN)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             try:
                 res2, senses = banded_ipm.solve_time_law(
                     problem, out.structure or st, v0, lo, hi, smoothing=smoothing,
-                    options=options, equality_options=dataclasses.replace(
-                        banded_ipm.EQUALITY_OPTIONS, mu_min=FLOOR_MU_MIN))
+                    options=options, equality_options=eq_options)
                 out.iterations += res2.iterations
                 out.ipm_time += res2.solve_time
                 out.rounds += 1
                 if res2.success:
                     out.res, out.senses = res2, senses
+                    out.floor = (options, eq_options)
                     retried += (f" (ended at mu_min {FLOOR_MU_MIN:g}: the error stayed at "
                                 f"its floor at the default mu_min)")
             except (ArithmeticError, ValueError, np.linalg.LinAlgError):
                 pass
     out.message = f"{out.res.message}{retried}"
     return out
+
+
+def _hinted(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+            smoothing: float, reuse: Reuse | None) -> _Attempt | None:
+    """The neighbouring point's last stage (``reuse.floor_hint``) tried first, or None.
+
+    When the previous point of a front was answered by the floor retry, its faster
+    neighbour often is too (the error floor grows towards T_min); that stage is then
+    run directly: the same start, every row, the same settings as the ladder's last
+    solve (so the same answer), without the attempts before it. None without a hint;
+    an unsuccessful attempt when it did not converge (the caller runs the whole ladder
+    and counts its iterations).
+    """
+    if not USE_FLOOR_HINT or reuse is None or reuse.floor_hint is None:
+        return None
+    kind, options, eq_options = reuse.floor_hint
+    start = v0 if kind == "guess" else _time_optimal_start(problem)
+    if start is None:
+        return None
+    st = reuse.fast_structure()
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        try:
+            res, senses = banded_ipm.solve_time_law(problem, st, start, lo, hi,
+                                                    smoothing=smoothing, options=options,
+                                                    equality_options=eq_options)
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+            return None
+    if not res.success:
+        return _Attempt(res=res, structure=st, iterations=res.iterations, rounds=1,
+                        ipm_time=res.solve_time, message=res.message)
+    return _Attempt(res=res, structure=st, iterations=res.iterations, rounds=1,
+                    ipm_time=res.solve_time, senses=senses,
+                    message=f"{res.message} (the neighbouring point's last stage)",
+                    start=kind, floor=(options, eq_options))
 
 
 def _time_optimal_start(problem: Problem) -> np.ndarray | None:
