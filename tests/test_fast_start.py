@@ -3,19 +3,18 @@
 Random 3-DOF waypoint paths with min_speed 0 near T_min: from the constant-speed start
 the banded solve failed on 7 of these 8 at N = 60 (a line search from a start that
 violates the limits); from T_min's profile slowed to T, which meets every limit, all 8
-converge. The thesis circle a hair above T_min ends at the error floor of an optimum on
+converge. The 6-DOF thesis circle a hair above T_min ends at the error floor of an optimum on
 the kinks of |P| (acceptable only at μ_min = 1e-11); ending the barrier at
 ``FLOOR_MU_MIN`` converges.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 import pytest
 
 from joulepath.joint_path import JointPath
+from joulepath.path import Circle
 from joulepath.robot import Robot
 from joulepath.timelaw import CycleTime, Problem, energy_optimal
 from joulepath.timelaw.tmin import minimum_time
@@ -54,15 +53,18 @@ def test_no_second_start_for_a_free_cycle_time(irb3: Robot) -> None:
     assert t == pytest.approx(1.5 * minimum_time(base), rel=1e-12)
 
 
-def test_circle_at_t_min_is_answered_fast(irb3: Robot,
-                                          thesis_joint_path: Callable[[int], JointPath]
-                                          ) -> None:
-    base = Problem.from_path(irb3, thesis_joint_path(100), boundary="cyclic",
-                             min_speed=0.01)
+def test_circle_at_t_min_is_answered_fast(irb6: Robot, thesis_circle: Circle) -> None:
+    """6-DOF thesis circle (100 mm tool), N = 100, 1.001 T_min: acceptable only at
+    μ_min = 1e-11 (FLOOR_MU_MIN off: IPOPT fallback), converged at 1e-10."""
+    tool = np.eye(4)
+    tool[2, 3] = 0.1
+    robot = irb6.with_tool(tool)
+    base = Problem.from_path(robot, JointPath.from_cartesian(robot, thesis_circle, 100),
+                             boundary="cyclic", min_speed=0.01)
     problem = base.with_(cycle_time=CycleTime.fixed(1.001 * minimum_time(base)))
     fast = energy_optimal.solve(problem)
     ref = energy_optimal.solve(problem, backend="ipopt")
     assert ref.ok
     assert fast.ok and fast.info["backend"] == "fast", fast.info.get("fallback_reason")
-    # the barrier ends at 1e-10, not 1e-11: measured +1.3e-7 above IPOPT's energy
+    # the barrier ends at 1e-10, not 1e-11: a little above IPOPT's energy
     assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy
