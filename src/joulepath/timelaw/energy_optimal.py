@@ -85,10 +85,104 @@ def initial_guess(problem: Problem) -> np.ndarray:
 BACKENDS = ("fast", "ipopt")
 
 
+@dataclasses.dataclass
+class Reuse:
+    """What repeated solves on one path, limits and energy model share (Pareto fronts).
+
+    Only the cycle time may differ between the problems solved with one ``Reuse``: the
+    path dynamics are the problem's own (shared by :meth:`Problem.with_`), and the IPOPT
+    reference keeps each NLP it built (CasADi graph, derivative functions, IPOPT's
+    sparsity) by its limit rows and settings: a later fallback with the same rows only
+    moves the cycle-time row's bounds
+    (:meth:`~joulepath.timelaw._nlp.PathNLP.set_cycle_time`). Thesis circle 6-DOF
+    N = 400: the build is 2.3-3.6 s of a 3.5-5.9 s reference solve. With
+    ``share_structure`` the fast solver's
+    :class:`~joulepath.timelaw.banded_ipm.Structure` with every limit row is built once
+    and used for every point instead of each point's screened rows (see
+    :data:`joulepath.timelaw.pareto.SHARE_STRUCTURE` for what it measured).
+
+    Attributes:
+        problem: the problem it was made for (any cycle time).
+        structure: the fast solver's structure with every row (None until first used,
+            or when the fast solver does not support the problem).
+        nlps: the reference's built NLPs by (limit rows, smoothing, tol, max_iter).
+        share_structure: use :attr:`structure` for every fast solve.
+        floor_hint: how the last point was answered when it took the floor retry (see
+            :data:`FLOOR_MU_MIN`): its start and settings, tried first on the next
+            point (:data:`USE_FLOOR_HINT`).
+    """
+
+    problem: Problem
+    structure: banded_ipm.Structure | None = None
+    nlps: dict[tuple[object, ...], PathNLP] = dataclasses.field(default_factory=dict)
+    share_structure: bool = False
+    floor_hint: tuple[str, banded_ipm.Options, banded_ipm.Options] | None = None
+
+    def check(self, problem: Problem) -> None:
+        """Raise InvalidInput unless ``problem`` differs from :attr:`problem` in T only."""
+        p = self.problem
+        jerk_same = (problem.jerk_max is None and p.jerk_max is None) or (
+            problem.jerk_max is not None and p.jerk_max is not None
+            and np.array_equal(problem.jerk_max, p.jerk_max))
+        if not (problem.dynamics is p.dynamics and problem.energy_model is p.energy_model
+                and problem.limits is p.limits and problem.boundary == p.boundary
+                and problem.min_speed == p.min_speed and jerk_same
+                and problem.friction_range == p.friction_range):
+            raise InvalidInput("reuse", "a Reuse made for this problem (only the cycle time "
+                               "may differ)", "one made for another path, limits or model")
+
+    def fast_structure(self) -> banded_ipm.Structure:
+        """The shared structure (built on first use; raises Unsupported as Structure)."""
+        if self.structure is None:
+            self.structure = banded_ipm.Structure(self.problem)
+        return self.structure
+
+#: Where the fast call from :func:`initial_guess` fails, try once more from the
+#: time-optimal profile (T_min's, cached; the IPOPT fallback needs that pass anyway)
+#: slowed to T, which meets every limit, before falling back. Random 3-DOF waypoint
+#: paths, min_speed 0, 1.3/2/3 T_min (bench/check_coverage.py): 15/24 fast without, the
+#: 8 that ended "cycle-time row left its domain after 6 iterations" (a failed line
+#: search from a start violating the limits) converge from it, 7/9 of the failures
+#: fast, energies within 6.5e-9 of IPOPT's. Not used with a caller's warm start.
+TIME_OPTIMAL_START = True
+
+#: Where a fast solve ends "acceptable only" (its optimality error flat at 3-8e-8 against
+#: tol 1e-8 at μ_min = 1e-11), end the barrier at this μ_min instead, from that point and
+#: its duals. The floor is round-off: near T_min the optimum holds some joints' power at
+#: exactly zero over long stretches, on the kinks of |P|, where the eliminated hinge's
+#: curvature is ~h²/(4μ) and a 1e-16 round-off of b moves ∇f by 5e-8
+#: (bench/check_floor.py). At μ = 1e-10 the floor is 10x lower and the solve converges to
+#: tol 1e-8 with complementarity 1e-10 (IPOPT's optimality error counts both, and it
+#: stops at any μ where they are below tol). It is a second solve from the same start
+#: (a restart from the acceptable point re-initialises the binding rows' slacks and
+#: crawled). Measured energies against IPOPT's: thesis circle 6-DOF N = 400 at
+#: 1.001/1.22/1.49 T_min +1.1e-7/+4.4e-8/+5.6e-8 (at 1e-11, acceptable only:
+#: +3.8e-8/+6e-9/+5e-9), 3-DOF N = 100 at 1.001/1.44 T_min +1.3e-7/+1.7e-8. None: fall
+#: back to IPOPT instead.
+FLOOR_MU_MIN: float | None = 1e-10
+
+#: In a Pareto front (a :class:`Reuse`), start a point at the stage that answered its
+#: neighbour when that was the floor retry (see :func:`_hinted`).
+USE_FLOOR_HINT = True
+
+#: Settings of one more fast attempt with every row written, before the IPOPT fallback,
+#: when the last one stopped by the fail-fast rules ("stagnated": the error flat over
+#: a short window, or a barrier level's budget spent). Near T_min those rules stop
+#: solves that still converge: thesis circle 6-DOF N = 400 at 1.81 T_min, the error
+#: fell 8e-2 -> 5e-2 over 8 iterations at μ = 1e-11 (steps α ≈ a_p/2) and was declared
+#: flat; with a 40-iteration window the same solve converged in 64 iterations (0.3 s,
+#: against IPOPT's 5-13 s). Fixed cycle times only (where it was measured; with a free T
+#: and min_speed 0 the optimum is to stand still and a patient solve creeps towards
+#: it). None: no such retry.
+PATIENT_OPTIONS: banded_ipm.Options | None = banded_ipm.Options(
+    stall_window=40, mu_budget=150, max_iter=400, time_exit=1e-2)
+
+
 def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None = None,
           tol: float = 1e-8, max_iter: int = 3000, smoothing: float = SMOOTHING,
           structure: banded_ipm.Structure | None = None,
-          warm_state: dict[str, np.ndarray] | None = None) -> Solution:
+          warm_state: dict[str, np.ndarray] | None = None,
+          reuse: Reuse | None = None) -> Solution:
     """Minimise the problem's energy model over all time laws on the grid.
 
     Args:
@@ -98,6 +192,8 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
         structure: the fast solver's :class:`~joulepath.timelaw.banded_ipm.Structure`
             of this path, limits and energy model, if already built (Pareto fronts).
         warm_state: ``solution.info["ipm_state"]`` of a neighbouring fast solve.
+        reuse: what earlier solves of this path, limits and model built
+            (:class:`Reuse`; a Pareto front's points); filled in by this call.
         warm_start: a profile on the same grid to start from (e.g. the time-optimal one
             slowed to T); default :func:`initial_guess`.
         tol: IPOPT tolerance.
@@ -112,17 +208,24 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
     """
     if backend not in BACKENDS:
         raise InvalidInput("backend", "'fast' or 'ipopt'", repr(backend))
+    if reuse is not None:
+        reuse.check(problem)
     if backend == "ipopt":
         sol = _solve_ipopt(problem, warm_start=warm_start, tol=tol, max_iter=max_iter,
-                           smoothing=smoothing)
+                           smoothing=smoothing, reuse=reuse)
         sol.info["backend"] = "ipopt"
         return sol
     t_start = time.perf_counter()
-    fast, reason = _solve_fast(problem, warm_start, smoothing, structure, warm_state)
+    if structure is None and reuse is not None and reuse.share_structure:
+        try:
+            structure = reuse.fast_structure()
+        except banded_ipm.Unsupported:
+            structure = None  # _solve_fast says why
+    fast, reason = _solve_fast(problem, warm_start, smoothing, structure, warm_state, reuse)
     if fast is not None:
         return fast
     sol = _solve_ipopt(problem, warm_start=warm_start, tol=tol, max_iter=max_iter,
-                       smoothing=smoothing)
+                       smoothing=smoothing, reuse=reuse)
     sol.info["backend"] = "ipopt"
     sol.info["fallback_reason"] = reason
     object.__setattr__(sol, "solve_time", time.perf_counter() - t_start)
@@ -131,49 +234,49 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
 
 def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 structure: banded_ipm.Structure | None,
-                warm_state: dict[str, np.ndarray] | None) -> tuple[Solution | None, str]:
+                warm_state: dict[str, np.ndarray] | None,
+                reuse: Reuse | None = None) -> tuple[Solution | None, str]:
     """The banded interior-point solve, or (None, why not) when it must fall back."""
     t_start = time.perf_counter()
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
     if warm_start is None and banded_ipm.SCALED_START:
         v0 = banded_ipm.scaled_start(problem, v0, lo, hi)
-    # As in the IPOPT reference, torque and acceleration limits far from binding at the
-    # start are first left out (each row costs slacks and duals at both ends of every
-    # interval, most of an iteration's work); verify() checks every limit regardless.
-    # If the answer comes close to a left-out limit, or that solve does not converge,
-    # the problem is solved again with every row from the same start (the rows added
-    # one round at a time, as IPOPT's path does, converged worse from the intermediate
-    # point). A structure passed in (Pareto fronts) keeps the rows it was built with.
-    rows = None if structure is not None else _screen(problem, v0, SCREEN_UTILISATION)
+    cold = warm_start is None and warm_state is None and structure is None
     try:
-        st = structure if structure is not None else banded_ipm.Structure(problem, rows)
+        hinted = _hinted(problem, v0, lo, hi, smoothing, reuse) if cold else None
+        if hinted is not None and hinted.success:
+            att = hinted
+        else:
+            att = _attempt(problem, v0, lo, hi, smoothing, structure, warm_state)
+            if hinted is not None:  # its iterations count
+                att.iterations += hinted.iterations
+                att.rounds += hinted.rounds
+                att.ipm_time += hinted.ipm_time
+        if not att.success and TIME_OPTIMAL_START and warm_start is None:
+            start = _time_optimal_start(problem)
+            if start is not None:
+                # Where the constant-speed start is poor (limits binding near T_min,
+                # min_speed 0), the time-optimal profile slowed to T meets every limit.
+                again = _attempt(problem, start, lo, hi, smoothing, structure, None)
+                again.start = "time_optimal"
+                again.iterations += att.iterations
+                again.rounds += att.rounds
+                again.ipm_time += att.ipm_time
+                again.message += f" (from the constant-speed start: {att.message})"
+                att = again
     except banded_ipm.Unsupported as e:
         return None, f"not supported by the fast solver: {e}"
-    senses = rounds = iterations = 0
-    ipm_time = 0.0
-    res: banded_ipm.Result | None = None
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        while True:
-            rounds += 1
-            try:
-                res, senses = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
-                                                        smoothing=smoothing, warm=warm_state)
-                iterations += res.iterations
-                ipm_time += res.solve_time
-            except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
-                if st.limit_rows is None:
-                    return None, f"fast solver: numerical failure ({type(e).__name__}: {e})"
-                res = None
-            if st.limit_rows is None:
-                break
-            if res is not None and res.success and not (
-                    _screen(problem, np.maximum(res.v, 0.0), 1.0 - 1e-3) - st.limit_rows):
-                break
-            st = banded_ipm.Structure(problem)  # every row, from the same start
-    assert res is not None
-    if not res.success:
-        return None, f"fast solver: {res.message} after {iterations} iterations"
+    if reuse is not None and cold:
+        reuse.floor_hint = ((att.start, *att.floor) if att.success and att.floor is not None
+                            else None)
+    if att.fatal:
+        return None, att.fatal
+    res, st, iterations, rounds, ipm_time, senses = (att.res, att.structure, att.iterations,
+                                                     att.rounds, att.ipm_time, att.senses)
+    assert res is not None and st is not None
+    if not att.success:
+        return None, f"fast solver: {att.message} after {iterations} iterations"
     v = np.maximum(res.v, 0.0)
     if problem.boundary == "rest":
         v[[0, -1]] = 0.0
@@ -194,10 +297,166 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     return sol, ""
 
 
+@dataclasses.dataclass
+class _Attempt:
+    """One fast attempt from one start (see :func:`_attempt`)."""
+
+    res: banded_ipm.Result | None = None
+    structure: banded_ipm.Structure | None = None
+    iterations: int = 0
+    rounds: int = 0
+    ipm_time: float = 0.0
+    senses: int = 0
+    message: str = ""
+    fatal: str = ""
+    # how the solve that answered started and ended, when it was the floor retry:
+    # (start, first-solve options, equality options) for Reuse.floor_hint
+    start: str = "guess"
+    floor: tuple[banded_ipm.Options, banded_ipm.Options] | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.res is not None and self.res.success and not self.fatal
+
+
+def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+             smoothing: float, structure: banded_ipm.Structure | None,
+             warm_state: dict[str, np.ndarray] | None) -> _Attempt:
+    """The banded solve from v0: screened rows, every row, a patient retry.
+
+    Raises:
+        Unsupported: the fast solver does not model the problem.
+    """
+    # As in the IPOPT reference, torque and acceleration limits far from binding at the
+    # start are first left out (each row costs slacks and duals at both ends of every
+    # interval, most of an iteration's work); verify() checks every limit regardless.
+    # If the answer comes close to a left-out limit, or that solve does not converge,
+    # the problem is solved again with every row from the same start (the rows added
+    # one round at a time, as IPOPT's path does, converged worse from the intermediate
+    # point). A structure passed in (Pareto fronts) keeps the rows it was built with.
+    rows = None if structure is not None else _screen(problem, v0, SCREEN_UTILISATION)
+    st = structure if structure is not None else banded_ipm.Structure(problem, rows)
+    out = _Attempt(structure=st)
+    options: banded_ipm.Options | None = None
+    retried = ""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        while True:
+            out.rounds += 1
+            res: banded_ipm.Result | None
+            try:
+                res, out.senses = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
+                                                            smoothing=smoothing,
+                                                            warm=warm_state, options=options)
+                out.iterations += res.iterations
+                out.ipm_time += res.solve_time
+            except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
+                if st.limit_rows is None:
+                    out.fatal = (f"fast solver: numerical failure ({type(e).__name__}: "
+                                 f"{e})")
+                    out.message = out.fatal
+                    return out
+                res = None
+            out.res, out.structure = res, st
+            if st.limit_rows is None:
+                assert res is not None  # a numerical failure with every row returned above
+                if (res.success or options is not None or PATIENT_OPTIONS is None
+                        or problem.cycle_time.kind != "fixed"
+                        or not res.message.startswith("stagnated")):
+                    break
+                # Every row written and stopped by the fail-fast rules: once more, patient.
+                retried = f" (first: {res.message})"
+                options = PATIENT_OPTIONS
+                warm_state = None
+                continue
+            if res is not None and res.success and not (
+                    _screen(problem, np.maximum(res.v, 0.0), 1.0 - 1e-3) - st.limit_rows):
+                break
+            st = banded_ipm.Structure(problem)  # every row, from the same start
+    assert out.res is not None
+    if (FLOOR_MU_MIN is not None and not out.res.success and out.res.state
+            and out.res.message == "converged to the acceptable tolerance only"):
+        # The error floor of an optimum on the kinks of |P| (see FLOOR_MU_MIN): solve
+        # again from the same start, the barrier ending at FLOOR_MU_MIN (a restart from
+        # the acceptable point re-initialises the binding rows' slacks at 1e-2, 1e-2 of
+        # primal infeasibility, and crawled: measured, not used).
+        fixed = problem.cycle_time.kind == "fixed"
+        base = options or (banded_ipm.FIRST_OPTIONS if fixed else banded_ipm.Options())
+        options = dataclasses.replace(base, mu_min=FLOOR_MU_MIN)
+        eq_options = dataclasses.replace(banded_ipm.EQUALITY_OPTIONS, mu_min=FLOOR_MU_MIN)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            try:
+                res2, senses = banded_ipm.solve_time_law(
+                    problem, out.structure or st, v0, lo, hi, smoothing=smoothing,
+                    options=options, equality_options=eq_options)
+                out.iterations += res2.iterations
+                out.ipm_time += res2.solve_time
+                out.rounds += 1
+                if res2.success:
+                    out.res, out.senses = res2, senses
+                    out.floor = (options, eq_options)
+                    retried += (f" (ended at mu_min {FLOOR_MU_MIN:g}: the error stayed at "
+                                f"its floor at the default mu_min)")
+            except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+                pass
+    out.message = f"{out.res.message}{retried}"
+    return out
+
+
+def _hinted(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+            smoothing: float, reuse: Reuse | None) -> _Attempt | None:
+    """The neighbouring point's last stage (``reuse.floor_hint``) tried first, or None.
+
+    When the previous point of a front was answered by the floor retry, its faster
+    neighbour often is too (the error floor grows towards T_min); that stage is then
+    run directly: the same start, every row, the same settings as the ladder's last
+    solve (so the same answer), without the attempts before it. None without a hint;
+    an unsuccessful attempt when it did not converge (the caller runs the whole ladder
+    and counts its iterations).
+    """
+    if not USE_FLOOR_HINT or reuse is None or reuse.floor_hint is None:
+        return None
+    kind, options, eq_options = reuse.floor_hint
+    start = v0 if kind == "guess" else _time_optimal_start(problem)
+    if start is None:
+        return None
+    st = reuse.fast_structure()
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        try:
+            res, senses = banded_ipm.solve_time_law(problem, st, start, lo, hi,
+                                                    smoothing=smoothing, options=options,
+                                                    equality_options=eq_options)
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+            return None
+    if not res.success:
+        return _Attempt(res=res, structure=st, iterations=res.iterations, rounds=1,
+                        ipm_time=res.solve_time, message=res.message)
+    return _Attempt(res=res, structure=st, iterations=res.iterations, rounds=1,
+                    ipm_time=res.solve_time, senses=senses,
+                    message=f"{res.message} (the neighbouring point's last stage)",
+                    start=kind, floor=(options, eq_options))
+
+
+def _time_optimal_start(problem: Problem) -> np.ndarray | None:
+    """Speeds (N,) of the time-optimal profile slowed to the problem's T, or None.
+
+    The profile is T_min's (:func:`joulepath.timelaw.tmin.minimum_time_of`, cached: the
+    IPOPT fallback's early check runs the same pass). None for a free cycle time, a T
+    below T_min, or no time-optimal law.
+    """
+    ct = problem.cycle_time
+    if ct.value is None:
+        return None
+    m = minimum_time_of(problem, jerk=False)
+    if m.t_min is None or m.profile is None or ct.value < m.t_min:
+        return None
+    return np.sqrt(m.profile.scaled_to(float(ct.value)).b)
+
+
 @casadi_serialised
 def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1e-8,
-                 max_iter: int = 3000, smoothing: float = SMOOTHING) -> Solution:
-    """The CasADi + IPOPT reference."""
+                 max_iter: int = 3000, smoothing: float = SMOOTHING,
+                 reuse: Reuse | None = None) -> Solution:
+    """The CasADi + IPOPT reference (its NLPs kept in ``reuse`` when given)."""
     t_start = time.perf_counter()
     n = problem.path.n
     t_min = _time_optimal_minimum(problem)
@@ -230,10 +489,20 @@ def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: fl
     while True:
         rounds += 1
         if nlp is None:
-            nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False, limit_rows=rows,
-                          interior=True,
-                          objective_extra=_smoothing(problem, x, smoothing),
-                          jerk_scale=jerk_scale, jerk_joints=jerk_joints)
+            # A kept NLP differs only in the cycle-time row's bounds (no jerk rows: their
+            # bounds are tightened per solve).
+            key = (frozenset(rows), ct.value is None, smoothing, tol, max_iter)
+            keep = reuse is not None and problem.jerk_max is None
+            nlp = reuse.nlps.get(key) if keep and reuse is not None else None
+            if nlp is not None and ct.value is not None:
+                nlp.set_cycle_time(ct)
+            if nlp is None:
+                nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False, limit_rows=rows,
+                              interior=True,
+                              objective_extra=_smoothing(problem, x, smoothing),
+                              jerk_scale=jerk_scale, jerk_joints=jerk_joints)
+                if keep and reuse is not None:
+                    reuse.nlps[key] = nlp
         else:
             nlp.rescale_jerk(jerk_scale)  # same rows, tighter jerk bounds: reuse the NLP
         res = nlp.solve(v0, tol=tol, max_iter=max_iter)
