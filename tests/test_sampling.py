@@ -12,11 +12,13 @@ import numpy as np
 import pytest
 
 from joulepath.energy import trajectory_energy
+from joulepath.errors import ResourceLimit
 from joulepath.profile import Profile
 from joulepath.report.export import read_csv, write_exports
 from joulepath.run import RunResult
 from joulepath.summary import build_summary
-from joulepath.trajectory import MERGE_FRACTION, sample_trajectory
+from joulepath.timelaw.verify import verify
+from joulepath.trajectory import MAX_SAMPLES, MERGE_FRACTION, sample_trajectory
 
 
 @pytest.fixture(scope="module")
@@ -65,3 +67,24 @@ def test_summary_reports_sampled_energy_next_to_the_plan(result: RunResult,
         assert e_fine == pytest.approx(plan, rel=1e-3)
         head = files[f"{name}.ros"].read_text().split("header:")[0]
         assert "planned" in head and "ms samples" in head  # both figures in the export
+
+
+def test_a_profile_too_slow_to_sample_is_refused_not_allocated(result: RunResult) -> None:
+    """A near-standstill time law (what a solver creeping to ṡ = 0 leaves) is refused by
+    the sampler with the cycle time named, and verify() fails it instead of raising."""
+    dyn = result.problem.dynamics
+    dt = result.robot.sample_time
+    base = Profile(result.problem.s, np.full(dyn.n, 1.0))
+    # constant speed: T = L / v exactly, so the sample count is known in closed form
+    length = float(result.problem.s[-1] - result.problem.s[0])
+    target = 1.5 * MAX_SAMPLES * dt
+    slow = Profile(base.s, np.full(dyn.n, (length / target) ** 2))
+    assert slow.cycle_time == pytest.approx(target, rel=1e-12)
+    with pytest.raises(ResourceLimit, match="trajectory samples") as err:
+        sample_trajectory(dyn, slow)
+    assert f"{target:.6g} s" in str(err.value)
+    check = verify(result.problem, slow)
+    assert not check.passed and "not verified at the controller rate" in check.violations[0]
+    # just under the cap it samples as usual
+    ok = Profile(base.s, np.full(dyn.n, (length / (0.001 * MAX_SAMPLES * dt)) ** 2))
+    assert sample_trajectory(dyn, ok).t.shape[0] == pytest.approx(0.001 * MAX_SAMPLES, abs=2)

@@ -9,12 +9,20 @@ import numpy as np
 from joulepath._validation import check_positive
 from joulepath.dynamics.path_dynamics import PathDynamics
 from joulepath.dynamics.rnea_batch import rnea_batch
+from joulepath.errors import ResourceLimit
 from joulepath.friction.at_rest import path_friction
 from joulepath.profile import Profile
 
 #: A remainder of the cycle time below this fraction of the sample time is merged into
 #: the last sample (within the 1e-6 dt tolerance of the export's uniform-rate check).
 MERGE_FRACTION = 1e-7
+
+#: Most samples one trajectory may have: 2e6 samples of a 6-axis arm take ~1 GB over
+#: the arrays of :class:`Trajectory` (8 h of motion at a 4 ms controller sample time
+#: need 7.2e6). A time law slower than that is not a cycle a cell runs; it is what a
+#: solver creeping towards standing still (a free cycle time with min_speed 0) leaves,
+#: and sampling it would exhaust the memory (one such profile asked for 757 GiB).
+MAX_SAMPLES = 2_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,6 +80,11 @@ def sample_trajectory(dyn: PathDynamics, profile: Profile, dt: float | None = No
     step = robot.sample_time if dt is None else check_positive(dt, "dt")
     dyn._same_grid(profile)
     total = profile.cycle_time
+    count = total / step
+    if not np.isfinite(count) or count > MAX_SAMPLES:
+        raise ResourceLimit("trajectory samples (cycle time / sample time)", float(count),
+                            MAX_SAMPLES, f"a cycle time of {total:.6g} s sampled every "
+                            f"{step * 1e3:g} ms")
     t = np.arange(0.0, total, step)
     # The exact end time is the last sample; a remainder below MERGE_FRACTION of a step
     # moves the last regular sample onto it instead of adding a second sample a hair

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from joulepath.dynamics.rnea_batch import rnea_batch
+from joulepath.errors import ResourceLimit
 from joulepath.friction.at_rest import path_friction
 from joulepath.profile import Profile
 from joulepath.timelaw.problem import Problem
@@ -61,7 +62,10 @@ def verify(problem: Problem, profile: Profile) -> Verification:
     # Friction as the drive sees it when moving (one-sided at rest: direction of q';
     # none for a joint that does not move along the path: friction.at_rest).
     tau_f = path_friction(robot, jp.dq, jp.ddq, sd)
-    traj = sample_trajectory(problem.dynamics, profile)
+    try:
+        traj = sample_trajectory(problem.dynamics, profile)
+    except ResourceLimit as e:  # a profile no controller would run: not verified
+        return Verification(False, [f"not verified at the controller rate: {e}"])
     checks = {
         "velocity": (np.abs(qd), np.abs(traj.qd), problem.velocity_bounds()),
         "acceleration": (np.max(np.abs(node_qdd), axis=0), np.abs(traj.qdd), lim.qdd_max),
