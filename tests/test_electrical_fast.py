@@ -55,3 +55,25 @@ def test_continuation_reaches_the_ipopt_optimum_or_a_lower_one(
     assert fast.status is Status.OPTIMAL, fast.reason
     assert abs(fast.cycle_time - 10.0) <= 1e-9 * 10.0
     assert fast.energy <= ref.energy * (1 + 1e-6)
+
+
+def test_edge_search_reaches_the_ipopt_optimum_or_a_lower_one(
+        irb3: Robot, thesis_joint_path: Any) -> None:
+    # 3-DOF thesis circle, N = 300: without the edge search the fast answer waited at δ
+    # on one node fewer than IPOPT's and ended 7e-5 above it (bench/SOLVER_NOTES.md,
+    # "Round 5: basin"). Oracle: IPOPT on the same NLP, from its own start and from the
+    # fast answer (which must then be a local optimum IPOPT cannot improve).
+    problem = Problem.from_path(irb3, thesis_joint_path(300), boundary="cyclic",
+                                min_speed=0.01, cycle_time=CycleTime.fixed(10.0),
+                                energy_model=Electrical())
+    fast = energy_optimal.solve(problem, backend="fast")
+    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.status is Status.OPTIMAL, fast.reason
+    assert abs(fast.cycle_time - 10.0) <= 1e-9 * 10.0
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    assert fast.energy <= ref.energy * (1 + 1e-6)
+    assert fast.profile is not None
+    polished = energy_optimal.solve(problem, backend="ipopt", warm_start=fast.profile)
+    assert polished.status is Status.OPTIMAL, polished.reason
+    assert polished.energy >= fast.energy * (1 - 1e-8)

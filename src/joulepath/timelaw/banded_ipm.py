@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -371,7 +372,8 @@ class _InteriorRows:
 def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
           hi: np.ndarray, *, smoothing: float, options: Options | None = None,
           warm: dict[str, np.ndarray] | None = None, sense: float = 1.0,
-          interior: bool = True) -> Result:
+          interior: bool = True, abort: Callable[[np.ndarray, int], bool] | None = None
+          ) -> Result:
     """Minimise the energy NLP from v0, with the IPOPT reference's interior rows.
 
     The acceleration rows inside the intervals (:class:`_InteriorRows`) are added where
@@ -391,6 +393,8 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         warm: the ``state`` of an earlier result on the same structure.
         sense: how a fixed cycle time is written (see :func:`_solve_rows`).
         interior: whether to write the interior rows (False: nodes only).
+        abort: called with the iterate's speeds (N,) [m/s] and the iteration count
+            before every iteration; True stops the solve, unsuccessful ("aborted").
 
     Returns:
         The result of the last round, its iterations those of all rounds.
@@ -398,14 +402,15 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     inner = _InteriorRows(problem, structure) if interior else None
     if inner is None or not inner.joints.size:
         return _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
-                           options=options, warm=warm, sense=sense)
+                           options=options, warm=warm, sense=sense, abort=abort)
     cols = np.zeros(0, dtype=int)
     iterations = 0
     t0 = time.perf_counter()
     names = problem.robot.joint_names
     for _ in range(3):
         res = _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
-                          options=options, warm=warm, sense=sense, interior=(inner, cols))
+                          options=options, warm=warm, sense=sense, interior=(inner, cols),
+                          abort=abort)
         iterations += res.iterations
         res.iterations = iterations
         res.solve_time = time.perf_counter() - t0
@@ -448,7 +453,8 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
 def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
                 hi: np.ndarray, *, smoothing: float, options: Options | None = None,
                 warm: dict[str, np.ndarray] | None = None, sense: float = 1.0,
-                interior: tuple[_InteriorRows, np.ndarray] | None = None) -> Result:
+                interior: tuple[_InteriorRows, np.ndarray] | None = None,
+                abort: Callable[[np.ndarray, int], bool] | None = None) -> Result:
     """Minimise the energy NLP from v0 (see the module docstring).
 
     Args:
@@ -465,6 +471,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             the equality T = T_fix (a bordered row of the Newton system).
         interior: the interior rows and which of their joints (positions in
             ``rows.joints``) to write as limit rows.
+        abort: see :func:`solve`.
     """
     opt = options or Options()
     t0 = time.perf_counter()
@@ -651,6 +658,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         if len(history) > opt.mu_budget:
             message = (f"stagnated ({opt.mu_budget} iterations at mu {mu:.1e}, error "
                        f"{err:.1e})")
+            break
+        if abort is not None and abort(np.sqrt(np.maximum(v, 0.0)), iterations):
+            message = "aborted"
             break
         iterations += 1
 
@@ -1007,6 +1017,8 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
             return res, 1
     again = _solve_equality(problem, structure, v0, lo, hi, smoothing=smoothing,
                             coarse=warm is None)
+    if EDGE_SEARCH and again.success:
+        again = _edge_search(problem, structure, again, lo, hi, smoothing=smoothing)
     again.iterations += res.iterations
     again.solve_time += res.solve_time
     return again, 2
@@ -1086,6 +1098,113 @@ def _solve_equality(problem: Problem, structure: Structure, v0: np.ndarray, lo: 
     res.iterations += spent
     res.solve_time += spent_time
     return res
+
+
+#: Local search over the waiting regions' edges after a successful T = T_fix solve
+#: (:func:`_edge_search`). With drive losses the optimum waits at the speed floor δ on
+#: a run of nodes, and the discrete problem has a strict local minimum for each choice
+#: of those nodes, 1e-6 … 1e-4 apart in energy; where the barrier path ends depends on
+#: the grid (3-DOF thesis circle, N = 250/300/500/700: +1.2e-4/+7.1e-5/+4.1e-5/+5e-5
+#: above IPOPT's optimum without it, −7.2e-5/−1.3e-5/−1.1e-5/−1.9e-6 with it;
+#: bench/SOLVER_NOTES.md, "Round 5: basin").
+EDGE_SEARCH = True
+
+#: Most trial solves of one edge search.
+EDGE_TRIALS = 8
+
+#: Settings of an edge search's trial solve: from a converged optimum with one node
+#: moved onto the floor, at a low barrier (μ_init 1e-8: 86 iterations in all on the
+#: 6-DOF circle N = 1000, 1e-9: 96, 1e-10: 110, 1e-7: 78 but 3-DOF N = 700 350
+#: instead of 297).
+EDGE_OPTIONS = replace(EQUALITY_OPTIONS, mu_init=1e-8, mu_power=1.5)
+
+#: A trial is given up once, after EDGE_PROBE iterations, its moved node has left the
+#: floor by more than the fraction EDGE_RETURN (it is going back to the answer it
+#: came from). Measured after 8 iterations: trials that end on the floor at
+#: ≤ 1.0007 δ, trials that return at 1.10–3.1 δ.
+EDGE_PROBE = 8
+EDGE_RETURN = 0.05
+
+
+def _waiting(v: np.ndarray, lo: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """Which free nodes wait at their (positive) lower speed bound, (N,) bool."""
+    return np.asarray(free & (lo > 0) & (v <= lo * (1.0 + 1e-3)))
+
+
+def _waiting_runs(v: np.ndarray, lo: np.ndarray, free: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs (first, last) of nodes waiting at the floor (:func:`_waiting`)."""
+    edges = np.diff(np.concatenate([[0], _waiting(v, lo, free).astype(int), [0]]))
+    return list(zip(np.flatnonzero(edges == 1).tolist(),
+                    (np.flatnonzero(edges == -1) - 1).tolist(), strict=True))
+
+
+def _edge_search(problem: Problem, structure: Structure, res: Result, lo: np.ndarray,
+                 hi: np.ndarray, *, smoothing: float) -> Result:
+    """A converged T = T_fix optimum improved by moving its waiting regions' edges.
+
+    Trial starts (each solved with :data:`EDGE_OPTIONS`): for every run of nodes at
+    the speed floor, the node before it and the node after it moved onto the floor. A
+    trial whose moved node leaves the floor again is given up (:data:`EDGE_PROBE`); one
+    that converges to a lower energy replaces the answer, and the search starts again
+    from it; at most :data:`EDGE_TRIALS` trials. (Lifting a whole run to its
+    neighbours' mean b was also tried: it never improved on the cases measured and cost
+    34–65 iterations per trial.) Iterations and time of the trials are added to the
+    result's. A local search: it finds the best of the neighbouring waiting sets, not
+    the global optimum.
+
+    Args:
+        problem: the problem (a fixed cycle time).
+        structure: its :class:`Structure`.
+        res: the converged equality solve.
+        lo: lower speed bounds, (N,) [m/s].
+        hi: upper speed bounds, (N,) [m/s].
+        smoothing: the regulariser's weight [J s⁴/m²].
+
+    Returns:
+        The result with the lowest energy found.
+    """
+    free = lo < hi
+    n = structure.n
+
+    def energy(v: np.ndarray) -> float:
+        return float(structure.values(v * v, 1e-12, 1.0).f)
+
+    best, best_e = res, energy(res.v)
+    spent, spent_time = res.iterations, res.solve_time
+    tried = {_waiting(res.v, lo, free).tobytes()}
+    trials = 0
+    improved = True
+    while improved and trials < EDGE_TRIALS:
+        improved = False
+        v = best.v
+        moves = [k for i, j in _waiting_runs(v, lo, free) for k in (i - 1, j + 1)
+                 if 0 <= k < n and free[k]]
+        for k in moves:
+            start = v.copy()
+            start[k] = lo[k]
+            key = _waiting(start, lo, free).tobytes()
+            if key in tried or trials >= EDGE_TRIALS:
+                continue
+            tried.add(key)
+            trials += 1
+
+            def returning(vv: np.ndarray, it: int, k: int = k) -> bool:
+                return it >= EDGE_PROBE and vv[k] > lo[k] * (1.0 + EDGE_RETURN)
+
+            trial = _exact(solve(problem, structure, start, lo, hi, smoothing=smoothing,
+                                 sense=0.0, options=EDGE_OPTIONS, abort=returning))
+            spent += trial.iterations
+            spent_time += trial.solve_time
+            e = energy(trial.v) if trial.success else np.inf
+            if _TRACE or os.environ.get("JOULEPATH_EDGE_TRACE"):
+                print(f"edge trial {trials}, node {k} onto the floor: {trial.message}, "
+                      f"{trial.iterations} it, energy {e / best_e - 1.0:+.2e}")
+            if e < best_e * (1.0 - 1e-9):
+                best, best_e, improved = trial, e, True
+                tried.add(_waiting(trial.v, lo, free).tobytes())
+                break
+    best.iterations, best.solve_time = spent, spent_time
+    return best
 
 
 def _exact(res: Result) -> Result:
