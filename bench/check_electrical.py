@@ -11,6 +11,10 @@ lower by more than 1e-6, IPOPT is started from the fast profile to confirm that 
 a feasible local optimum of the same NLP, not a relaxation.
 Writes bench/results/check_electrical.json.
 
+The default sizes include those where the equality solve's basin used to miss
+IPOPT's (3-DOF N = 250, 300, 500, 700, 2000; bench/SOLVER_NOTES.md "Round 5: basin");
+IPOPT takes up to ~40 s on them (N = 2000), about 3 minutes in all.
+
 Run: .venv/bin/python bench/check_electrical.py [--n 250 1000]
 """
 
@@ -52,7 +56,8 @@ def problem_for(dof: int, n: int) -> Problem:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, nargs="*", default=[100, 400, 1000])
+    parser.add_argument("--n", type=int, nargs="*",
+                        default=[100, 250, 300, 400, 500, 700, 1000, 2000])
     args = parser.parse_args()
     rows: list[dict[str, Any]] = []
     for dof in (3, 6):

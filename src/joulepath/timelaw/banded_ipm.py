@@ -65,6 +65,9 @@ _DEBUG = bool(os.environ.get("JOULEPATH_IPM_DEBUG"))
 
 _TRACE = bool(os.environ.get("JOULEPATH_IPM_TRACE"))
 
+#: Print the edge search's trials only (:func:`_edge_search`).
+_EDGE_TRACE = bool(os.environ.get("JOULEPATH_EDGE_TRACE"))
+
 
 # --------------------------------------------------------------------------- the solver
 @dataclass
@@ -1118,12 +1121,20 @@ EDGE_TRIALS = 8
 #: instead of 297).
 EDGE_OPTIONS = replace(EQUALITY_OPTIONS, mu_init=1e-8, mu_power=1.5)
 
-#: A trial is given up once, after EDGE_PROBE iterations, its moved node has left the
-#: floor by more than the fraction EDGE_RETURN (it is going back to the answer it
-#: came from). Measured after 8 iterations: trials that end on the floor at
-#: ≤ 1.0007 δ, trials that return at 1.10–3.1 δ.
+#: Settings of the solve again from a trial that reached a lower energy at the
+#: acceptable tolerance only (3-DOF circle N = 2000: EDGE_OPTIONS again stopped at
+#: the acceptable tolerance, FINE_OPTIONS converged in 21 iterations).
+EDGE_AGAIN = FINE_OPTIONS
+
+#: A trial is given up when, at its EDGE_PROBE-th iteration, its moved node has gone
+#: back more than the fraction EDGE_RETURN of the way from the floor to its speed in
+#: the answer (it is returning to the answer it came from). Measured at the 8th
+#: iteration (3/6-DOF circle, N = 300 … 2000): trials that end on the floor or in
+#: another basin 0–0.15 of the way back, trials that return 0.43–0.83 (monotonically);
+#: a fixed margin above δ did not separate them (a trial that ended on the floor
+#: went up to 1.19 δ first, one that returned started from 1.19 δ).
 EDGE_PROBE = 8
-EDGE_RETURN = 0.05
+EDGE_RETURN = 0.25
 
 
 def _waiting(v: np.ndarray, lo: np.ndarray, free: np.ndarray) -> np.ndarray:
@@ -1144,9 +1155,10 @@ def _edge_search(problem: Problem, structure: Structure, res: Result, lo: np.nda
 
     Trial starts (each solved with :data:`EDGE_OPTIONS`): for every run of nodes at
     the speed floor, the node before it and the node after it moved onto the floor. A
-    trial whose moved node leaves the floor again is given up (:data:`EDGE_PROBE`); one
-    that converges to a lower energy replaces the answer, and the search starts again
-    from it; at most :data:`EDGE_TRIALS` trials. (Lifting a whole run to its
+    trial whose moved node goes back up is given up (:data:`EDGE_PROBE`); one that
+    converges to a lower energy replaces the answer (one that reaches a lower energy
+    at the acceptable tolerance only is solved once more from there), and the search
+    starts again from it; at most :data:`EDGE_TRIALS` trials. (Lifting a whole run to its
     neighbours' mean b was also tried: it never improved on the cases measured and cost
     34–65 iterations per trial.) Iterations and time of the trials are added to the
     result's. A local search: it finds the best of the neighbouring waiting sets, not
@@ -1188,17 +1200,32 @@ def _edge_search(problem: Problem, structure: Structure, res: Result, lo: np.nda
             tried.add(key)
             trials += 1
 
-            def returning(vv: np.ndarray, it: int, k: int = k) -> bool:
-                return it >= EDGE_PROBE and vv[k] > lo[k] * (1.0 + EDGE_RETURN)
+            def returning(vv: np.ndarray, it: int, k: int = k, back: float = v[k] - lo[k]
+                          ) -> bool:
+                return it == EDGE_PROBE and vv[k] - lo[k] > EDGE_RETURN * back
 
             trial = _exact(solve(problem, structure, start, lo, hi, smoothing=smoothing,
                                  sense=0.0, options=EDGE_OPTIONS, abort=returning))
             spent += trial.iterations
             spent_time += trial.solve_time
-            e = energy(trial.v) if trial.success else np.inf
-            if _TRACE or os.environ.get("JOULEPATH_EDGE_TRACE"):
+            e = energy(trial.v)
+            if _TRACE or _EDGE_TRACE:
                 print(f"edge trial {trials}, node {k} onto the floor: {trial.message}, "
                       f"{trial.iterations} it, energy {e / best_e - 1.0:+.2e}")
+            if not trial.success and trial.message.startswith("converged") \
+                    and e < best_e * (1.0 - 1e-9) and trials < EDGE_TRIALS:
+                # lower, but only to the acceptable tolerance: solved again from there
+                trials += 1
+                trial = _exact(solve(problem, structure, trial.v, lo, hi,
+                                     smoothing=smoothing, sense=0.0, options=EDGE_AGAIN))
+                spent += trial.iterations
+                spent_time += trial.solve_time
+                e = energy(trial.v)
+                if _TRACE or _EDGE_TRACE:
+                    print(f"edge trial {trials}, again: {trial.message}, "
+                          f"{trial.iterations} it, energy {e / best_e - 1.0:+.2e}")
+            if not trial.success:
+                continue
             if e < best_e * (1.0 - 1e-9):
                 best, best_e, improved = trial, e, True
                 tried.add(_waiting(trial.v, lo, free).tobytes())
