@@ -1136,6 +1136,13 @@ EDGE_AGAIN = FINE_OPTIONS
 EDGE_PROBE = 8
 EDGE_RETURN = 0.25
 
+#: Whether the first trial of a round moves every edge node at once (each alone only
+#: where that is not lower and several stayed on the floor): the runs' edges are far
+#: apart and each moved node goes back or stays on its own. 6-DOF circle N = 1000:
+#: 74 → 66 iterations (one trial instead of two), 6-DOF N = 100 … 2000 901 → 739
+#: iterations in all, 3-DOF 1570 → 1621, the same 16 energies.
+EDGE_TOGETHER = True
+
 
 def _waiting(v: np.ndarray, lo: np.ndarray, free: np.ndarray) -> np.ndarray:
     """Which free nodes wait at their (positive) lower speed bound, (N,) bool."""
@@ -1154,8 +1161,10 @@ def _edge_search(problem: Problem, structure: Structure, res: Result, lo: np.nda
     """A converged T = T_fix optimum improved by moving its waiting regions' edges.
 
     Trial starts (each solved with :data:`EDGE_OPTIONS`): for every run of nodes at
-    the speed floor, the node before it and the node after it moved onto the floor. A
-    trial whose moved node goes back up is given up (:data:`EDGE_PROBE`); one that
+    the speed floor, the node before it and the node after it moved onto the floor —
+    all of them in one trial first (:data:`EDGE_TOGETHER`), each alone where that
+    trial is not lower and more than one of them stayed on the floor. A trial whose
+    moved nodes all go back up is given up (:data:`EDGE_PROBE`); one that
     converges to a lower energy replaces the answer (one that reaches a lower energy
     at the acceptable tolerance only is solved once more from there), and the search
     starts again from it; at most :data:`EDGE_TRIALS` trials. (Lifting a whole run to its
@@ -1189,20 +1198,24 @@ def _edge_search(problem: Problem, structure: Structure, res: Result, lo: np.nda
     while improved and trials < EDGE_TRIALS:
         improved = False
         v = best.v
-        moves = [k for i, j in _waiting_runs(v, lo, free) for k in (i - 1, j + 1)
-                 if 0 <= k < n and free[k]]
-        for k in moves:
+        edge = [k for i, j in _waiting_runs(v, lo, free) for k in (i - 1, j + 1)
+                if 0 <= k < n and free[k]]
+        queue = [np.array(edge)] if EDGE_TOGETHER and len(edge) > 1 else \
+            [np.array([k]) for k in edge]
+        while queue and not improved and trials < EDGE_TRIALS:
+            nodes = queue.pop(0)
             start = v.copy()
-            start[k] = lo[k]
+            start[nodes] = lo[nodes]
             key = _waiting(start, lo, free).tobytes()
-            if key in tried or trials >= EDGE_TRIALS:
+            if key in tried:
                 continue
             tried.add(key)
             trials += 1
 
-            def returning(vv: np.ndarray, it: int, k: int = k, back: float = v[k] - lo[k]
-                          ) -> bool:
-                return it == EDGE_PROBE and vv[k] - lo[k] > EDGE_RETURN * back
+            def returning(vv: np.ndarray, it: int, nodes: np.ndarray = nodes,
+                          back: np.ndarray = v[nodes] - lo[nodes]) -> bool:
+                return it == EDGE_PROBE and bool(
+                    np.all(vv[nodes] - lo[nodes] > EDGE_RETURN * back))
 
             trial = _exact(solve(problem, structure, start, lo, hi, smoothing=smoothing,
                                  sense=0.0, options=EDGE_OPTIONS, abort=returning))
@@ -1210,8 +1223,9 @@ def _edge_search(problem: Problem, structure: Structure, res: Result, lo: np.nda
             spent_time += trial.solve_time
             e = energy(trial.v)
             if _TRACE or _EDGE_TRACE:
-                print(f"edge trial {trials}, node {k} onto the floor: {trial.message}, "
-                      f"{trial.iterations} it, energy {e / best_e - 1.0:+.2e}")
+                print(f"edge trial {trials}, nodes {nodes.tolist()} onto the floor: "
+                      f"{trial.message}, {trial.iterations} it, energy "
+                      f"{e / best_e - 1.0:+.2e}")
             if not trial.success and trial.message.startswith("converged") \
                     and e < best_e * (1.0 - 1e-9) and trials < EDGE_TRIALS:
                 # lower, but only to the acceptable tolerance: solved again from there
@@ -1224,12 +1238,17 @@ def _edge_search(problem: Problem, structure: Structure, res: Result, lo: np.nda
                 if _TRACE or _EDGE_TRACE:
                     print(f"edge trial {trials}, again: {trial.message}, "
                           f"{trial.iterations} it, energy {e / best_e - 1.0:+.2e}")
-            if not trial.success:
-                continue
-            if e < best_e * (1.0 - 1e-9):
+            if trial.success and e < best_e * (1.0 - 1e-9):
                 best, best_e, improved = trial, e, True
                 tried.add(_waiting(trial.v, lo, free).tobytes())
-                break
+            elif nodes.size > 1 and trial.message != "aborted":
+                # Not lower: where one moved node stayed on the floor and the others went
+                # back, the answer is that node's own trial; where several stayed (or
+                # the trial failed), each is tried alone.
+                stayed = nodes[_waiting(trial.v, lo, free)[nodes]] if trial.success \
+                    else nodes
+                if stayed.size > 1:
+                    queue += [np.array([k]) for k in stayed]
     best.iterations, best.solve_time = spent, spent_time
     return best
 
