@@ -1115,11 +1115,12 @@ EDGE_SEARCH = True
 #: Most trial solves of one edge search.
 EDGE_TRIALS = 8
 
-#: Settings of an edge search's trial solve: from a converged optimum with one node
-#: moved onto the floor, at a low barrier (μ_init 1e-8: 86 iterations in all on the
-#: 6-DOF circle N = 1000, 1e-9: 96, 1e-10: 110, 1e-7: 78 but 3-DOF N = 700 350
-#: instead of 297).
-EDGE_OPTIONS = replace(EQUALITY_OPTIONS, mu_init=1e-8, mu_power=1.5)
+#: Settings of an edge search's trial solve: from a converged optimum with nodes moved
+#: onto the floor, at a low barrier. μ_init (16 check_electrical cases, the edges in
+#: one trial): 1e-8 / 3e-8 / 1e-7: 2360 / 2166 / 2360 iterations in all, 6-DOF N = 1000
+#: 66 / 64 / 61, the same 16 energies (one trial per edge, 6-DOF N = 1000, no give-up:
+#: 1e-9 96, 1e-10 110).
+EDGE_OPTIONS = replace(EQUALITY_OPTIONS, mu_init=3e-8, mu_power=1.5)
 
 #: Settings of the solve again from a trial that reached a lower energy at the
 #: acceptable tolerance only (3-DOF circle N = 2000: EDGE_OPTIONS again stopped at
