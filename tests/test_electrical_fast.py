@@ -1,10 +1,13 @@
-"""The fast back end's electrical answer through the grid continuation, against IPOPT.
+"""The fast back end's electrical answer (grid continuation, edge search) against IPOPT.
 
 With drive losses a fixed cycle time binds from below and is solved as the equality
 T = T_fix; on fine grids that solve starts from the same problem solved on a subset of
 the grid points (``banded_ipm.COARSE_POINTS``). Oracle: the CasADi/IPOPT reference on
 the full grid; the fast energy must be IPOPT's or lower (the problem is not convex, a
-lower local optimum is allowed), and it must come from the continuation.
+lower local optimum is allowed), and it must come from the continuation. After the
+equality solve a local search moves the edges of the runs of nodes waiting at δ
+(``banded_ipm.EDGE_SEARCH``); the last test is a grid size where the answer without it
+was 7e-5 above IPOPT's.
 """
 
 from __future__ import annotations

@@ -990,7 +990,9 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
     A fixed T is first written as the row T ≤ T_fix (it binds from above where the
     energy rises with speed: the mechanical models); if the optimum is faster than
     T_fix, the energy falls with speed (constant drive losses) and the problem is
-    solved again from v0 with T = T_fix as an equality (:data:`EQUALITY_OPTIONS`).
+    solved again from v0 with T = T_fix as an equality (:data:`EQUALITY_OPTIONS`),
+    whose answer the edge search (:data:`EDGE_SEARCH`, :func:`_edge_search`) then tries
+    to lower by moving the edges of its runs of nodes at the speed floor.
 
     Args:
         problem: the problem.
