@@ -1132,8 +1132,9 @@ EDGE_AGAIN = FINE_OPTIONS
 #: A trial is given up when, at its EDGE_PROBE-th iteration, its moved node has gone
 #: back more than the fraction EDGE_RETURN of the way from the floor to its speed in
 #: the answer (it is returning to the answer it came from). Measured at the 8th
-#: iteration (3/6-DOF circle, N = 300 … 2000): trials that end on the floor or in
-#: another basin 0–0.15 of the way back, trials that return 0.43–0.83 (monotonically);
+#: iteration (3/6-DOF circle, N = 100 … 2000): trials that end on the floor or in
+#: another basin 0–0.15 of the way back, trials that return 0.38–1.11 (monotonically;
+#: one given up at 0.26);
 #: a fixed margin above δ did not separate them (a trial that ended on the floor
 #: went up to 1.19 δ first, one that returned started from 1.19 δ).
 EDGE_PROBE = 8
