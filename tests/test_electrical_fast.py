@@ -1,10 +1,13 @@
-"""The fast back end's electrical answer through the grid continuation, against IPOPT.
+"""The fast back end's electrical answer (grid continuation, edge search) against IPOPT.
 
 With drive losses a fixed cycle time binds from below and is solved as the equality
 T = T_fix; on fine grids that solve starts from the same problem solved on a subset of
 the grid points (``banded_ipm.COARSE_POINTS``). Oracle: the CasADi/IPOPT reference on
 the full grid; the fast energy must be IPOPT's or lower (the problem is not convex, a
-lower local optimum is allowed), and it must come from the continuation.
+lower local optimum is allowed), and it must come from the continuation. After the
+equality solve a local search moves the edges of the runs of nodes waiting at δ
+(``banded_ipm.EDGE_SEARCH``); the last test is a grid size where the answer without it
+was 7e-5 above IPOPT's.
 """
 
 from __future__ import annotations
@@ -55,3 +58,25 @@ def test_continuation_reaches_the_ipopt_optimum_or_a_lower_one(
     assert fast.status is Status.OPTIMAL, fast.reason
     assert abs(fast.cycle_time - 10.0) <= 1e-9 * 10.0
     assert fast.energy <= ref.energy * (1 + 1e-6)
+
+
+def test_edge_search_reaches_the_ipopt_optimum_or_a_lower_one(
+        irb3: Robot, thesis_joint_path: Any) -> None:
+    # 3-DOF thesis circle, N = 300: without the edge search the fast answer waited at δ
+    # on one node fewer than IPOPT's and ended 7e-5 above it (bench/SOLVER_NOTES.md,
+    # "Round 5: basin"). Oracle: IPOPT on the same NLP, from its own start and from the
+    # fast answer (which must then be a local optimum IPOPT cannot improve).
+    problem = Problem.from_path(irb3, thesis_joint_path(300), boundary="cyclic",
+                                min_speed=0.01, cycle_time=CycleTime.fixed(10.0),
+                                energy_model=Electrical())
+    fast = energy_optimal.solve(problem, backend="fast")
+    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.status is Status.OPTIMAL, fast.reason
+    assert abs(fast.cycle_time - 10.0) <= 1e-9 * 10.0
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    assert fast.energy <= ref.energy * (1 + 1e-6)
+    assert fast.profile is not None
+    polished = energy_optimal.solve(problem, backend="ipopt", warm_start=fast.profile)
+    assert polished.status is Status.OPTIMAL, polished.reason
+    assert polished.energy >= fast.energy * (1 - 1e-8)

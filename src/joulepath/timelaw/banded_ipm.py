@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -63,6 +64,9 @@ _DEBUG = bool(os.environ.get("JOULEPATH_IPM_DEBUG"))
 
 
 _TRACE = bool(os.environ.get("JOULEPATH_IPM_TRACE"))
+
+#: Print the edge search's trials only (:func:`_edge_search`).
+_EDGE_TRACE = bool(os.environ.get("JOULEPATH_EDGE_TRACE"))
 
 
 # --------------------------------------------------------------------------- the solver
@@ -380,7 +384,8 @@ class _InteriorRows:
 def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
           hi: np.ndarray, *, smoothing: float, options: Options | None = None,
           warm: dict[str, np.ndarray] | None = None, sense: float = 1.0,
-          interior: bool = True) -> Result:
+          interior: bool = True, abort: Callable[[np.ndarray, int], bool] | None = None
+          ) -> Result:
     """Minimise the energy NLP from v0, with the IPOPT reference's interior rows.
 
     The acceleration rows inside the intervals (:class:`_InteriorRows`) are added where
@@ -400,6 +405,8 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
         warm: the ``state`` of an earlier result on the same structure.
         sense: how a fixed cycle time is written (see :func:`_solve_rows`).
         interior: whether to write the interior rows (False: nodes only).
+        abort: called with the iterate's speeds (N,) [m/s] and the iteration count
+            before every iteration; True stops the solve, unsuccessful ("aborted").
 
     Returns:
         The result of the last round, its iterations those of all rounds.
@@ -407,14 +414,15 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     inner = _InteriorRows(problem, structure) if interior else None
     if inner is None or not inner.joints.size:
         return _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
-                           options=options, warm=warm, sense=sense)
+                           options=options, warm=warm, sense=sense, abort=abort)
     cols = np.zeros(0, dtype=int)
     iterations = 0
     t0 = time.perf_counter()
     names = problem.robot.joint_names
     for _ in range(3):
         res = _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
-                          options=options, warm=warm, sense=sense, interior=(inner, cols))
+                          options=options, warm=warm, sense=sense, interior=(inner, cols),
+                          abort=abort)
         iterations += res.iterations
         res.iterations = iterations
         res.solve_time = time.perf_counter() - t0
@@ -468,7 +476,8 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
 def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
                 hi: np.ndarray, *, smoothing: float, options: Options | None = None,
                 warm: dict[str, np.ndarray] | None = None, sense: float = 1.0,
-                interior: tuple[_InteriorRows, np.ndarray] | None = None) -> Result:
+                interior: tuple[_InteriorRows, np.ndarray] | None = None,
+                abort: Callable[[np.ndarray, int], bool] | None = None) -> Result:
     """Minimise the energy NLP from v0 (see the module docstring).
 
     Args:
@@ -485,6 +494,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             the equality T = T_fix (a bordered row of the Newton system).
         interior: the interior rows and which of their joints (positions in
             ``rows.joints``) to write as limit rows.
+        abort: see :func:`solve`.
     """
     opt = options or Options()
     t0 = time.perf_counter()
@@ -671,6 +681,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         if len(history) > opt.mu_budget:
             message = (f"stagnated ({opt.mu_budget} iterations at mu {mu:.1e}, error "
                        f"{err:.1e})")
+            break
+        if abort is not None and abort(np.sqrt(np.maximum(v, 0.0)), iterations):
+            message = "aborted"
             break
         iterations += 1
 
@@ -999,7 +1012,9 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
     A fixed T is first written as the row T ≤ T_fix (it binds from above where the
     energy rises with speed: the mechanical models); if the optimum is faster than
     T_fix, the energy falls with speed (constant drive losses) and the problem is
-    solved again from v0 with T = T_fix as an equality (:data:`EQUALITY_OPTIONS`).
+    solved again from v0 with T = T_fix as an equality (:data:`EQUALITY_OPTIONS`),
+    whose answer the edge search (:data:`EDGE_SEARCH`, :func:`_edge_search`) then tries
+    to lower by moving the edges of its runs of nodes at the speed floor.
 
     Args:
         problem: the problem.
@@ -1039,6 +1054,8 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
     else:  # the caller's settings (energy_optimal's floor retry): one direct solve
         again = _exact(solve(problem, structure, v0, lo, hi, smoothing=smoothing, sense=0.0,
                              options=equality_options))
+    if EDGE_SEARCH and again.success:
+        again = _edge_search(problem, structure, again, lo, hi, smoothing=smoothing)
     again.iterations += res.iterations
     again.solve_time += res.solve_time
     return again, 2
@@ -1118,6 +1135,158 @@ def _solve_equality(problem: Problem, structure: Structure, v0: np.ndarray, lo: 
     res.iterations += spent
     res.solve_time += spent_time
     return res
+
+
+#: Local search over the waiting regions' edges after a successful T = T_fix solve
+#: (:func:`_edge_search`). With drive losses the optimum waits at the speed floor δ on
+#: a run of nodes, and the discrete problem has a strict local minimum for each choice
+#: of those nodes, 1e-6 … 1e-4 apart in energy; where the barrier path ends depends on
+#: the grid (3-DOF thesis circle, N = 250/300/500/700: +1.2e-4/+7.1e-5/+4.1e-5/+5e-5
+#: above IPOPT's optimum without it, −7.2e-5/−1.3e-5/−1.1e-5/−1.9e-6 with it;
+#: bench/SOLVER_NOTES.md, "Round 5: basin").
+EDGE_SEARCH = True
+
+#: Most trial solves of one edge search.
+EDGE_TRIALS = 8
+
+#: Settings of an edge search's trial solve: from a converged optimum with nodes moved
+#: onto the floor, at a low barrier. μ_init (16 check_electrical cases, the edges in
+#: one trial): 1e-8 / 3e-8 / 1e-7: 2360 / 2166 / 2360 iterations in all, 6-DOF N = 1000
+#: 66 / 64 / 61, the same 16 energies (one trial per edge, 6-DOF N = 1000, no give-up:
+#: 1e-9 96, 1e-10 110).
+EDGE_OPTIONS = replace(EQUALITY_OPTIONS, mu_init=3e-8, mu_power=1.5)
+
+#: Settings of the solve again from a trial that reached a lower energy at the
+#: acceptable tolerance only (3-DOF circle N = 2000: EDGE_OPTIONS again stopped at
+#: the acceptable tolerance, FINE_OPTIONS converged in 21 iterations).
+EDGE_AGAIN = FINE_OPTIONS
+
+#: A trial is given up when, at its EDGE_PROBE-th iteration, its moved node has gone
+#: back more than the fraction EDGE_RETURN of the way from the floor to its speed in
+#: the answer (it is returning to the answer it came from). Measured at the 8th
+#: iteration (3/6-DOF circle, N = 100 … 2000): trials that end on the floor or in
+#: another basin 0–0.15 of the way back, trials that return 0.38–1.11 (monotonically;
+#: one given up at 0.26);
+#: a fixed margin above δ did not separate them (a trial that ended on the floor
+#: went up to 1.19 δ first, one that returned started from 1.19 δ).
+EDGE_PROBE = 8
+EDGE_RETURN = 0.25
+
+#: Whether the first trial of a round moves every edge node at once (each alone only
+#: where that is not lower and several stayed on the floor): the runs' edges are far
+#: apart and each moved node goes back or stays on its own. 6-DOF circle N = 1000:
+#: 74 → 66 iterations (one trial instead of two), 6-DOF N = 100 … 2000 901 → 739
+#: iterations in all, 3-DOF 1570 → 1621, the same 16 energies.
+EDGE_TOGETHER = True
+
+
+def _waiting(v: np.ndarray, lo: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """Which free nodes wait at their (positive) lower speed bound, (N,) bool."""
+    return np.asarray(free & (lo > 0) & (v <= lo * (1.0 + 1e-3)))
+
+
+def _waiting_runs(v: np.ndarray, lo: np.ndarray, free: np.ndarray) -> list[tuple[int, int]]:
+    """Maximal runs (first, last) of nodes waiting at the floor (:func:`_waiting`)."""
+    edges = np.diff(np.concatenate([[0], _waiting(v, lo, free).astype(int), [0]]))
+    return list(zip(np.flatnonzero(edges == 1).tolist(),
+                    (np.flatnonzero(edges == -1) - 1).tolist(), strict=True))
+
+
+def _edge_search(problem: Problem, structure: Structure, res: Result, lo: np.ndarray,
+                 hi: np.ndarray, *, smoothing: float) -> Result:
+    """A converged T = T_fix optimum improved by moving its waiting regions' edges.
+
+    Trial starts (each solved with :data:`EDGE_OPTIONS`): for every run of nodes at
+    the speed floor, the node before it and the node after it moved onto the floor —
+    all of them in one trial first (:data:`EDGE_TOGETHER`), each alone where that
+    trial is not lower and more than one of them stayed on the floor. A trial whose
+    moved nodes all go back up is given up (:data:`EDGE_PROBE`); one that
+    converges to a lower energy replaces the answer (one that reaches a lower energy
+    at the acceptable tolerance only is solved once more from there), and the search
+    starts again from it; at most :data:`EDGE_TRIALS` trials. (Lifting a whole run to its
+    neighbours' mean b was also tried: it never improved on the cases measured and cost
+    34–65 iterations per trial.) Iterations and time of the trials are added to the
+    result's. A local search: it finds the best of the neighbouring waiting sets, not
+    the global optimum.
+
+    Args:
+        problem: the problem (a fixed cycle time).
+        structure: its :class:`Structure`.
+        res: the converged equality solve.
+        lo: lower speed bounds, (N,) [m/s].
+        hi: upper speed bounds, (N,) [m/s].
+        smoothing: the regulariser's weight [J s⁴/m²].
+
+    Returns:
+        The result with the lowest energy found.
+    """
+    free = lo < hi
+    n = structure.n
+
+    def energy(v: np.ndarray) -> float:
+        return float(structure.values(v * v, 1e-12, 1.0).f)
+
+    best, best_e = res, energy(res.v)
+    spent, spent_time = res.iterations, res.solve_time
+    tried = {_waiting(res.v, lo, free).tobytes()}
+    trials = 0
+    improved = True
+    while improved and trials < EDGE_TRIALS:
+        improved = False
+        v = best.v
+        edge = [k for i, j in _waiting_runs(v, lo, free) for k in (i - 1, j + 1)
+                if 0 <= k < n and free[k]]
+        queue = [np.array(edge)] if EDGE_TOGETHER and len(edge) > 1 else \
+            [np.array([k]) for k in edge]
+        while queue and not improved and trials < EDGE_TRIALS:
+            nodes = queue.pop(0)
+            start = v.copy()
+            start[nodes] = lo[nodes]
+            key = _waiting(start, lo, free).tobytes()
+            if key in tried:
+                continue
+            tried.add(key)
+            trials += 1
+
+            def returning(vv: np.ndarray, it: int, nodes: np.ndarray = nodes,
+                          back: np.ndarray = v[nodes] - lo[nodes]) -> bool:
+                return it == EDGE_PROBE and bool(
+                    np.all(vv[nodes] - lo[nodes] > EDGE_RETURN * back))
+
+            trial = _exact(solve(problem, structure, start, lo, hi, smoothing=smoothing,
+                                 sense=0.0, options=EDGE_OPTIONS, abort=returning))
+            spent += trial.iterations
+            spent_time += trial.solve_time
+            e = energy(trial.v)
+            if _TRACE or _EDGE_TRACE:
+                print(f"edge trial {trials}, nodes {nodes.tolist()} onto the floor: "
+                      f"{trial.message}, {trial.iterations} it, energy "
+                      f"{e / best_e - 1.0:+.2e}")
+            if not trial.success and trial.message.startswith("converged") \
+                    and e < best_e * (1.0 - 1e-9) and trials < EDGE_TRIALS:
+                # lower, but only to the acceptable tolerance: solved again from there
+                trials += 1
+                trial = _exact(solve(problem, structure, trial.v, lo, hi,
+                                     smoothing=smoothing, sense=0.0, options=EDGE_AGAIN))
+                spent += trial.iterations
+                spent_time += trial.solve_time
+                e = energy(trial.v)
+                if _TRACE or _EDGE_TRACE:
+                    print(f"edge trial {trials}, again: {trial.message}, "
+                          f"{trial.iterations} it, energy {e / best_e - 1.0:+.2e}")
+            if trial.success and e < best_e * (1.0 - 1e-9):
+                best, best_e, improved = trial, e, True
+                tried.add(_waiting(trial.v, lo, free).tobytes())
+            elif nodes.size > 1 and trial.message != "aborted":
+                # Not lower: where one moved node stayed on the floor and the others went
+                # back, the answer is that node's own trial; where several stayed (or
+                # the trial failed), each is tried alone.
+                stayed = nodes[_waiting(trial.v, lo, free)[nodes]] if trial.success \
+                    else nodes
+                if stayed.size > 1:
+                    queue += [np.array([k]) for k in stayed]
+    best.iterations, best.solve_time = spent, spent_time
+    return best
 
 
 def _exact(res: Result) -> Result:
