@@ -381,6 +381,25 @@ class _InteriorRows:
                 self.b_coef[..., cols].reshape(m, -1))
 
 
+def _interior_rows(problem: Problem, structure: Structure) -> _InteriorRows:
+    """The structure's interior rows for the problem's path, built once per pair.
+
+    They depend on the path and the structure's grid and limits only, and one fast call
+    solves on a structure up to four times (the first solve, the equality solve, the
+    edge search's trials; a Pareto front more): building them evaluates the path's
+    quintic interpolant inside every interval (~3.4 ms at N = 1000).
+    """
+    cache: dict[int, tuple[object, _InteriorRows]] = structure.__dict__.setdefault(
+        "_interior_rows", {})
+    path = problem.dynamics.path
+    hit = cache.get(id(path))
+    if hit is not None and hit[0] is path:
+        return hit[1]
+    rows = _InteriorRows(problem, structure)
+    cache[id(path)] = (path, rows)
+    return rows
+
+
 def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
           hi: np.ndarray, *, smoothing: float, options: Options | None = None,
           warm: dict[str, np.ndarray] | None = None, sense: float = 1.0,
@@ -411,7 +430,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
     Returns:
         The result of the last round, its iterations those of all rounds.
     """
-    inner = _InteriorRows(problem, structure) if interior else None
+    inner = _interior_rows(problem, structure) if interior else None
     if inner is None or not inner.joints.size:
         return _solve_rows(problem, structure, v0, lo, hi, smoothing=smoothing,
                            options=options, warm=warm, sense=sense, abort=abort)
