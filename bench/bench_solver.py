@@ -135,6 +135,10 @@ def table_rows(n: int, repeats: int, ipopt_repeats: int) -> list[dict[str, Any]]
                "fast_energy_J": fast.energy, "ipopt_energy_J": ref.energy,
                "energy_rel_diff": (fast.energy - ref.energy) / ref.energy,
                "ratio_ipopt_over_fast": t_i / t_f, "ratio_fast_over_toppra": t_f / t_tp}
+        # issue 10: absolute <= 100 ms and <= 4x toppra; no_regen and electrical within 2x
+        goal_ms, goal_ratio = (100.0, 4.0) if name == "absolute" else (200.0, 8.0)
+        row["goal_ms"], row["goal_ratio"] = goal_ms, goal_ratio
+        row["goal_met"] = bool(t_f * 1e3 <= goal_ms and t_f / t_tp <= goal_ratio)
         rows.append(row)
         ipm = row["fast_ipm_s"]
         ipm_text = f", IPM {ipm * 1e3:.1f} ms" if ipm is not None else ""
@@ -142,7 +146,9 @@ def table_rows(n: int, repeats: int, ipopt_repeats: int) -> list[dict[str, Any]]
               f"{fast.iterations} it{ipm_text}"
               f"{', ' + row['fallback_reason'][:50] if row['fallback_reason'] else ''}] "
               f"first call {row['first_call_s'] * 1e3:6.1f} ms  "
-              f"toppra-raw {t_tp * 1e3:5.1f} ms  fast/toppra {t_f / t_tp:5.1f} (goal <= 4)  "
+              f"toppra-raw {t_tp * 1e3:5.1f} ms  fast/toppra {t_f / t_tp:5.1f} "
+              f"(goal <= {goal_ratio:g}, <= {goal_ms:g} ms: "
+              f"{'met' if row['goal_met'] else 'NOT met'})  "
               f"ipopt {t_i * 1e3:7.1f} ms  ipopt/fast {t_i / t_f:6.1f}  "
               f"E fast {fast.energy:.6f} J ipopt {ref.energy:.6f} J "
               f"rel {row['energy_rel_diff']:+.1e}", flush=True)
