@@ -80,3 +80,25 @@ def test_edge_search_reaches_the_ipopt_optimum_or_a_lower_one(
     polished = energy_optimal.solve(problem, backend="ipopt", warm_start=fast.profile)
     assert polished.status is Status.OPTIMAL, polished.reason
     assert polished.energy >= fast.energy * (1 - 1e-8)
+
+
+def test_the_iteration_trace_does_not_change_the_answer(
+        irb3: Robot, thesis_joint_path: Any, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    # JOULEPATH_IPM_TRACE once changed the iterates: with no limit row written (all
+    # screened out), its "which block limits the step" report took argmin of an empty
+    # array, the ValueError reached energy_optimal's numerical-failure path and the
+    # solve went on with every row (3-DOF N = 300: 199 iterations instead of 177).
+    # Oracle: the same solve without the trace, iterate for iterate.
+    problem = Problem.from_path(irb3, thesis_joint_path(300), boundary="cyclic",
+                                min_speed=0.01, cycle_time=CycleTime.fixed(10.0),
+                                energy_model=Electrical())
+    quiet = energy_optimal.solve(problem, backend="fast")
+    monkeypatch.setattr(banded_ipm, "_TRACE", True)
+    traced = energy_optimal.solve(problem, backend="fast")
+    printed = capsys.readouterr().out
+    assert "limits: rows" in printed  # the report ran where no row is written
+    assert traced.iterations == quiet.iterations
+    assert traced.info["limit_rows"] == quiet.info["limit_rows"]
+    assert traced.profile is not None and quiet.profile is not None
+    np.testing.assert_array_equal(traced.profile.b, quiet.profile.b)

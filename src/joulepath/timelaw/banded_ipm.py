@@ -881,7 +881,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                      "zu": max_step(zu[has_hi], dzu[has_hi])}
             which = min(parts, key=parts.__getitem__)
             print(f"    limits: {which} {parts[which]:.2e} a_d {a_d:.2e}")
-            if which == "rows":
+            if which == "rows" and s.size:  # no rows written: nothing to point at
                 neg = ds_ < 0
                 ratio = np.where(neg, -s / np.where(neg, ds_, -1.0), np.inf)
                 i = np.unravel_index(int(np.argmin(ratio)), ratio.shape)
