@@ -33,6 +33,20 @@ MODELS = [Absolute(), NoRegen(), Electrical(), Electrical("brake_resistor"),
           Electrical("regen", 0.7), CopperLoss(5.0)]
 
 
+def _fast_matches_ipopt(problem: Problem, *, rel: float, speed_atol: float) -> None:
+    """The fast back end answers (no fallback) at most ``rel`` above the IPOPT reference's
+    energy, with speeds within ``speed_atol`` [m/s] of the reference's."""
+    fast = energy_optimal.solve(problem, backend="fast")
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.status is Status.OPTIMAL, ref.reason
+    assert fast.ok, fast.reason
+    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.energy <= ref.energy * (1 + rel)
+    assert ref.profile is not None and fast.profile is not None
+    np.testing.assert_allclose(np.sqrt(fast.profile.b), np.sqrt(ref.profile.b),
+                               atol=speed_atol)
+
+
 @pytest.mark.parametrize("model", MODELS, ids=repr)
 def test_objective_terms_reproduce_supply_power(irb6: Robot, model: object) -> None:
     # F(P) of the terms equals the model's supply_power(joint_power(τ, q̇)) pointwise.
@@ -107,14 +121,7 @@ def test_fast_matches_ipopt_on_the_thesis_circle(irb6: Robot, thesis_circle: Cir
     jp = JointPath.from_cartesian(robot, thesis_circle, n=400)
     problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
                                 cycle_time=CycleTime.fixed(10.0), energy_model=model)
-    fast = energy_optimal.solve(problem, backend="fast")
-    ref = energy_optimal.solve(problem, backend="ipopt")
-    assert ref.status is Status.OPTIMAL, ref.reason
-    assert fast.ok, fast.reason
-    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
-    assert fast.energy <= ref.energy * (1 + 1e-6)
-    assert ref.profile is not None and fast.profile is not None
-    np.testing.assert_allclose(np.sqrt(fast.profile.b), np.sqrt(ref.profile.b), atol=1e-4)
+    _fast_matches_ipopt(problem, rel=1e-6, speed_atol=1e-4)
 
 
 @pytest.mark.parametrize("model", [Absolute(), NoRegen()], ids=repr)
@@ -398,17 +405,10 @@ def test_fast_matches_ipopt_on_copps_problem(irb3: Robot, thesis_circle: Circle,
     # Time + copper losses (convex in b), free cycle time, from the scaled start; at
     # w = 100 W torque and acceleration limits bind.
     problem = _copp_problem(irb3, thesis_circle, 150, w)
-    fast = energy_optimal.solve(problem, backend="fast")
-    ref = energy_optimal.solve(problem, backend="ipopt")
-    assert ref.status is Status.OPTIMAL, ref.reason
-    assert fast.ok, fast.reason
-    assert fast.info["backend"] == "fast", fast.info.get("fallback_reason")
     # The problem is convex in b: one optimum. (At w = 100 W the interior-rows round
     # from cold duals ended 1.8e-7 above IPOPT's; with the node rows' duals carried
     # over, banded_ipm.INTERIOR_WARM, 4.7e-9.)
-    assert fast.energy <= ref.energy * (1 + 1e-7)
-    assert ref.profile is not None and fast.profile is not None
-    np.testing.assert_allclose(np.sqrt(fast.profile.b), np.sqrt(ref.profile.b), atol=1e-3)
+    _fast_matches_ipopt(problem, rel=1e-7, speed_atol=1e-3)
 
 
 def test_fast_matches_ipopt_absolute_with_a_time_bound(irb3: Robot,
