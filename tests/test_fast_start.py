@@ -1,9 +1,10 @@
 """The fast back end's retries before the IPOPT fallback, IPOPT as oracle.
 
 Random 3-DOF waypoint paths with min_speed 0 near T_min: from the constant-speed start
-the banded solve failed on 7 of these 8 at N = 60 (a line search from a start that
-violates the limits); from T_min's profile slowed to T, which meets every limit, all 8
-converge. The 6-DOF thesis circle a hair above T_min ends at the error floor of an optimum on
+the banded solve failed on 7 of 8 such cases at N = 60 (a line search from a start
+that violates the limits); from T_min's profile slowed to T, which meets every limit,
+all 8 converged. Since that start is scaled (banded_ipm.scaled_start) 3 of 6 seeds at
+1.3 T_min still need the second start (seeds 2, 3, 5). The 6-DOF thesis circle a hair above T_min ends at the error floor of an optimum on
 the kinks of |P| (acceptable only at μ_min = 1e-11); ending the barrier at
 ``FLOOR_MU_MIN`` converges.
 """
@@ -27,8 +28,11 @@ def _random_path(robot: Robot, seed: int, n: int) -> JointPath:
     return JointPath.from_waypoints(q, n=n)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [2, 3])
 def test_random_path_near_t_min_is_answered_fast(seed: int, irb3: Robot) -> None:
+    # Seeds whose constant-speed start breaks the cycle-time row's domain at 1.3 T_min
+    # (seeds 0 and 1 are answered from that start since it is scaled: banded_ipm.
+    # scaled_start); the time-optimal second start must answer them.
     base = Problem.from_path(irb3, _random_path(irb3, seed, 60), boundary="cyclic",
                              min_speed=0.0)
     problem = base.with_(cycle_time=CycleTime.fixed(1.3 * minimum_time(base)))
@@ -36,6 +40,7 @@ def test_random_path_near_t_min_is_answered_fast(seed: int, irb3: Robot) -> None
     ref = energy_optimal.solve(problem, backend="ipopt")
     assert ref.ok
     assert fast.ok and fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.info["fast_start"] == "time_optimal", fast.info["fast_stage"]
     assert fast.cycle_time == pytest.approx(problem.cycle_time.value, rel=1e-9)
     assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy
 
@@ -66,5 +71,8 @@ def test_circle_at_t_min_is_answered_fast(irb6: Robot, thesis_circle: Circle) ->
     ref = energy_optimal.solve(problem, backend="ipopt")
     assert ref.ok
     assert fast.ok and fast.info["backend"] == "fast", fast.info.get("fallback_reason")
-    # the barrier ends at 1e-10, not 1e-11: a little above IPOPT's energy
+    # the barrier ends at 1e-10, not 1e-11: a little above IPOPT's energy, and the
+    # answer says so
+    assert fast.info["fast_mu_min"] == energy_optimal.FLOOR_MU_MIN
+    assert "mu_min" in fast.info["fast_stage"]
     assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy

@@ -85,6 +85,6 @@ def test_a_profile_too_slow_to_sample_is_refused_not_allocated(result: RunResult
     assert f"{target:.6g} s" in str(err.value)
     check = verify(result.problem, slow)
     assert not check.passed and "not verified at the controller rate" in check.violations[0]
-    # just under the cap it samples as usual
+    # far under the cap (a 0.1 % fraction keeps the test fast) it samples as usual
     ok = Profile(base.s, np.full(dyn.n, (length / (0.001 * MAX_SAMPLES * dt)) ** 2))
     assert sample_trajectory(dyn, ok).t.shape[0] == pytest.approx(0.001 * MAX_SAMPLES, abs=2)

@@ -289,6 +289,9 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                    solve_time=time.perf_counter() - t_start, iterations=iterations,
                    backend="fast", ipm_time_s=ipm_time, ipm_state=res.state,
                    cycle_time_senses=senses, nlp_rounds=rounds,
+                   fast_stage=att.message, fast_start=att.start,
+                   fast_mu_min=(att.floor[0].mu_min if att.floor is not None
+                                else banded_ipm.Options().mu_min),
                    limit_rows=sorted(f"{k}:{problem.robot.joint_names[j]}"
                                      for k, j in (st.limit_rows if st.limit_rows is not None
                                                   else _all_rows(problem))))
@@ -355,12 +358,16 @@ def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                                  f"{e})")
                     out.message = out.fatal
                     return out
+                # said in the answer's fast_stage, so a swallowed error stays visible
+                retried += f" (screened rows: {type(e).__name__}: {e})"
                 res = None
             out.res, out.structure = res, st
             if st.limit_rows is None:
                 assert res is not None  # a numerical failure with every row returned above
+                # (Not after the T = T_fix equality solve, senses 2: PATIENT_OPTIONS
+                # change the first solve only, so it would stagnate again the same way.)
                 if (res.success or options is not None or PATIENT_OPTIONS is None
-                        or problem.cycle_time.kind != "fixed"
+                        or problem.cycle_time.kind != "fixed" or out.senses == 2
                         or not res.message.startswith("stagnated")):
                     break
                 # Every row written and stopped by the fail-fast rules: once more, patient.
@@ -396,8 +403,9 @@ def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                     out.floor = (options, eq_options)
                     retried += (f" (ended at mu_min {FLOOR_MU_MIN:g}: the error stayed at "
                                 f"its floor at the default mu_min)")
-            except (ArithmeticError, ValueError, np.linalg.LinAlgError):
-                pass
+            except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
+                retried += (f" (the mu_min {FLOOR_MU_MIN:g} retry failed: "
+                            f"{type(e).__name__}: {e})")
     out.message = f"{out.res.message}{retried}"
     return out
 
@@ -408,8 +416,10 @@ def _hinted(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
 
     When the previous point of a front was answered by the floor retry, its faster
     neighbour often is too (the error floor grows towards T_min); that stage is then
-    run directly: the same start, every row, the same settings as the ladder's last
-    solve (so the same answer), without the attempts before it. None without a hint;
+    run directly: the same kind of start, every row, the same settings as the ladder's
+    last solve, without the attempts before it. Its answer can differ from an
+    independent solve's (which may reach that stage from another start): by ~1e-10
+    relative on the 6-DOF circle near T_min. None without a hint;
     an unsuccessful attempt when it did not converge (the caller runs the whole ladder
     and counts its iterations).
     """

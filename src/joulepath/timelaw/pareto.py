@@ -65,8 +65,9 @@ def pareto_front(problem: Problem, *, points: int = 8, max_factor: float = 4.0,
     start) and, for the points that fall back to IPOPT, the CasADi NLP (graph,
     derivatives, sparsity: only the cycle-time row's bounds move). Each point starts and
     screens its rows as an independent solve does (see :data:`WARM_START` and
-    :data:`SHARE_STRUCTURE` for what the alternatives measured), so every point is that
-    solve's answer.
+    :data:`SHARE_STRUCTURE` for what the alternatives measured); a point next to one the
+    floor retry answered starts at that stage (``energy_optimal.USE_FLOOR_HINT``), which
+    can differ from its independent solve by ~1e-10 relative.
 
     Args:
         problem: the problem (its cycle-time field is replaced per point).

@@ -48,6 +48,9 @@ class SolutionInfo(TypedDict, total=False):
     cycle_time_senses: int  # 2 when the fixed T bound from below (second solve)
     nlp_rounds: int  # NLP solves with added limit/jerk rows
     limit_rows: list[str]  # "kind:joint" rows kept by the screening
+    fast_stage: str  # how the fast back end got there (retries, second start, floor)
+    fast_start: str  # its start: "guess" (scaled constant speed) or "time_optimal"
+    fast_mu_min: float  # the barrier level its answer ended at (default 1e-11)
     jerk_rows: list[str]  # joints with jerk rows
     resolved_from_dp: bool  # re-solved from the certificate's DP profile
     # the time-optimal methods (time_optimal, topp_own) and T_min
