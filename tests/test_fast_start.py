@@ -4,9 +4,9 @@ Random 3-DOF waypoint paths with min_speed 0 near T_min: from the constant-speed
 the banded solve failed on 7 of 8 such cases at N = 60 (a line search from a start
 that violates the limits); from T_min's profile slowed to T, which meets every limit,
 all 8 converged. Since that start is scaled (banded_ipm.scaled_start) 3 of 6 seeds at
-1.3 T_min still need the second start (seeds 2, 3, 5). The 6-DOF thesis circle a hair above T_min ends at the error floor of an optimum on
-the kinks of |P| (acceptable only at μ_min = 1e-11); ending the barrier at
-``FLOOR_MU_MIN`` converges.
+1.3 T_min still need the second start (seeds 2, 3, 5). The 6-DOF thesis circle a hair
+above T_min ends at the error floor of an optimum on the kinks of |P| (acceptable only
+at μ_min = 1e-11); ending the barrier at ``FLOOR_MU_MIN`` converges.
 """
 
 from __future__ import annotations
