@@ -6,6 +6,7 @@ import functools
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from helpers import THESIS_CENTER, THESIS_START, TILTED_DOWN, arm_urdf
@@ -19,6 +20,14 @@ from joulepath.run import RunResult, example_result
 @pytest.fixture(scope="session")
 def irb6() -> Robot:
     return irb1600()
+
+
+@pytest.fixture(scope="session")
+def irb6_tool(irb6: Robot) -> Robot:
+    """The IRB 1600 with the thesis circle's 100 mm tool along the flange's z axis."""
+    tool = np.eye(4)
+    tool[2, 3] = 0.1
+    return irb6.with_tool(tool)
 
 
 @pytest.fixture(scope="session")

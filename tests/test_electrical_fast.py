@@ -28,7 +28,7 @@ from joulepath.timelaw.solution import Status
 
 @pytest.mark.parametrize("regeneration", ["dc_bus", "regen"])
 def test_continuation_reaches_the_ipopt_optimum_or_a_lower_one(
-        irb6: Robot, thesis_circle: Circle, monkeypatch: pytest.MonkeyPatch,
+        irb6_tool: Robot, thesis_circle: Circle, monkeypatch: pytest.MonkeyPatch,
         regeneration: Any) -> None:
     # The 6-DOF thesis circle (100 mm tool) on 250 points with a 100-point coarse grid:
     # the code path the default takes for N ≥ 1000, at a size whose IPOPT reference is
@@ -43,9 +43,7 @@ def test_continuation_reaches_the_ipopt_optimum_or_a_lower_one(
         return sample(problem, n_s)
 
     monkeypatch.setattr(subgrid, "subsample", spy)
-    tool = np.eye(4)
-    tool[2, 3] = 0.1
-    robot = irb6.with_tool(tool)
+    robot = irb6_tool
     jp = JointPath.from_cartesian(robot, thesis_circle, n=250)
     problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
                                 cycle_time=CycleTime.fixed(10.0),

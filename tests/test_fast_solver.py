@@ -85,20 +85,16 @@ def test_path_friction_is_the_exact_law_with_its_derivatives(law: object) -> Non
 
 
 @pytest.fixture(scope="module")
-def circle6(irb6: Robot) -> JointPath:
-    tool = np.eye(4)
-    tool[2, 3] = 0.1
-    robot = irb6.with_tool(tool)
+def circle6(irb6_tool: Robot) -> JointPath:
+    robot = irb6_tool
     circle = Circle(center=(0.60, 0.0, 0.13), radius=0.15, start=(0.75, 0.0, 0.13))
     return JointPath.from_cartesian(robot, circle, n=40)
 
 
 @pytest.mark.parametrize("model", MODELS, ids=repr)
-def test_banded_derivatives_match_finite_differences(irb6: Robot, circle6: JointPath,
+def test_banded_derivatives_match_finite_differences(irb6_tool: Robot, circle6: JointPath,
                                                      model: object) -> None:
-    tool = np.eye(4)
-    tool[2, 3] = 0.1
-    problem = Problem.from_path(irb6.with_tool(tool), circle6, boundary="cyclic",
+    problem = Problem.from_path(irb6_tool, circle6, boundary="cyclic",
                                 cycle_time=CycleTime.fixed(10.0), energy_model=model)
     st_ = banded_ipm.Structure(problem)
     n = circle6.n
@@ -113,11 +109,9 @@ def test_banded_derivatives_match_finite_differences(irb6: Robot, circle6: Joint
 
 
 @pytest.mark.parametrize("model", [Absolute(), NoRegen()], ids=repr)
-def test_fast_matches_ipopt_on_the_thesis_circle(irb6: Robot, thesis_circle: Circle,
+def test_fast_matches_ipopt_on_the_thesis_circle(irb6_tool: Robot, thesis_circle: Circle,
                                                  model: object) -> None:
-    tool = np.eye(4)
-    tool[2, 3] = 0.1
-    robot = irb6.with_tool(tool)
+    robot = irb6_tool
     jp = JointPath.from_cartesian(robot, thesis_circle, n=400)
     problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
                                 cycle_time=CycleTime.fixed(10.0), energy_model=model)
@@ -125,13 +119,11 @@ def test_fast_matches_ipopt_on_the_thesis_circle(irb6: Robot, thesis_circle: Cir
 
 
 @pytest.mark.parametrize("model", [Absolute(), NoRegen()], ids=repr)
-def test_fast_matches_ipopt_rest_to_rest(irb6: Robot, thesis_circle: Circle,
+def test_fast_matches_ipopt_rest_to_rest(irb6_tool: Robot, thesis_circle: Circle,
                                          model: object) -> None:
     # Rest to rest: the 1/√b terms next to the standstill ends (before the slack reset
     # this fell back to IPOPT after 60 iterations).
-    tool = np.eye(4)
-    tool[2, 3] = 0.1
-    robot = irb6.with_tool(tool)
+    robot = irb6_tool
     jp = JointPath.from_cartesian(robot, thesis_circle, n=100)
     problem = Problem.from_path(robot, jp, boundary="rest", min_speed=0.01,
                                 cycle_time=CycleTime.fixed(3.0), energy_model=model)
@@ -147,13 +139,11 @@ def test_fast_matches_ipopt_rest_to_rest(irb6: Robot, thesis_circle: Circle,
 
 @pytest.mark.parametrize("dof", [3, 6])
 def test_fast_electrical_matches_ipopt_with_time_binding_from_below(
-        irb3: Robot, irb6: Robot, thesis_circle: Circle, dof: int) -> None:
+        irb3: Robot, irb6_tool: Robot, thesis_circle: Circle, dof: int) -> None:
     # With drive losses the energy falls with speed: the fixed cycle time binds from
     # below (the free optimum takes 1.7–2.1 s of the 10 s), so the fast back end solves
     # again with T = T_fix as an equality; before, it always fell back to IPOPT.
-    tool = np.eye(4)
-    tool[2, 3] = 0.1
-    robot = irb6.with_tool(tool) if dof == 6 else irb3
+    robot = irb6_tool if dof == 6 else irb3
     jp = JointPath.from_cartesian(robot, thesis_circle, n=100)
     problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
                                 cycle_time=CycleTime.fixed(10.0), energy_model=Electrical())
@@ -340,15 +330,13 @@ def test_fast_electrical_3dof_n400_reaches_the_reference_optimum(irb3: Robot,
     assert fast.energy <= ref.energy * (1 + 1e-6)
 
 
-def test_screened_no_regen_circle_converges_to_the_tolerance(irb6: Robot,
+def test_screened_no_regen_circle_converges_to_the_tolerance(irb6_tool: Robot,
                                                              thesis_circle: Circle) -> None:
     # The cycle-time slack is the row's value 1 − T/T_max: with a fraction to the boundary
     # of 1 − μ a step took it to round-off (2e-16) at μ = 1e-11, and this solve stalled at
     # the acceptable level only (the fast call then solved again with every row). The
     # answer is checked against the limits it left out and the time law's cycle time.
-    tool = np.eye(4)
-    tool[2, 3] = 0.1
-    robot = irb6.with_tool(tool)
+    robot = irb6_tool
     jp = JointPath.from_cartesian(robot, thesis_circle, n=1000)
     problem = Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
                                 cycle_time=CycleTime.fixed(10.0), energy_model=NoRegen())

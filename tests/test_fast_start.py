@@ -58,12 +58,10 @@ def test_no_second_start_for_a_free_cycle_time(irb3: Robot) -> None:
     assert t == pytest.approx(1.5 * minimum_time(base), rel=1e-12)
 
 
-def test_circle_at_t_min_is_answered_fast(irb6: Robot, thesis_circle: Circle) -> None:
+def test_circle_at_t_min_is_answered_fast(irb6_tool: Robot, thesis_circle: Circle) -> None:
     """6-DOF thesis circle (100 mm tool), N = 100, 1.001 T_min: acceptable only at
     μ_min = 1e-11 (FLOOR_MU_MIN off: IPOPT fallback), converged at 1e-10."""
-    tool = np.eye(4)
-    tool[2, 3] = 0.1
-    robot = irb6.with_tool(tool)
+    robot = irb6_tool
     base = Problem.from_path(robot, JointPath.from_cartesian(robot, thesis_circle, 100),
                              boundary="cyclic", min_speed=0.01)
     problem = base.with_(cycle_time=CycleTime.fixed(1.001 * minimum_time(base)))
