@@ -250,9 +250,7 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
         else:
             att = _attempt(problem, v0, lo, hi, smoothing, structure, warm_state)
             if hinted is not None:  # its iterations count
-                att.iterations += hinted.iterations
-                att.rounds += hinted.rounds
-                att.ipm_time += hinted.ipm_time
+                att.spent_after(hinted)
         if not att.success and TIME_OPTIMAL_START and warm_start is None:
             start = _time_optimal_start(problem)
             if start is not None:
@@ -260,9 +258,7 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 # min_speed 0), the time-optimal profile slowed to T meets every limit.
                 again = _attempt(problem, start, lo, hi, smoothing, structure, None)
                 again.start = "time_optimal"
-                again.iterations += att.iterations
-                again.rounds += att.rounds
-                again.ipm_time += att.ipm_time
+                again.spent_after(att)
                 again.message += f" (from the constant-speed start: {att.message})"
                 att = again
     except banded_ipm.Unsupported as e:
@@ -320,6 +316,12 @@ class _Attempt:
     @property
     def success(self) -> bool:
         return self.res is not None and self.res.success and not self.fatal
+
+    def spent_after(self, earlier: _Attempt) -> None:
+        """Count an earlier, unsuccessful attempt's work in this one's."""
+        self.iterations += earlier.iterations
+        self.rounds += earlier.rounds
+        self.ipm_time += earlier.ipm_time
 
 
 def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
