@@ -390,6 +390,10 @@ class Structure:
             self._add_tau_rows(rows, fric)
         return rows
 
+    def cycle_time(self, v: np.ndarray) -> float:
+        """Cycle time of node speeds v (N,) [m/s] on this grid: Σ_k 2Δs_k/(v_k + v_{k+1}) [s]."""
+        return float(np.sum(2.0 * self.ds / (v[:-1] + v[1:])))
+
     def row_values(self, b: np.ndarray) -> np.ndarray:
         """The limit rows' values (2, M, R) at b alone (as :meth:`values` computes them)."""
         sp = _Speeds(b)

@@ -306,7 +306,7 @@ def _restore_time(st: Structure, b: np.ndarray, c_target: float, t_max: float,
     out = b
     for _ in range(4):
         v = np.sqrt(np.maximum(out, 0.0))
-        t = float(np.sum(2.0 * st.ds / (v[:-1] + v[1:])))
+        t = st.cycle_time(v)
         lam2 = (t / (t_max * (1.0 - sense * c_target))) ** 2
         if abs(lam2 - 1.0) < 1e-14:
             break
@@ -918,8 +918,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 # T = T_fix: the trial point is always restored (below), so only its
                 # cycle time and row values are needed, not a whole evaluation.
                 restored: _Eval | None = None
-                t_trial = float(np.sum(2.0 * st.ds / (np.sqrt(np.maximum(vt[:-1], 0.0))
-                                                      + np.sqrt(np.maximum(vt[1:], 0.0)))))
+                t_trial = st.cycle_time(np.sqrt(np.maximum(vt, 0.0)))
                 if abs(t_trial / t_fix - 1.0) > 1e-15:
                     vr = _restore_time(st, vt, 0.0, t_fix, lo, hi, free, 1.0)
                     er = evaluate(vr, None, True)
@@ -1064,7 +1063,7 @@ def solve_time_law(problem: Problem, structure: Structure, v0: np.ndarray, lo: n
     if not res.time_not_binding:
         if not (res.success and fixed):
             return res, 1
-        t = float(np.sum(2.0 * structure.ds / (res.v[:-1] + res.v[1:])))
+        t = structure.cycle_time(res.v)
         if t >= ct.value * (1.0 - 1e-7):  # type: ignore[operator]
             return res, 1
     if equality_options is None:
@@ -1373,7 +1372,7 @@ def scaled_start(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarra
     x_lo = max(x_lo, np.log(1e-3))
     x_hi = min(x_hi, np.log(1e3))
     if ct.kind == "max" and ct.value is not None:
-        t0 = float(np.sum(2.0 * st.ds / (v0[:-1] + v0[1:])))
+        t0 = st.cycle_time(v0)
         x_lo = max(x_lo, float(np.log(t0 / (ct.value * (1.0 - 1e-3)))))
     if not x_lo < x_hi:
         return v0
