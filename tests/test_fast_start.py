@@ -1,5 +1,11 @@
 """The fast back end's retries before the IPOPT fallback, IPOPT as oracle.
 
+What a user relies on is asserted on every CPU: the answer (status, cycle time, energy
+within IPOPT's tolerance of the reference). Which retry answers a case depends on the
+last digits of the iterates, and so on the BLAS kernel (OpenBLAS's Haswell and SkylakeX
+kernels took different stages on the 6-DOF circle below), so the retries themselves are
+tested where they are made to run: the stage before them is forced to fail.
+
 Random 3-DOF waypoint paths with min_speed 0 near T_min: from the constant-speed start
 the banded solve failed on 7 of 8 such cases at N = 60 (a line search from a start
 that violates the limits); from T_min's profile slowed to T, which meets every limit,
@@ -11,13 +17,16 @@ at μ_min = 1e-11); ending the barrier at ``FLOOR_MU_MIN`` converges.
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Any
+
 import numpy as np
 import pytest
 
 from joulepath.joint_path import JointPath
 from joulepath.path import Circle
 from joulepath.robot import Robot
-from joulepath.timelaw import CycleTime, Problem, energy_optimal
+from joulepath.timelaw import CycleTime, Problem, banded_ipm, energy_optimal
 from joulepath.timelaw.tmin import minimum_time
 
 
@@ -40,8 +49,37 @@ def test_random_path_near_t_min_is_answered_fast(seed: int, irb3: Robot) -> None
     ref = energy_optimal.solve(problem, backend="ipopt")
     assert ref.ok
     assert fast.ok and fast.info["backend"] == "fast", fast.info.get("fallback_reason")
-    assert fast.info["fast_start"] == "time_optimal", fast.info["fast_stage"]
     assert fast.cycle_time == pytest.approx(problem.cycle_time.value, rel=1e-9)
+    assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy
+
+
+def test_time_optimal_second_start_answers_when_the_first_fails(
+        monkeypatch: pytest.MonkeyPatch, irb3: Robot) -> None:
+    """The first attempt forced to fail: the time-optimal start answers, at IPOPT's optimum."""
+    base = Problem.from_path(irb3, _random_path(irb3, 2, 60), boundary="cyclic",
+                             min_speed=0.0)
+    problem = base.with_(cycle_time=CycleTime.fixed(1.3 * minimum_time(base)))
+    real = energy_optimal._attempt
+    calls: list[int] = []
+
+    def first_fails(*args: object, **kwargs: object) -> energy_optimal._Attempt:
+        calls.append(1)
+        att = real(*args, **kwargs)  # type: ignore[arg-type]
+        if len(calls) == 1:
+            assert att.res is not None
+            att.res = dataclasses.replace(att.res, success=False, message="forced failure")
+            att.message = "forced failure"
+        return att
+
+    monkeypatch.setattr(energy_optimal, "_attempt", first_fails)
+    fast = energy_optimal.solve(problem)
+    monkeypatch.setattr(energy_optimal, "_attempt", real)
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.ok
+    assert len(calls) == 2
+    assert fast.ok and fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.info["fast_start"] == "time_optimal"
+    assert "forced failure" in fast.info["fast_stage"]  # the first attempt is reported
     assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy
 
 
@@ -59,18 +97,49 @@ def test_no_second_start_for_a_free_cycle_time(irb3: Robot) -> None:
 
 
 def test_circle_at_t_min_is_answered_fast(irb6_tool: Robot, thesis_circle: Circle) -> None:
-    """6-DOF thesis circle (100 mm tool), N = 100, 1.001 T_min: acceptable only at
-    μ_min = 1e-11 (FLOOR_MU_MIN off: IPOPT fallback), converged at 1e-10."""
-    robot = irb6_tool
-    base = Problem.from_path(robot, JointPath.from_cartesian(robot, thesis_circle, 100),
-                             boundary="cyclic", min_speed=0.01)
-    problem = base.with_(cycle_time=CycleTime.fixed(1.001 * minimum_time(base)))
+    """6-DOF thesis circle (100 mm tool), N = 100, 1.001 T_min: the optimum holds joint
+    powers at zero on the kinks of |P|, where the error floor sits near tol; whichever
+    stage answers (on some kernels the default barrier converges, on others the floor
+    retry is needed), the answer is IPOPT's optimum."""
+    problem = _circle_near_t_min(irb6_tool, thesis_circle)
     fast = energy_optimal.solve(problem)
     ref = energy_optimal.solve(problem, backend="ipopt")
     assert ref.ok
     assert fast.ok and fast.info["backend"] == "fast", fast.info.get("fallback_reason")
-    # the barrier ends at 1e-10, not 1e-11: a little above IPOPT's energy, and the
-    # answer says so
-    assert fast.info["fast_mu_min"] == energy_optimal.FLOOR_MU_MIN
+    assert fast.cycle_time == pytest.approx(problem.cycle_time.value, rel=1e-9)
+    assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy
+
+
+def test_floor_retry_answers_an_acceptable_only_solve(
+        monkeypatch: pytest.MonkeyPatch, irb6_tool: Robot, thesis_circle: Circle) -> None:
+    """Every solve that converges at the default barrier end forced to 'acceptable only'
+    (on some kernels one does: the patient retry at μ_min = 1e-11): the retry whose
+    barrier ends at FLOOR_MU_MIN answers, says so, and is IPOPT's optimum."""
+    assert energy_optimal.FLOOR_MU_MIN is not None
+    problem = _circle_near_t_min(irb6_tool, thesis_circle)
+    real = banded_ipm.solve_time_law
+    floor = energy_optimal.FLOOR_MU_MIN
+
+    def acceptable_only(*args: Any, **kwargs: Any) -> tuple[banded_ipm.Result, int]:
+        res, senses = real(*args, **kwargs)
+        options = kwargs.get("options")
+        if res.success and (options is None or options.mu_min != floor):
+            res = dataclasses.replace(res, success=False,
+                                      message="converged to the acceptable tolerance only")
+        return res, senses
+
+    monkeypatch.setattr(banded_ipm, "solve_time_law", acceptable_only)
+    fast = energy_optimal.solve(problem)
+    monkeypatch.setattr(banded_ipm, "solve_time_law", real)
+    ref = energy_optimal.solve(problem, backend="ipopt")
+    assert ref.ok
+    assert fast.ok and fast.info["backend"] == "fast", fast.info.get("fallback_reason")
+    assert fast.info["fast_mu_min"] == floor
     assert "mu_min" in fast.info["fast_stage"]
     assert abs(fast.energy - ref.energy) <= 1e-6 * ref.energy
+
+
+def _circle_near_t_min(robot: Robot, circle: Circle) -> Problem:
+    base = Problem.from_path(robot, JointPath.from_cartesian(robot, circle, 100),
+                             boundary="cyclic", min_speed=0.01)
+    return base.with_(cycle_time=CycleTime.fixed(1.001 * minimum_time(base)))

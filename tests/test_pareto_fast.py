@@ -46,7 +46,9 @@ def test_front_points_are_the_independent_optima(
             assert abs(rel) <= 1e-6, (t, rel)  # the same optimum (IPOPT's tol is 1e-8)
             alone = energy_optimal.solve(point)
             assert alone.info["backend"] == "fast"
-            assert sol.energy == pytest.approx(alone.energy, rel=1e-9)
+            # both stopped at the fast solver's tol 1e-8, possibly by different stages
+            # (a front may start a point at its neighbour's), so not to the last digit
+            assert sol.energy == pytest.approx(alone.energy, rel=1e-6)
         else:
             assert abs(rel) <= 1e-12, (t, rel)  # same NLP, same start
 
@@ -115,5 +117,7 @@ def test_shared_every_row_structure_gives_the_same_optima(
         shared = energy_optimal.solve(point, reuse=reuse)
         alone = energy_optimal.solve(point)
         assert shared.info["backend"] == alone.info["backend"] == "fast"
-        assert shared.energy == pytest.approx(alone.energy, rel=1e-9)
+        # two solves of the same optimum, each stopped at the fast solver's tol 1e-8 with
+        # other rows (so other iterates): equal within that tolerance, not to the digit
+        assert shared.energy == pytest.approx(alone.energy, rel=1e-6)
     assert reuse.structure is not None and reuse.structure.limit_rows is None
