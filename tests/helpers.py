@@ -10,6 +10,7 @@ import pinocchio as pin
 
 from joulepath.joint_path import JointPath
 from joulepath.path import TOOL_DOWN
+from joulepath.timelaw import Problem
 
 #: A conftest fixture's builder: the joint path of a shared circle with n grid points.
 JointPathOfN = Callable[[int], JointPath]
@@ -97,3 +98,149 @@ def banded_fd(ev: Callable[[np.ndarray], Any], b: np.ndarray, idx: np.ndarray,
     g_fd = np.array([(p.f - m.f) / (2 * h) for p, m in pairs])
     h_fd = np.array([(p.grad_f(n) - m.grad_f(n)) / (2 * h) for p, m in pairs])
     return e0, g, hess, g_fd, h_fd
+
+
+def ur5_like_urdf() -> str:
+    """A 6-DOF arm with UR5 geometry (DH: d1 0.0892, a2 0.425, a3 0.392, d4 0.109,
+    d5 0.0947, d6 0.0823 m) and UR5-like masses, without meshes; ``tool0`` at the flange."""
+    links = [
+        ("base_link", _inertial(4.0, (0, 0, 0), 0.0044, 0.0044, 0.0072)),
+        ("shoulder_link", _inertial(3.7, (0, 0, 0), 0.015, 0.015, 0.0104)),
+        ("upper_arm_link", _inertial(8.393, (-0.2125, 0.0, 0.136), 0.0151, 0.134, 0.134)),
+        ("forearm_link", _inertial(2.275, (-0.196, 0.0, 0.0165), 0.0041, 0.0312, 0.0312)),
+        ("wrist_1_link", _inertial(1.219, (0, 0, 0), 0.002, 0.002, 0.0022)),
+        ("wrist_2_link", _inertial(1.219, (0, 0, 0), 0.0018, 0.0018, 0.0022)),
+        ("wrist_3_link", _inertial(0.1879, (0, 0, -0.0153), 8.1e-5, 8.1e-5, 1.3e-4)),
+        ("tool0", ""),
+    ]
+    half_pi = "1.5707963267948966"
+    joints = [
+        ("shoulder_pan_joint", "base_link", "shoulder_link", "0 0 0.089159", "0 0 0", 150),
+        ("shoulder_lift_joint", "shoulder_link", "upper_arm_link", "0 0 0",
+         f"{half_pi} 0 0", 150),
+        ("elbow_joint", "upper_arm_link", "forearm_link", "-0.425 0 0", "0 0 0", 150),
+        ("wrist_1_joint", "forearm_link", "wrist_1_link", "-0.39225 0 0.10915", "0 0 0", 28),
+        ("wrist_2_joint", "wrist_1_link", "wrist_2_link", "0 -0.09465 0", f"{half_pi} 0 0",
+         28),
+        ("wrist_3_joint", "wrist_2_link", "wrist_3_link", "0 0.0823 0",
+         f"{half_pi} 3.141592653589793 3.141592653589793", 28),
+    ]
+    parts = ['<?xml version="1.0"?>', '<robot name="ur5_like">']
+    parts += [f'<link name="{n}">{i}</link>' for n, i in links]
+    for name, parent, child, xyz, rpy, effort in joints:
+        parts.append(
+            f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="{child}"/><origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="0 0 1"/>'
+            f'<limit lower="-6.283" upper="6.283" effort="{effort}" velocity="3.1416"/>'
+            '</joint>')
+    parts.append('<joint name="tool0_joint" type="fixed"><parent link="wrist_3_link"/>'
+                 '<child link="tool0"/><origin xyz="0 0 0" rpy="0 0 0"/></joint>')
+    parts.append("</robot>")
+    return "\n".join(parts)
+
+
+#: UR5 torque limits scaled by 0.28 (150 → 42, 28 → 7.84 N·m), so that RNEA plus
+#: friction binds; viscous friction large enough to matter at those speeds.
+UR5_SIDECAR = """
+limits:
+  shoulder_pan_joint: {torque: 42.0}
+  shoulder_lift_joint: {torque: 42.0}
+  elbow_joint: {torque: 42.0}
+  wrist_1_joint: {torque: 7.84}
+  wrist_2_joint: {torque: 7.84}
+  wrist_3_joint: {torque: 7.84}
+friction:
+  shoulder_pan_joint: {type: coulomb_viscous, fc: 3.0, fv: 10.0}
+  shoulder_lift_joint: {type: coulomb_viscous, fc: 3.0, fv: 10.0}
+  elbow_joint: {type: coulomb_viscous, fc: 3.0, fv: 10.0}
+  wrist_1_joint: {type: coulomb_viscous, fc: 0.8, fv: 2.0}
+  wrist_2_joint: {type: coulomb_viscous, fc: 0.8, fv: 2.0}
+  wrist_3_joint: {type: coulomb_viscous, fc: 0.8, fv: 2.0}
+"""
+
+#: A pose of the UR5-like arm away from singularities (elbow up, tool down) [rad].
+UR5_Q0 = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
+
+
+def _frozen_torque_class() -> Any:
+    import toppra.constraint as tc
+    from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
+
+    class FrozenTorque(tc.LinearConstraint):
+        """Rows a u + b x + c ≤ 0 per node (N, F), on both ends of every interval."""
+
+        def __init__(self, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> None:
+            super().__init__()
+            self.set_discretization_type(tc.DiscretizationType.Interpolation)
+            self.identical = True
+            self._rows = (a, b, c)
+
+        def compute_constraint_params(self, path: Any, gridpoints: np.ndarray,
+                                      *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+            a, b, c = self._rows
+            f = a.shape[1]
+            return canlinear_colloc_to_interpolate(a, b, c, np.eye(f), np.zeros(f), None,
+                                                   None, gridpoints, identical=True)
+
+    return FrozenTorque
+
+
+def fixed_point_toppra_t_min(problem: Problem, iterations: int = 80
+                             ) -> tuple[float, np.ndarray]:
+    """T_min by toppra with the friction torque frozen per node, to a fixed point.
+
+    An oracle independent of joulepath's time-optimal rows: toppra's own velocity
+    constraint and solver; friction from the robot's exact law at the previous iterate's
+    node speeds (damped iteration), with the requirement where friction jumps inside an
+    interval written here on its own (a joint reversing between two nodes needs the limit
+    with friction of either sign, a rest end with every friction value of its first
+    interval). Rest-to-rest, no acceleration limits (the tests' sidecars set none).
+
+    Returns:
+        (T_min [s], b (N,) [m²/s²]).
+    """
+    import toppra.algorithm as talgo
+    import toppra.constraint as tc
+
+    from joulepath.timelaw.time_optimal import _toppra_path
+
+    _FrozenTorque = _frozen_torque_class()  # noqa: N806
+
+    jp, dyn, lim, robot = problem.path, problem.dynamics, problem.joint_limits, problem.robot
+    n, dof = jp.n, jp.dof
+    grid = np.array(problem.s)
+    flips = np.sign(jp.dq[:-1]) != np.sign(jp.dq[1:])
+    reverse = np.zeros((n, dof), dtype=bool)
+    reverse[:-1] |= flips
+    reverse[1:] |= flips
+    level = np.array([f.coulomb(1) for f in robot.friction])
+    vel = tc.JointVelocityConstraint(np.column_stack([-lim.qd_max, lim.qd_max]))
+    b = np.zeros(n)
+    t_prev = np.inf
+    for it in range(iterations):
+        v = jp.dq * np.sqrt(b)[:, None]
+        # at rest: the moving side's friction (the direction of q')
+        phi = robot.friction_torque(np.where(v != 0.0, v, 1e-12 * np.sign(jp.dq)))
+        up, down = phi.copy(), phi.copy()
+        mag = np.maximum(np.abs(phi), level)
+        up[reverse], down[reverse] = mag[reverse], -mag[reverse]
+        for k, nb in ((0, 1), (n - 1, n - 2)):  # rest ends
+            values = np.stack([phi[k], np.zeros(dof), phi[nb]])
+            up[k] = np.where(reverse[k], up[k], values.max(axis=0))
+            down[k] = np.where(reverse[k], down[k], values.min(axis=0))
+        a = np.hstack([dyn.m, -dyn.m])
+        bb = np.hstack([dyn.c, -dyn.c])
+        c = np.hstack([dyn.g + up - lim.tau_max, -lim.tau_max - dyn.g - down])
+
+        algo = talgo.TOPPRA([vel, _FrozenTorque(a, bb, c)], _toppra_path(jp), gridpoints=grid,
+                            parametrizer="ParametrizeConstAccel")
+        algo.compute_parameterization(0.0, 0.0)
+        assert algo.problem_data.sd_vec is not None, (it, algo.problem_data.return_code)
+        b_new = np.maximum(algo.problem_data.sd_vec ** 2, 0.0)
+        t = float(np.sum(2.0 * np.diff(grid) / (np.sqrt(b_new[1:]) + np.sqrt(b_new[:-1]))))
+        if abs(t - t_prev) <= 1e-10 * t:
+            return t, b_new
+        t_prev = t
+        b = b + 0.5 * (b_new - b)  # damped: friction frozen at a faster profile can
+        # leave no controllable speed at all
+    raise AssertionError(f"the oracle's fixed point did not settle in {iterations} iterations")

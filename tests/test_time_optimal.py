@@ -210,14 +210,16 @@ def test_no_node_can_go_faster(irb3: Robot, circle_path: JointPath, method: Modu
 
 def test_full_friction_profiles_pass_verification(irb3: Robot,
                                                   circle_path: JointPath) -> None:
-    """Viscous friction on a torque-limited path: toppra (Coulomb only) is derated until
-    the exact check passes; the own pass uses the exact friction and is no slower."""
+    """Viscous friction on a torque-limited path: both methods hold the exact friction law
+    in their torque rows (toppra with our rows, the own pass with its reachability) and
+    find the same minimum, torque binding."""
     problem = Problem.from_path(with_limits(irb3, tau_max=0.45, qdd_max=3.0), circle_path)
     a, b = both(problem)
     assert_verified(a)
     assert_verified(b)
-    assert a.info["derating"]  # some joint's toppra limit had to be lowered
-    assert b.cycle_time <= a.cycle_time * (1 + 1e-9)
+    assert any(kind == "torque" for *_, kind in a.info["active"])
+    # toppra leaves ~1e-8 of its limits unused (its solver's tolerance, kept as margin)
+    assert a.cycle_time == pytest.approx(b.cycle_time, rel=1e-6)
 
 
 # ----------------------------------------------------------------- cycle time, boundary

@@ -59,10 +59,9 @@ class SolutionInfo(TypedDict, total=False):
     active: list[tuple[float, float, str, str]]  # (s0, s1, joint, kind) on a limit
     friction: str  # how the method treats friction
     seam: str  # how a cyclic law's ends are joined
-    passes: int  # topp_own: friction linearisation passes
+    passes: int  # time-optimal methods: friction linearisation passes
     scheme: str  # time_optimal: toppra's discretisation
-    derating: dict[str, tuple[float, float]]  # time_optimal: lowered torque limits [N·m]
-    rounds: int  # time_optimal: toppra runs
+    rounds: int  # time_optimal: interior-row and acceleration-margin rounds
     cyclic_backoff: float  # time_optimal: relative back-off of the cyclic end speed
     jerk: str  # what the jerk post-pass did
     t_min_no_jerk_s: float  # T_min without the jerk limits [s]

@@ -9,22 +9,16 @@ constraint holds at both ends of every interval with that interval's acceleratio
 joulepath's convention (:mod:`joulepath.profile`).
 
 Constraints: toppra's JointVelocityConstraint (the problem's velocity bounds, including
-the trusted friction range), JointAccelerationConstraint and JointTorqueConstraint with
-Pinocchio's RNEA as inverse dynamics and the friction's breakaway (Coulomb) level as
-``fs_coef``. Three extra toppra LinearConstraints carry what those cannot express:
-``min_speed`` (bounds on x = ṡ²), the cyclic seam (bounds on u = s̈) and the torque
-limit where friction jumps inside an interval (a joint reversing between two nodes, a
-rest-to-rest end: see :func:`friction_envelope`), without which the trajectory breaks
-the torque limit between the nodes.
-
-toppra cannot model viscous or Stribeck friction. The profile is therefore checked with
-the full friction law at both ends of every interval; where a joint's torque exceeds its
-limit, that joint's toppra limit (the side that is exceeded) is lowered by the friction
-toppra missed at the offending nodes (at least by the excess) and toppra runs again, a
-few rounds (``info["derating"]``). The same is done for the ~1e-9 excess toppra's solver
-can leave on an acceleration limit. The derating is per joint, along the whole path, so
-toppra's profile is slower than necessary where viscous friction matters; the own pass
-(:mod:`joulepath.timelaw.topp`) handles the exact friction per node.
+the trusted friction range) and JointAccelerationConstraint; the torque limits as a
+toppra LinearConstraint holding the robot's full friction law (Coulomb, viscous,
+Stribeck, …), linearised per node at the previous pass's profile and settled over a few
+passes — the same rows and passes as our own pass
+(:mod:`joulepath.timelaw._friction_passes`), with the envelope of friction where it jumps
+inside an interval (a joint reversing between two nodes, a rest-to-rest end). Two more
+LinearConstraints carry ``min_speed`` (bounds on x = ṡ²) and the cyclic seam (bounds on
+u = s̈), and one the velocity and acceleration limits inside the intervals. Every pass's
+profile is checked with the exact friction law at both ends of every interval; the
+~1e-9 that toppra's solver can leave on a limit is absorbed by a margin of that size.
 
 Boundary ``"cyclic"``: toppra cannot couple the two ends of the path, so a(0) = a(L) is
 imposed as a = 0 on the first and last interval (u bounds) and the largest common end
@@ -46,17 +40,16 @@ import numpy as np
 from joulepath.errors import InvalidInput
 from joulepath.joint_path import JointPath
 from joulepath.profile import Profile
+from joulepath.timelaw._friction_passes import Envelope, Rows, settle, torque_rows
+from joulepath.timelaw._reachability import BIG
 from joulepath.timelaw._topp_common import (
     INTERIOR,
     MAX_REFINE,
     b_caps,
     cyclic_speed,
     diagnose_infeasible,
-    friction_envelope,
     interior_rows,
-    node_friction,
     refine_interior,
-    torque_excess,
 )
 from joulepath.timelaw._topp_finish import finish
 from joulepath.timelaw.problem import Problem
@@ -66,7 +59,7 @@ METHOD = "time_optimal"
 
 #: Finite stand-in for an infinite limit handed to toppra.
 _TOPPRA_BIG = 1e9
-#: Excess over a limit [fraction of it] accepted without derating (verify allows 1e-6;
+#: Excess over a limit [fraction of it] accepted without a margin (verify allows 1e-6;
 #: toppra's solver leaves ~1e-9 on acceleration limits).
 _EXCESS_TOL = 1e-8
 #: Derating rounds at most.
@@ -140,34 +133,31 @@ def _finite(a: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(a), a, _TOPPRA_BIG)
 
 
-def _envelope_constraint(problem: Problem, p_up: np.ndarray, p_lo: np.ndarray,
-                         tau_lim: np.ndarray, disc: Any) -> Any:
-    """Torque rows toppra lacks: friction envelope at reversals and rest ends.
+def _torque_constraint(rows: Rows, disc: Any) -> Any:
+    """Torque rows lo ≤ α u + β x + γ ≤ hi at every node as a toppra constraint.
 
-    At the nodes where :func:`friction_envelope` differs from toppra's ``fs_coef``
-    friction, m a + c b + g + p_up ≤ τ_hi and m a + c b + g + p_lo ≥ τ_lo; elsewhere void
-    rows. Same discretisation as the other constraints.
+    The rows are :func:`~joulepath.timelaw._friction_passes.torque_rows` (the exact
+    friction law linearised at the last pass, its envelope at reversals and rest ends);
+    bounds at ±BIG are void rows. With the interpolation scheme each stage holds the
+    rows of both of its nodes, as the other constraints do.
     """
     from toppra.constraint import DiscretizationType, LinearConstraint
     from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
-    dyn = problem.dynamics
-    dof = problem.robot.dof
-    coulomb = _coulomb_model(problem)
-    special = (p_up != coulomb) | (p_lo != coulomb)
-    a = np.hstack([np.where(special, dyn.m, 0.0), np.where(special, -dyn.m, 0.0)])
-    b = np.hstack([np.where(special, dyn.c, 0.0), np.where(special, -dyn.c, 0.0)])
-    c = np.hstack([np.where(special, dyn.g + p_up - tau_lim[:, 1], -1.0),
-                   np.where(special, tau_lim[:, 0] - dyn.g - p_lo, -1.0)])
-    f_mat = np.eye(2 * dof)
-    g_vec = np.zeros(2 * dof)
+    alpha, beta, gamma, lo, hi = rows
+    up, down = hi < BIG, lo > -BIG
+    a = np.hstack([np.where(up, alpha, 0.0), np.where(down, -alpha, 0.0)])
+    b = np.hstack([np.where(up, beta, 0.0), np.where(down, -beta, 0.0)])
+    c = np.hstack([np.where(up, gamma - hi, -1.0), np.where(down, lo - gamma, -1.0)])
+    f_mat = np.eye(a.shape[1])
+    g_vec = np.zeros(a.shape[1])
 
-    class _Envelope(LinearConstraint):
+    class _Torque(LinearConstraint):
         def __init__(self) -> None:
             super().__init__()
             self.set_discretization_type(disc)
             self.identical = True
-            self._format_string = "    joulepath torque at joint reversals and rest ends\n"
+            self._format_string = "    joulepath torque rows (exact friction, linearised)\n"
 
         def compute_constraint_params(self, path: Any, gridpoints: np.ndarray,
                                       *args: Any, **kwargs: Any) -> tuple[Any, ...]:
@@ -176,7 +166,7 @@ def _envelope_constraint(problem: Problem, p_up: np.ndarray, p_lo: np.ndarray,
                                                        gridpoints, identical=True)
             return a, b, c, f_mat, g_vec, None, None
 
-    return _Envelope()
+    return _Torque()
 
 
 def _interior_constraint(problem: Problem, sigma: np.ndarray) -> Any:
@@ -214,52 +204,6 @@ def _interior_constraint(problem: Problem, sigma: np.ndarray) -> Any:
     return _Interior()
 
 
-def _coulomb_model(problem: Problem) -> np.ndarray:
-    """The friction toppra models: fs_coef · sign(q'), (N, dof) [N·m]."""
-    return _fs_coef(problem) * np.sign(problem.path.dq)
-
-
-def _fs_coef(problem: Problem) -> np.ndarray:
-    return np.array([0.5 * (f.coulomb(1) + f.coulomb(-1)) for f in problem.robot.friction])
-
-
-def _excess(problem: Problem, profile: Profile,
-            model: tuple[np.ndarray, np.ndarray]
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """Exact excess over the true limits per joint and side, and what toppra missed.
-
-    Args:
-        problem: the problem.
-        profile: toppra's profile.
-        model: friction toppra was given on the upper and lower limit, (N, dof) each.
-
-    Returns:
-        torque excess (dof, 2) [N·m] (below the lower limit, above the upper one),
-        friction toppra did not model at the violating nodes, (dof, 2) [N·m] (the worst
-        one, on the harmful side), acceleration excess (dof, 2) [rad/s²], and whether
-        anything exceeds the tolerance.
-    """
-    lim = problem.joint_limits
-    jp = problem.path
-    up, down = torque_excess(problem, profile)
-    phi = node_friction(problem, profile.b)
-    p_up, _, p_lo, _ = friction_envelope(problem, phi, np.zeros_like(phi), phi,
-                                         bool(profile.b[0] <= 0), bool(profile.b[-1] <= 0))
-    tol_t = _EXCESS_TOL * _finite(lim.tau_max)
-    missed_up = np.where(up > tol_t, p_up - model[0], -np.inf)
-    missed_lo = np.where(down > tol_t, model[1] - p_lo, -np.inf)
-    a = profile.a[:, None]
-    acc = np.vstack([jp.dq[:-1] * a + jp.ddq[:-1] * profile.b[:-1, None],
-                     jp.dq[1:] * a + jp.ddq[1:] * profile.b[1:, None]])
-    t_ex = np.column_stack([np.max(down, axis=0), np.max(up, axis=0)])
-    missed = np.column_stack([np.max(missed_lo, axis=0), np.max(missed_up, axis=0)])
-    a_ex = np.column_stack([np.max(-lim.qdd_max - acc, axis=0),
-                            np.max(acc - lim.qdd_max, axis=0)])
-    tol_a = _EXCESS_TOL * _finite(lim.qdd_max)[:, None]
-    left = bool(np.any(t_ex > tol_t[:, None]) or np.any(a_ex > tol_a))
-    return np.maximum(t_ex, 0.0), np.maximum(missed, 0.0), np.maximum(a_ex, 0.0), left
-
-
 def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
     """Time-optimal time law by TOPP-RA through the ``toppra`` package.
 
@@ -273,8 +217,8 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
 
     Returns:
         The verified solution (method ``"time_optimal"``). ``info``: ``t_min_s`` [s],
-        ``active`` (see :func:`active_constraints`), ``derating`` (how far toppra's
-        limits were lowered per joint to absorb friction toppra cannot model),
+        ``active`` (see :func:`active_constraints`), ``rounds`` (interior-row and
+        acceleration-margin rounds), ``passes`` (friction passes, all rounds),
         ``friction`` and, for cyclic motions, ``seam``.
 
     Raises:
@@ -290,7 +234,6 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
     disc = (tcons.DiscretizationType.Interpolation if scheme == "interpolation"
             else tcons.DiscretizationType.Collocation)
     lim = problem.joint_limits
-    robot = problem.robot
     n = problem.path.n
     path = _toppra_path(problem.path)
     grid = np.array(problem.s)
@@ -301,36 +244,30 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
         if not cyclic:
             x_min[[0, -1]] = 0.0
     extra = [_bounds_constraint(n, x_min, cyclic)] if (x_min is not None or cyclic) else []
-    fs = _fs_coef(problem)
-    coulomb = _coulomb_model(problem)
-    p_up, _, p_lo, _ = friction_envelope(problem, coulomb, np.zeros_like(coulomb), coulomb,
-                                         not cyclic, not cyclic)
-    need_envelope = bool(np.any(p_up != coulomb) or np.any(p_lo != coulomb))
     vel = tcons.JointVelocityConstraint(_finite(problem.velocity_bounds()))
-    tau_lim = np.column_stack([-_finite(lim.tau_max), _finite(lim.tau_max)])
     acc_lim = np.column_stack([-_finite(lim.qdd_max), _finite(lim.qdd_max)])
     info: SolutionInfo = {
         "scheme": scheme,
-        "friction": "toppra models Coulomb friction only (fs_coef); viscous/Stribeck "
-                    "excess absorbed by derating the joint's torque limit",
+        "friction": "exact law in the torque rows, linearised per node and pass "
+                    "(see timelaw/_friction_passes.py)",
     }
     if cyclic:
         info["seam"] = ("toppra cannot enforce a(0) = a(L) between the two ends; imposed "
                         "as a = 0 on the first and last interval")
+    rest = (not cyclic, not cyclic)
     prof: Profile | None = None
-    rounds = 0
+    rounds = passes = 0
     reason = ""
-    used = tau_lim
     sigma = INTERIOR
-    for rounds in range(1, _MAX_ROUNDS + 1):  # noqa: B007 - reported below
-        used = tau_lim
-        cons = [vel, tcons.JointAccelerationConstraint(acc_lim, disc),
-                tcons.JointTorqueConstraint(robot.rnea, tau_lim, fs, disc), *extra,
-                _interior_constraint(problem, sigma)]
-        if need_envelope:
-            cons.append(_envelope_constraint(problem, p_up, p_lo, tau_lim, disc))
+
+    def run(fric: Envelope, mu_hi: np.ndarray, mu_lo: np.ndarray
+            ) -> tuple[np.ndarray | None, str]:
+        cons = [vel, tcons.JointAccelerationConstraint(acc_lim, disc), *extra,
+                _interior_constraint(problem, sigma),
+                _torque_constraint(torque_rows(problem, fric, mu_hi, mu_lo), disc)]
         inst = talgo.TOPPRA(cons, path, gridpoints=grid, solver_wrapper="seidel")
         sd = None
+        x = 0.0
         if cyclic:
             # At the largest common speed the controllable sets pinch to a point somewhere;
             # toppra's forward pass (which lowers ṡ² by 1e-8 per step) may not get through,
@@ -343,58 +280,60 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
                     info["cyclic_backoff"] = back
                     break
         else:
-            x = 0.0
             sd = inst.compute_parameterization(0.0, 0.0)[1]
         if sd is None or np.any(~np.isfinite(sd)):
-            reason = ("no common end speed allows a cyclic motion" if cyclic and x <= 0 else
-                      f"toppra: {inst.problem_data.return_code.value}")
-            prof = None
-            break
+            return None, ("no common end speed allows a cyclic motion" if cyclic and x <= 0
+                          else f"toppra: {inst.problem_data.return_code.value}")
         b = np.asarray(sd, dtype=float) ** 2
         b[0] = b[-1] = x
-        try:
-            prof = Profile(problem.s, b)
-        except InvalidInput as e:
-            reason = f"toppra's profile stalls: {e}"
-            prof = None
+        return b, ""
+
+    for rounds in range(1, _MAX_ROUNDS + 1):  # noqa: B007 - reported below
+        prof, reason, k = settle(problem, rest, run, torque_tol=_EXCESS_TOL, pad_excess=True)
+        passes += k
+        if prof is None:
             break
-        t_ex, missed, a_ex, left = _excess(problem, prof, (p_up, p_lo))
         more = refine_interior(problem, sigma, prof) if rounds < _MAX_ROUNDS else None
         if more is not None and sigma.shape[-1] < INTERIOR.shape[0] + MAX_REFINE - 1:
             sigma = more  # a row at the worst point inside every interval, then again
             continue
-        if not left:
+        a_ex = _acceleration_excess(problem, prof)
+        if not np.any(a_ex > _EXCESS_TOL * _finite(lim.qdd_max)[:, None]):
             break
-        # Lower toppra's limit by the friction it missed where the exact torque breaks the
-        # limit (all of it at once: toppra's own row need not bind there), at least by the
-        # excess (for the rest, e.g. solver tolerance), plus a hair; then run again.
-        derate = np.column_stack([tau_lim[:, 0] + _finite(lim.tau_max),
-                                  _finite(lim.tau_max) - tau_lim[:, 1]])
-        pad_t = 1e-7 * _finite(lim.tau_max)[:, None]
+        # toppra's solver leaves ~1e-9 on acceleration limits: tighten by it, run again.
         pad_a = 1e-7 * _finite(lim.qdd_max)[:, None]
-        derate = np.where(t_ex > 0, np.maximum(derate + t_ex, missed) + pad_t, derate)
-        tau_lim = np.column_stack([derate[:, 0] - _finite(lim.tau_max),
-                                   _finite(lim.tau_max) - derate[:, 1]])
         acc_lim = acc_lim + np.where(a_ex > 0, a_ex + pad_a, 0.0) * np.array([1.0, -1.0])
-        if np.any(tau_lim[:, 0] >= tau_lim[:, 1]) or np.any(acc_lim[:, 0] >= acc_lim[:, 1]):
+        if np.any(acc_lim[:, 0] >= acc_lim[:, 1]):
             break
-    full = _finite(lim.tau_max)
-    info["derating"] = {name: (float(used[j, 0] + full[j]), float(full[j] - used[j, 1]))
-                        for j, name in enumerate(robot.joint_names)
-                        if used[j, 0] != -full[j] or used[j, 1] != full[j]}
     info["rounds"] = rounds
+    info["passes"] = passes
     elapsed = time.perf_counter() - t0
-    if prof is None and rounds > 1:
-        # Only the derated limits failed: toppra's friction model, not the problem.
+    if prof is None and passes > 1:
+        # Pass 0 (friction at its breakaway level) found a profile; the exact friction
+        # law did not let the linearisation settle within the limits.
         return failed(METHOD, Status.FAILED,
-                      f"toppra found no profile once its torque limits were lowered for the "
-                      f"friction it cannot model ({reason}); the own pass (topp_own) handles "
-                      "the exact friction", solve_time=elapsed, iterations=rounds, **info)
+                      f"friction linearisation did not end within the limits after {passes} "
+                      f"toppra passes: {reason}", solve_time=elapsed, iterations=rounds,
+                      **info)
     if prof is None:
         why = diagnose_infeasible(problem, reason, lambda p: solve(p, scheme=scheme).profile)
         return failed(METHOD, Status.INFEASIBLE, why,
                       solve_time=elapsed, iterations=rounds, **info)
     return finish(problem, prof, METHOD, solve_time=elapsed, iterations=rounds, info=info)
+
+
+def _acceleration_excess(problem: Problem, profile: Profile) -> np.ndarray:
+    """Joint acceleration beyond its limit at the interval ends, (dof, 2) [rad/s²].
+
+    Columns: the worst excess below the lower and above the upper limit (≤ 0 where met).
+    """
+    lim = problem.joint_limits
+    jp = problem.path
+    a = profile.a[:, None]
+    acc = np.vstack([jp.dq[:-1] * a + jp.ddq[:-1] * profile.b[:-1, None],
+                     jp.dq[1:] * a + jp.ddq[1:] * profile.b[1:, None]])
+    return np.column_stack([np.max(-lim.qdd_max - acc, axis=0),
+                            np.max(acc - lim.qdd_max, axis=0)])
 
 
 def _toppra_cyclic_speed(inst: Any, problem: Problem) -> float:

@@ -28,28 +28,13 @@ K_{k+1} is left to the stage loop, as one small matrix–vector product and one 
 per stage. The forward pass then takes, stage by stage, the largest y that keeps the
 motion controllable — the greedy step that makes the profile time-optimal on the grid.
 
-Friction. τ_f(q'√b) is not linear in b (viscous friction grows with √b, Stribeck friction
-falls off near rest), so the torque rows are linearised around the previous pass's
-profile — φ(b) ≈ φ(b⁰) + φ'(b⁰)(b − b⁰), φ' by central differences of the exact friction
-law — and the passes are repeated until the profile settles:
-
-1. pass 0 takes friction at its moving-side value at rest (the Coulomb/breakaway level;
-   for Coulomb-only models that is the whole friction and one pass is exact). If no
-   torque comes within 0.1 % of its limit, the profile is fixed by the velocity and
-   acceleration limits alone and the method stops here;
-2. every further pass re-linearises at the last profile. On the torque side that
-   viscous friction makes harder (driving) the tangent of the concave φ lies above φ,
-   so it is conservative; on the braking side it overestimates the help of friction by
-   a term of second order in the change of b. Where a pass's exact friction exceeds its
-   linearisation on the harmful side, the next pass tightens that node's limit by twice
-   the gap (the margin decays by 10× per pass once it is not needed);
-3. every pass's profile is checked with the exact friction law at both ends of every
-   interval, and the fastest one that meets all limits is returned.
-
-The returned profile thus meets the exact constraints at the nodes (to 1e-9 relative);
-it is exactly time-optimal on the grid for Coulomb-only friction, and otherwise optimal
-for the settled linearisation, which agrees with the exact friction to first order at
-the profile.
+Friction. τ_f(q'√b) is not linear in b; the torque rows hold the exact law linearised
+around the previous pass's profile, and the passes are repeated until it settles
+(:mod:`joulepath.timelaw._friction_passes`, shared with the toppra wrapper). The
+returned profile meets the exact constraints at the nodes (to 1e-9 relative); it is
+exactly time-optimal on the grid for Coulomb-only friction, and otherwise optimal for
+the settled linearisation, which agrees with the exact friction to first order at the
+profile.
 
 Boundary ``"cyclic"``: a = 0 on the first and last interval (so that a(0) = a(L)), and
 the common end speed is the largest for which the start is controllable, by bisection on
@@ -68,20 +53,17 @@ import time
 import numpy as np
 
 from joulepath.errors import InvalidInput
-from joulepath.friction.at_rest import stationary
 from joulepath.profile import Profile
-from joulepath.timelaw._reachability import BIG, TOL, backward, forward, stages
+from joulepath.timelaw._friction_passes import Envelope, Rows, settle, torque_rows
+from joulepath.timelaw._reachability import TOL, backward, forward, stages
 from joulepath.timelaw._topp_common import (
     INTERIOR,
     MAX_REFINE,
     b_caps,
     cyclic_speed,
     diagnose_infeasible,
-    friction_envelope,
     interior_rows,
     refine_interior,
-    static_friction,
-    torque_excess,
 )
 from joulepath.timelaw._topp_finish import finish
 from joulepath.timelaw.problem import Problem
@@ -93,63 +75,20 @@ METHOD = "topp_own"
 _B_CAP = 1e12
 #: The exact torque may exceed the limit by this fraction of it (rounding; verify allows 1e-6).
 _TORQUE_TOL = 1e-9
-#: Torque rows this far (fraction of the limit) from binding everywhere count as inactive.
-_SLACK = 1e-3
-#: Friction-linearisation passes at most.
-_MAX_PASSES = 25
 
 
-#: Node rows (α, β, γ, lo, hi), each (N, F): lo ≤ α a + β b + γ ≤ hi.
-_Rows = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+def _node_rows(problem: Problem, fric: Envelope, mu_hi: np.ndarray,
+               mu_lo: np.ndarray) -> Rows:
+    """Node rows lo ≤ α a + β b + γ ≤ hi, (N, 3 dof): acceleration, then torque.
 
-
-def _node_rows(problem: Problem, fric: tuple[np.ndarray, ...], mu_hi: np.ndarray,
-               mu_lo: np.ndarray) -> _Rows:
-    """Node rows lo ≤ α a + β b + γ ≤ hi, (N, 4 dof): acceleration, torque, torque again.
-
-    ``fric`` is the friction envelope (p_up, s_up, p_lo, s_lo) of
-    :func:`~joulepath.timelaw._topp_common.friction_envelope`. Where the upper and lower
-    friction coincide the first torque row is two-sided and the second void; elsewhere
-    the first carries the upper limit and the second the lower one.
+    The torque rows are :func:`~joulepath.timelaw._friction_passes.torque_rows`.
     """
-    dyn = problem.dynamics
-    lim = problem.joint_limits
     jp = problem.path
-    p_up, s_up, p_lo, s_lo = fric
-    qdd = np.broadcast_to(lim.qdd_max, jp.dq.shape)
-    tau = np.broadcast_to(np.minimum(lim.tau_max, BIG), jp.dq.shape)
-    split = (p_up != p_lo) | (s_up != s_lo)
-    zero = np.zeros_like(jp.dq)
-    alpha = np.hstack([jp.dq, dyn.m, np.where(split, dyn.m, 0.0)])
-    beta = np.hstack([jp.ddq, dyn.c + s_up, np.where(split, dyn.c + s_lo, 0.0)])
-    gamma = np.hstack([zero, dyn.g + p_up, np.where(split, dyn.g + p_lo, 0.0)])
-    lo = np.hstack([-qdd, np.where(split, -BIG, -tau + mu_lo), np.where(split, -tau + mu_lo,
-                                                                          -BIG)])
-    hi = np.hstack([qdd, tau - mu_hi, np.full(zero.shape, BIG)])
-    return alpha, beta, gamma, lo, hi
-
-
-def _friction_linearisation(problem: Problem,
-                            b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tangent φ(b) ≈ p + s b of the friction torque at every node and joint, (N, dof) each.
-
-    Returns (p, s, φ(b)); at b = 0 the slope is 0 and p is the moving-side friction at rest.
-    """
-    robot = problem.robot
-    dq = problem.path.dq
-    moving = b > 0
-    root = np.sqrt(np.maximum(b, 0.0))[:, None]
-    v = dq * root
-    still = stationary(dq, problem.path.ddq)  # no friction, no slope (friction.at_rest)
-    phi = np.where(moving[:, None], robot.friction_torque(v), static_friction(problem))
-    phi = np.where(still, 0.0, phi)
-    h = 1e-6 * np.abs(v)
-    nz = moving[:, None] & (h > 0) & ~still
-    h = np.where(nz, h, 1.0)
-    dphi = (robot.friction_torque(v + h) - robot.friction_torque(v - h)) / (2.0 * h)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        slope = np.where(nz, dphi * v / (2.0 * np.where(moving, b, 1.0))[:, None], 0.0)
-    return phi - slope * b[:, None], slope, phi
+    qdd = np.broadcast_to(problem.joint_limits.qdd_max, jp.dq.shape)
+    t_alpha, t_beta, t_gamma, t_lo, t_hi = torque_rows(problem, fric, mu_hi, mu_lo)
+    return (np.hstack([jp.dq, t_alpha]), np.hstack([jp.ddq, t_beta]),
+            np.hstack([np.zeros_like(jp.dq), t_gamma]), np.hstack([-qdd, t_lo]),
+            np.hstack([qdd, t_hi]))
 
 
 def _node_caps(problem: Problem, b_start: float, b_end: float,
@@ -167,7 +106,7 @@ def _node_caps(problem: Problem, b_start: float, b_end: float,
     return floor, caps
 
 
-def _one_pass(problem: Problem, rows: _Rows, b_start: float, b_end: float,
+def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
               flat_ends: bool, cyclic: bool = False,
               inner: tuple[np.ndarray, ...] | None = None) -> tuple[np.ndarray | None, str]:
     """Backward and forward pass for fixed rows (``inner``: stage rows, see :func:`_stages`).
@@ -272,65 +211,14 @@ def _topp(problem: Problem, b_start: float, b_end: float, flat_ends: bool,
 def _topp_rows(problem: Problem, b_start: float, b_end: float, flat_ends: bool,
                cyclic: bool, inner: tuple[np.ndarray, ...]) -> tuple[Profile | None, str, int]:
     """:func:`_topp` for fixed interior rows."""
-    n, dof = problem.path.n, problem.robot.dof
     rest = (not cyclic and b_start <= 0.0, not cyclic and b_end <= 0.0)
-    p, s, phi = _friction_linearisation(problem, np.zeros(n))
-    fric = friction_envelope(problem, p, s, phi, *rest)
-    tau_max = problem.joint_limits.tau_max
-    tol = _TORQUE_TOL * np.where(np.isfinite(tau_max), tau_max, 1.0)
-    mu_hi = np.zeros((n, dof))
-    mu_lo = np.zeros((n, dof))
-    best: Profile | None = None
-    last_reason = ""
-    t_prev = np.inf
-    passes = 0
-    while passes < _MAX_PASSES:
-        passes += 1
-        b, reason = _one_pass(problem, _node_rows(problem, fric, mu_hi, mu_lo), b_start,
-                              b_end, flat_ends, cyclic, inner)
-        if b is None:
-            last_reason = reason
-            break
-        try:
-            prof = Profile(problem.s, b)
-        except InvalidInput as e:
-            last_reason = f"the fastest profile stalls: {e}"
-            break
-        over_hi, over_lo = torque_excess(problem, prof)
-        feasible = bool(np.all(over_hi <= tol) and np.all(over_lo <= tol))
-        t = prof.cycle_time
-        if feasible and (best is None or t < best.cycle_time):
-            best = prof
-        if feasible and passes == 1 and _torque_slack(problem, over_hi, over_lo):
-            break  # torque never limits: friction cannot change the profile
-        p, s, phi = _friction_linearisation(problem, b)
-        new = friction_envelope(problem, p, s, phi, *rest)
-        settled = all(np.allclose(x, y, rtol=0, atol=1e-12) for x, y in zip(new, fric,
-                                                                           strict=True))
-        if feasible and (settled or abs(t - t_prev) <= 1e-9 * t):
-            break
-        if passes > 1:  # pass 0 → 1 changes the friction model; that gap is no error
-            # Exact minus linearised friction at this pass's result, on either limit.
-            gap_hi = (new[0] - fric[0]) + (new[1] - fric[1]) * b[:, None]
-            gap_lo = (new[2] - fric[2]) + (new[3] - fric[3]) * b[:, None]
-            mu_hi = np.maximum(0.1 * mu_hi, 2.0 * np.maximum(gap_hi, 0.0))
-            mu_lo = np.maximum(0.1 * mu_lo, 2.0 * np.maximum(-gap_lo, 0.0))
-        fric = new
-        t_prev = t
-    if best is None:
-        return None, last_reason or ("no pass met the torque limits with the exact friction "
-                                     "law (the linearisation did not settle)"), passes
-    return best, "", passes
 
+    def run(fric: Envelope, mu_hi: np.ndarray, mu_lo: np.ndarray
+            ) -> tuple[np.ndarray | None, str]:
+        return _one_pass(problem, _node_rows(problem, fric, mu_hi, mu_lo), b_start, b_end,
+                         flat_ends, cyclic, inner)
 
-def _torque_slack(problem: Problem, over_hi: np.ndarray, over_lo: np.ndarray) -> bool:
-    """Whether every exact torque stays below 99.9 % of its limit (excesses (N, dof)).
-
-    Then no torque row is active along the profile, which is therefore fixed by the
-    velocity and acceleration limits alone, and re-linearising friction cannot move it.
-    """
-    margin = -_SLACK * problem.joint_limits.tau_max
-    return bool(np.all(over_hi < margin) and np.all(over_lo < margin))
+    return settle(problem, rest, run, torque_tol=_TORQUE_TOL)
 
 
 def solve(problem: Problem) -> Solution:
