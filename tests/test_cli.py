@@ -107,6 +107,37 @@ def test_cycle_time_below_minimum_exit_3(tmp_path: Path) -> None:
     assert not out.exists()
 
 
+def test_fixed_cycle_time_the_baseline_cannot_reach_keeps_the_other_results(
+        tmp_path: Path) -> None:
+    """T between T_min and the constant-speed baseline's fastest: the baseline is
+    infeasible, the others are not; their results are written and the baseline's
+    infeasibility is said, with exit 0 (exit 3 is for problems no method solves)."""
+    from joulepath.timelaw.tmin import minimum_time
+
+    # T_min of the same grid, independently of the CLI's run: 5 % above it
+    sc_text = THESIS.replace("methods: [industrial, energy_optimal]",
+                             "methods: [industrial, time_optimal, energy_optimal]")
+    probe = _write(tmp_path, sc_text, "probe.yaml")
+    from joulepath.scenario import build, load_scenario
+
+    built = build(load_scenario(probe), tmp_path)
+    t = 1.05 * minimum_time(built.problem)
+    scenario = _write(tmp_path, sc_text + f"cycle_time: {{kind: fixed, value: {t!r}}}\n")
+    out = tmp_path / "out"
+    code, output = _run(["optimize", str(scenario), "--out", str(out)])
+    assert code == 0, output
+    text = " ".join(output.split())
+    assert "industrial" in text and "fastest achievable cycle time" in text
+    methods = json.loads((out / "summary.json").read_text())["methods"]
+    assert methods["industrial"]["status"] == "infeasible"
+    for name in ("time_optimal", "energy_optimal"):
+        assert methods[name]["verified"], methods[name]
+        assert methods[name]["cycle_time_s"] == pytest.approx(t, rel=1e-6)
+    assert methods["energy_optimal"]["energy_J"] <= methods["time_optimal"]["energy_J"]
+    assert (out / "trajectories" / "energy_optimal.csv").exists()
+    assert not (out / "trajectories" / "industrial.csv").exists()
+
+
 def test_torque_limits_too_low_exit_3(tmp_path: Path) -> None:
     scenario = _write(tmp_path, THESIS + "limits: {torque: 0.1}\n")
     code, output = _run(["check", str(scenario)])

@@ -140,10 +140,13 @@ def run_file(scenario: Path, out: Path | None, *, json_out: bool = False,
         progress("joint path")
         built = build(sc, scenario.parent)
         result = run_scenario(built, progress)
-        # Exit 3 writes nothing: decided before the output folder is touched.
+        # Exit 3 writes nothing: decided before the output folder is touched. It is for
+        # a problem no method can solve; where some can (a fixed T the constant-speed
+        # baseline cannot reach, but the time-optimal law can), their results are
+        # written and the infeasible ones are reported like any failed method.
         infeasible = [f"{k}: {run.solution.reason}" for k, run in result.methods.items()
                       if run.solution.status.value == "infeasible"]
-        if infeasible:
+        if infeasible and not any(run.solution.ok for run in result.methods.values()):
             raise InfeasibleProblem("; ".join(infeasible))
         summary = build_summary(result, __version__)
         if out is not None:
