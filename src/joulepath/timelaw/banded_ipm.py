@@ -187,6 +187,11 @@ TIME_SLACK_TAU = 0.99
 #: mechanical models: energy rising with speed, the slack of order μ/z_T ≪ 1 %).
 FIRST_OPTIONS = Options(time_exit=1e-2)
 
+#: A solve whose barrier stalls at a level within this factor of μ_min, its error
+#: acceptable and without a new low (by 2x) for max(stall_window, 20) iterations, stops
+#: there as acceptable only (and energy_optimal's floor retry ends the barrier higher).
+FLOOR_FACTOR = 100.0
+
 
 def _central_duals(ev: _Eval, mu: float) -> np.ndarray:
     """Hinge duals at their central values (μ/t*, μ/(t* − x)), (2, 2, M, G)."""
@@ -686,6 +691,20 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         history.append(err)
         f_history.append(ev.f)
         window = history[-opt.stall_window - 1:]
+        # The error floor a few barrier levels above μ_min (see energy_optimal's
+        # FLOOR_MU_MIN): err ≤ κμ cannot be reached, so μ no longer falls, while the
+        # error is already acceptable and only round-off noise (1e-9-4e-8). Said as
+        # acceptable (the caller counts
+        # it unsuccessful and ends the barrier higher) instead of spending the level's
+        # whole budget: frictionless 3-DOF circle, N = 30, T = 20 s: 1350 iterations and
+        # the IPOPT fallback, 2.3 s -> the floor retry, 0.15 s (tests/test_placement.py).
+        floor_w = max(opt.stall_window, 20)
+        if (mu <= FLOOR_FACTOR * mu_min and err <= opt.acceptable_tol
+                and len(history) > 2 * floor_w
+                and min(history[-floor_w:]) > opt.progress_factor * min(history[:-floor_w])):
+            # no new low of the (noisy) error for floor_w iterations at this level
+            success, message = True, "converged to the acceptable tolerance"
+            break
         # Flat error and a flat objective: a stall. A flat error alone is not one when
         # the objective still falls (short steps cut by the fraction to the boundary
         # move the equality multipliers slowly; random joint paths fell back so after
