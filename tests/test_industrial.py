@@ -305,3 +305,18 @@ def test_limits_hold_between_nodes_on_a_blended_polyline() -> None:
     check_ok(sol)
     assert sol.verification is not None
     assert sol.verification.utilisation["acceleration"].max() <= 1.0 + 1e-6
+
+
+def test_resting_joints_leave_no_numpy_warning(irb3: Robot) -> None:
+    """A joint held at rest along the path (q' = 0 exactly): its caps are infinite, and
+    no RuntimeWarning (overflow in a square) reaches the user's terminal."""
+    import warnings
+
+    q = np.array([[0.0, 0.1, 0.2], [0.4, 0.3, 0.2], [0.8, 0.2, 0.2]])  # joint 3 still
+    jp = JointPath.from_waypoints(q, n=60)
+    assert np.all(jp.dq[:, 2] == 0.0)  # the case this tests
+    problem = Problem.from_path(irb3, jp)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        sol = industrial.solve(problem)
+    assert sol.ok, sol.reason

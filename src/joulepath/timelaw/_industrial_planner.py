@@ -222,7 +222,9 @@ class Planner:
         dof = self.robot.dof
         adq, addq = np.abs(self.dq), np.abs(self.ddq)
         vmax = self.problem.velocity_bounds()
-        with np.errstate(divide="ignore"):
+        # (v / 1e-300)² overflows where q' = 0 (a resting joint): masked by np.where, so
+        # no warning reaches the user's terminal
+        with np.errstate(divide="ignore", over="ignore"):
             b_vel = np.where(adq > 1e-12, (vmax / np.maximum(adq, 1e-300)) ** 2, np.inf)
             b_acc = np.where(addq > 1e-12, self.qdd_lim / np.maximum(addq, 1e-300), np.inf)
             # q'' b inside the intervals next to a node, at constant speed.
