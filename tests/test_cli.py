@@ -399,3 +399,17 @@ def test_failed_pareto_front_is_a_warning(tmp_path: Path, loud: None,
            "reason" in " ".join(res.output.split())
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["pareto"]["status"] == "failed"
+
+
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_global_flags_before_or_after_the_command(tmp_path: Path, where: str) -> None:
+    """--quiet (and --debug) mean the same in front of the command and after it."""
+    scenario = _write(tmp_path, THESIS)
+    args = ["check", str(scenario)]
+    code, output = _run(["--quiet", *args] if where == "before" else [*args, "--quiet"])
+    assert code == 0 and output.strip() == "", output
+    code, output = _run([*args, "--debug"] if where == "after" else ["--debug", *args])
+    assert code == 0 and "ok" in output, output
+    # a command's own options still parse after the flag
+    code, output = _run(["check", "--quiet", str(tmp_path / "nope.yaml")])
+    assert code == 2 and "not found" in output

@@ -18,9 +18,11 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any, NoReturn
 
+import click
 import typer
 from rich.markup import escape
 from rich.table import Table
+from typer.core import TyperGroup
 
 from joulepath import __version__
 from joulepath.commands.console import (
@@ -36,7 +38,27 @@ from joulepath.scenario.load import input_files
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_INFEASIBLE = 0, 1, 2, 3
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+#: Options of the whole program (``main``), accepted before or after the command.
+GLOBAL_FLAGS = ("--quiet", "-q", "--debug", "--no-debug")
+
+
+class _Group(TyperGroup):
+    """The command group, with the global flags moved in front of the command.
+
+    ``joulepath optimize X --quiet`` and ``joulepath --quiet optimize X`` mean the same;
+    click alone would refuse the first (the command has no such option). Everything after
+    a ``--`` is left alone.
+    """
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        end = args.index("--") if "--" in args else len(args)
+        flags = [a for a in args[:end] if a in GLOBAL_FLAGS]
+        rest = [a for a in args[:end] if a not in GLOBAL_FLAGS]
+        return super().parse_args(ctx, [*flags, *rest, *args[end:]])
+
+
+app = typer.Typer(cls=_Group, add_completion=False, no_args_is_help=True,
+                  pretty_exceptions_enable=False,
                   help="Energy-optimal time laws along fixed robot paths.")
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -78,7 +100,7 @@ def _internal(e: BaseException) -> NoReturn:
     if State.debug:
         traceback.print_exception(e)
     _fail(EXIT_INTERNAL, f"internal error ({type(e).__name__}: {e}); rerun with --debug "
-          "and report it")
+          "(anywhere on the command line) and report it")
 
 
 @contextmanager
