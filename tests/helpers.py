@@ -244,3 +244,14 @@ def fixed_point_toppra_t_min(problem: Problem, iterations: int = 80
         b = b + 0.5 * (b_new - b)  # damped: friction frozen at a faster profile can
         # leave no controllable speed at all
     raise AssertionError(f"the oracle's fixed point did not settle in {iterations} iterations")
+
+
+def strict_json(path: Any) -> Any:
+    """A JSON file parsed as JSON.parse would: a bare NaN or Infinity fails the test."""
+    import json
+    from pathlib import Path
+
+    def refuse(token: str) -> None:
+        raise AssertionError(f"{path}: {token} is not JSON (JSON.parse refuses it)")
+
+    return json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=refuse)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,7 @@ import pinocchio as pin
 import pytest
 from typer.testing import CliRunner
 
+from helpers import strict_json
 from joulepath.cli import app
 from joulepath.commands.place import append_row, executor_for, read_table
 from joulepath.joint_path import JointPath
@@ -280,12 +280,12 @@ def test_cli_place_two_processes_match_serial(tmp_path: Path) -> None:
                          full_grid=24, refine=1)
     serial = {r["key"]: r for r in search(ctx, space_of(sc.placement), opts, SerialExecutor())}
     _same(read_table(tmp_path / "d" / "placements.csv"), serial)
-    out = json.loads((tmp_path / "d" / "placement.json").read_text())
+    out = strict_json(tmp_path / "d" / "placement.json")
     assert out["workers"] == 2 and out["evaluated"] == 1 + 4 + 1 + 1
     # The split adds up, and best/ holds the same optimum re-planned by optimize.
     split = out["saving_split"]
     assert split["placement_pct"] + split["timing_pct"] == pytest.approx(out["saving_pct"])
-    best = json.loads((tmp_path / "d" / "best" / "summary.json").read_text())
+    best = strict_json(tmp_path / "d" / "best" / "summary.json")
     assert best["methods"]["energy_optimal"]["energy_J"] == pytest.approx(
         out["best"]["energy_J"], rel=1e-6)
     assert (tmp_path / "d" / "placement_map.png").stat().st_size > 1000

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
+from helpers import strict_json
 from joulepath.cli import SCENARIO_DIR, app
 
 SCENARIOS = sorted(SCENARIO_DIR.glob("*.yaml"))
@@ -24,7 +24,7 @@ def test_shipped_scenario_runs(scenario: Path, tmp_path: Path) -> None:
     out = tmp_path / scenario.stem
     res = CliRunner().invoke(app, ["--quiet", "optimize", str(scenario), "--out", str(out)])
     assert res.exit_code == 0, res.output
-    summary = json.loads((out / "summary.json").read_text())
+    summary = strict_json(out / "summary.json")
     methods = summary["methods"]
     assert all(m["verified"] for m in methods.values() if m["status"] != "failed"), methods
     best = methods["energy_optimal"]

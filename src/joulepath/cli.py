@@ -8,7 +8,6 @@ and the library.
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 import traceback
@@ -18,13 +17,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any, NoReturn
 
-import click
 import typer
 from rich.markup import escape
 from rich.table import Table
 from typer.core import TyperGroup
 
 from joulepath import __version__
+from joulepath._json import dumps as json_dumps
 from joulepath.commands.console import (
     COARSE_HINT,
     State,
@@ -50,7 +49,7 @@ class _Group(TyperGroup):
     a ``--`` is left alone.
     """
 
-    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+    def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
         end = args.index("--") if "--" in args else len(args)
         flags = [a for a in args[:end] if a in GLOBAL_FLAGS]
         rest = [a for a in args[:end] if a not in GLOBAL_FLAGS]
@@ -178,7 +177,7 @@ def run_file(scenario: Path, out: Path | None, *, json_out: bool = False,
                                 command=command, inputs=inputs, exports=exports)
             summary = {**summary, "exports": exports}  # what summary.json holds
     if json_out:
-        sys.stdout.write(json.dumps(summary, indent=2) + "\n")
+        sys.stdout.write(json_dumps(summary, indent=2) + "\n")
     else:
         print_summary(summary, f"{sc.name} — {summary['energy_model']} energy, "
                        f"T = {_seconds(summary['cycle_time_s'])}, boundary {summary['boundary']}")
@@ -301,7 +300,7 @@ def identify_friction_cmd(
                 plt.close(fig)
         summary = ident.summary()
         if json_:
-            sys.stdout.write(json.dumps(summary, indent=2, default=float) + "\n")
+            sys.stdout.write(json_dumps(summary, indent=2, default=float) + "\n")
         elif not State.quiet:
             out_console.print(f"identified {len(summary)} joint(s) from {len(logs)} log(s); "
                               f"wrote {written}", highlight=False)
@@ -323,7 +322,7 @@ def demo(out: OutOpt = Path("out/demo"), json_: JsonOpt = False, force: ForceOpt
                                        json_out=False if json_ else json_, force=force,
                                        command="demo")
         if json_:
-            sys.stdout.write(json.dumps(summaries, indent=2) + "\n")
+            sys.stdout.write(json_dumps(summaries, indent=2) + "\n")
         elif not State.quiet:
             out_console.print(f"report: {(out / 'irb1600_circle' / 'report.html').resolve()}",
                               highlight=False)
@@ -403,7 +402,7 @@ def schema() -> None:
     """Print the JSON schema of scenario files."""
     from joulepath.scenario.schema import Scenario
 
-    sys.stdout.write(json.dumps(Scenario.model_json_schema(), indent=2) + "\n")
+    sys.stdout.write(json_dumps(Scenario.model_json_schema(), indent=2) + "\n")
 
 
 def entry() -> None:
@@ -482,7 +481,7 @@ def tune(
                 option="--plot", inputs=[*inputs, out])
         summary = res.summary()
         if json_:
-            sys.stdout.write(json.dumps(summary, indent=2, default=float) + "\n")
+            sys.stdout.write(json_dumps(summary, indent=2, default=float) + "\n")
         elif not State.quiet:
             d, b = res.default, res.best
             out_console.print(

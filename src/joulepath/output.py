@@ -30,6 +30,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from joulepath._json import dumps as json_dumps
 from joulepath.errors import OutputRefused
 
 if TYPE_CHECKING:
@@ -173,7 +174,7 @@ def check_output_file(path: str | Path, *, force: bool = False, option: str = "-
 def _marker_text(command: str) -> str:
     from joulepath import __version__
 
-    return json.dumps({"tool": "joulepath", "version": __version__, "command": command},
+    return json_dumps({"tool": "joulepath", "version": __version__, "command": command},
                       indent=2) + "\n"
 
 
@@ -288,7 +289,7 @@ def write_outputs(result: RunResult, out_dir: str | Path, summary: dict[str, Any
         if exports is not None:
             exports.clear()
             exports.update(full["exports"])
-        (tmp / "summary.json").write_text(json.dumps(full, indent=2) + "\n", encoding="utf-8")
+        (tmp / "summary.json").write_text(json_dumps(full, indent=2) + "\n", encoding="utf-8")
         if report:
             plots = rep.write_plots(result, tmp / "plots")
             rep.write_report(result, tmp, plots)

@@ -29,6 +29,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from joulepath._json import dumps as json_dumps
 from joulepath.errors import InfeasibleProblem, InvalidInput, OutputRefused
 from joulepath.output import apply_umask, check_output_dir, is_output_folder, write_folder
 from joulepath.placement import COLUMNS, VARIABLES, PlacementContext, Pose
@@ -276,7 +277,7 @@ def _check_study(path: Path, sc: Scenario, opts: SearchOptions) -> None:
 def _start_study(out: Path, sc: Scenario, opts: SearchOptions, *, force: bool,
                  inputs: Sequence[Path]) -> None:
     """A new study folder: marker and study record, swapped in atomically."""
-    text = json.dumps(_study_record(sc, opts), indent=2) + "\n"
+    text = json_dumps(_study_record(sc, opts), indent=2) + "\n"
 
     def write(tmp: Path) -> None:
         (tmp / STUDY).write_text(text, encoding="utf-8")
@@ -390,7 +391,7 @@ def run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
         "energy_optimal_J": eo.get("energy_J"), "verified": eo.get("verified"),
         "certificate": best_summary.get("certificate"), "folder": "best/"}
     result["best"]["verified"] = bool(result["best"]["verified"] and eo.get("verified"))
-    text = json.dumps(result, indent=2, default=float) + "\n"
+    text = json_dumps(result, indent=2, default=float) + "\n"
     _write_atomic(out / RESULT, lambda tmp: tmp.write_text(text, encoding="utf-8"))
     return result
 
@@ -447,7 +448,7 @@ def place_command(scenario: Path, out: Path, *, budget: int | None, workers: int
     if json_out:
         import sys
 
-        sys.stdout.write(json.dumps(result, indent=2, default=float) + "\n")
+        sys.stdout.write(json_dumps(result, indent=2, default=float) + "\n")
     elif not quiet:
         o, b, split = result["original"], result["best"], result["saving_split"]
         pose = ", ".join(_pose_text(k, v) for k, v in b["pose"].items() if v != 0.0)
