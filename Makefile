@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/demo
 
-.PHONY: demo test lint typecheck pytest bench chromium clean
+.PHONY: demo test test-kernels lint typecheck pytest bench chromium clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,16 +19,17 @@ $(STAMP): $(BIN)/python pyproject.toml
 demo: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/joulepath demo --out $(OUT)
 
-# The report test renders report.html in headless Chromium (Debian's package).
-# As root it installs the system package (said first); otherwise it says how and stops.
+# The report tests render report.html in headless Chromium (Debian's package). If it is
+# missing: as root, say what is installed and why, then install it (CI does this); else
+# skip those tests with a line saying so. JOULEPATH_SKIP_BROWSER=1 skips them anyway.
 chromium:
-	@command -v chromium >/dev/null 2>&1 || { \
-	  if [ "$$(id -u)" = 0 ]; then \
-	    echo "make: the report test renders report.html in Chromium, which is not installed;"; \
-	    echo "make: running as root, so installing the system package now: apt-get install chromium"; \
-	    echo "make: (to skip: install it yourself, or run 'make lint typecheck' and pytest -k 'not report')"; \
-	    apt-get update -qq && apt-get install -y -qq chromium >/dev/null; \
-	  else echo "report tests need Chromium: sudo apt-get install chromium"; exit 1; fi; }
+	@if [ -n "$${JOULEPATH_SKIP_BROWSER:-}" ] || command -v chromium >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ]; then \
+	  echo "make: the report tests load report.html in a real browser, and Chromium is missing;"; \
+	  echo "make: installing Debian's package now (apt-get install chromium, ~300 MB);"; \
+	  echo "make: to skip instead: JOULEPATH_SKIP_BROWSER=1 make test"; \
+	  apt-get update -qq && apt-get install -y -qq chromium >/dev/null; \
+	else echo "make: Chromium not found (sudo apt-get install chromium): the browser tests will be skipped"; fi
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -36,10 +37,28 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
+# Two workers (pytest-xdist), one BLAS thread each (two cores: more threads only contend);
+# the ten slowest tests are listed at the end.
+PYTEST := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MPLBACKEND=Agg $(BIN)/pytest -q -n 2 \
+	--durations=10
 pytest: $(STAMP) chromium
-	MPLBACKEND=Agg $(BIN)/pytest -q
+	@skip=$${JOULEPATH_SKIP_BROWSER:-}; command -v chromium >/dev/null 2>&1 || skip=1; \
+	JOULEPATH_SKIP_BROWSER=$$skip $(PYTEST)
 
-test: lint typecheck pytest
+# mypy runs beside pytest (it fills the cores while workers wait on subprocesses).
+test: lint
+	@$(MAKE) --no-print-directory -j2 --output-sync=target typecheck pytest
+
+# The solver and numerics tests again under other OpenBLAS kernels than the one this CPU
+# picks (they round differently; an assertion on the last digits fails here first).
+NUMERICS := -k "fast or pareto or electrical or certificate or topp or time_optimal or tmin"
+test-kernels: $(STAMP)
+	@native=$$(OPENBLAS_VERBOSE=2 $(BIN)/python -c "import numpy" 2>&1 | sed -n 's/^Core: //p'); \
+	for k in Haswell Sandybridge Prescott; do \
+	  [ "$$k" = "$$native" ] && continue; \
+	  echo "make: numerics tests under OPENBLAS_CORETYPE=$$k (this CPU's kernel: $${native:-unknown})"; \
+	  OPENBLAS_CORETYPE=$$k $(PYTEST) $(NUMERICS) tests || exit 1; \
+	done
 
 # Benchmarks print tables and write bench/results/*.json (minutes; not part of test).
 bench: $(STAMP)

@@ -121,10 +121,13 @@ def test_fourier_needs_cyclic_boundary(circle_problem: Problem) -> None:
     assert sol.status is Status.FAILED and "cyclic" in sol.reason and sol.profile is None
 
 
-def test_torque_limit_too_low_is_infeasible(circle_problem: Problem) -> None:
-    lim = circle_problem.joint_limits
-    weak = dataclasses.replace(lim, tau_max=np.array([600.0, 50.0, 450.0]))
-    sol = energy_optimal.solve(circle_problem.with_(limits=weak))
+def test_torque_limit_too_low_is_infeasible(irb3: Robot,
+                                            thesis_joint_path: JointPathOfN) -> None:
+    # 60 points: IPOPT proves infeasibility in ~1 s there (26 s at 200)
+    problem = Problem.from_path(irb3, thesis_joint_path(60), cycle_time=CycleTime.fixed(10.0),
+                                min_speed=0.01)
+    weak = dataclasses.replace(problem.joint_limits, tau_max=np.array([600.0, 50.0, 450.0]))
+    sol = energy_optimal.solve(problem.with_(limits=weak))
     assert sol.status is Status.INFEASIBLE and sol.profile is None
     assert "limit" in sol.reason
 

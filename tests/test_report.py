@@ -2,11 +2,14 @@
 
 The browser test needs Debian's ``chromium`` at /usr/bin/chromium
 (``apt-get update && apt-get install -y chromium``); it fails, rather than skips, when
-the browser is missing, so a CI image without it is noticed.
+the browser is missing, so a CI image without it is noticed — unless
+``JOULEPATH_SKIP_BROWSER`` is set (``make test`` sets it, and says so, where there is no
+browser and it may not install one).
 """
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -142,6 +145,8 @@ class _Dom(HTMLParser):
 
 
 def _chromium(page: Path, profile: Path, *extra: str) -> tuple[_Dom, str]:
+    if not CHROMIUM.exists() and os.environ.get("JOULEPATH_SKIP_BROWSER"):
+        pytest.skip(f"no browser at {CHROMIUM} and JOULEPATH_SKIP_BROWSER is set")
     if not CHROMIUM.exists():
         pytest.fail(f"headless Chromium is required at {CHROMIUM}: install Debian's package "
                     f"with `{APT_LINE}`")

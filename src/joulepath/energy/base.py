@@ -142,6 +142,11 @@ class EnergyModel(ABC):
     #: (true of the mechanical models).
     mechanical: bool = True
 
+    def __repr__(self) -> str:
+        # Models without parameters print as their constructor call (dataclass models
+        # keep their own repr); stable across processes, so test ids match in workers.
+        return f"{type(self).__name__}()"
+
     @abstractmethod
     def joint_power(self, tau: np.ndarray, qd: np.ndarray, robot: Robot) -> np.ndarray:
         """Power each joint's drive draws, (M, dof) [W].
