@@ -114,6 +114,11 @@ class Profile:
         a = self.a[k]
         s = np.minimum(self.s[k] + v0 * tau + 0.5 * a * tau**2, self.s[k + 1])
         sd = np.maximum(v0 + a * tau, 0.0)
+        # At an interval's end the node's own values, not v0 + a τ's round-off: a rest
+        # end at t = T has ṡ = 0 exactly, as the start has (its friction then agrees).
+        end = tau >= self.durations[k]
+        s = np.where(end, self.s[k + 1], s)
+        sd = np.where(end, self.sd[k + 1], sd)
         return s, sd, a
 
     def scaled_to(self, cycle_time: float) -> Profile:

@@ -2,9 +2,13 @@
 
 Two kinds of standstill occur along a path q(s) traversed at path speed ṡ:
 
-* **The joint does not move along the path**: |q'(s)| and |q''(s)| are both below
-  :data:`REST_TOL` (a locked wrist joint of a 6-DOF robot on a constant-orientation
-  path: inverse kinematics leaves q' ≈ 1e-14 of rounding noise). Its speed q' ṡ is
+* **The joint does not move along the path**: its whole motion along the path is below
+  the resolution (:func:`resting_joints`: a locked wrist joint of a 6-DOF robot on a
+  constant-orientation path, where inverse kinematics leaves q' ≈ 1e-14 of rounding
+  noise, or 1e-6 where the URDF rounds its angles); a
+  :class:`~joulepath.joint_path.JointPath` holds such a joint's q' and q'' at exactly 0,
+  so every consumer sees it alike. Pointwise, |q'(s)| and |q''(s)| both below
+  :data:`REST_TOL` count as rest too. Its speed q' ṡ is
   noise, and the sign of that noise must not decide its friction: the joint holds what
   the rigid-body torque needs within stiction, so friction is **0** for planning
   (the drive supplies the rigid-body torque; static friction can only help it hold).
@@ -36,6 +40,33 @@ REST_TOL = 1e-9
 #: Speed scale standing in for 0 when friction is taken as the one-sided limit from the
 #: moving side: small enough that viscous terms vanish, non-zero so that sign() is defined.
 CREEP_SPEED = 1e-12
+
+#: A joint whose whole motion along the path stays within this angle [rad] does not move
+#: along it (about one count of a 22-bit encoder, 2π / 2²² = 1.5e-6 rad).
+ANGLE_RESOLUTION = 1e-6
+#: ... or within this fraction of the path's largest joint motion: the model cannot
+#: resolve it either. A URDF that writes π/2 as 1.5708 (3.7e-6 rad off) makes the
+#: UR5-like arm's resting pan and wrist joints "move" 1.5e-6 rad on a 0.25 m line on
+#: which joint 3 turns 0.67 rad; the q' of that drift (6e-6 rad/m) flipped the sign of
+#: their friction along the path.
+RELATIVE_RESOLUTION = 1e-5
+
+
+def resting_joints(q: np.ndarray) -> np.ndarray:
+    """Joints that do not move along a path, judged on the whole path, (dof,) bool.
+
+    A joint rests when its range of motion max(q) − min(q) is at most
+    :data:`ANGLE_RESOLUTION` or :data:`RELATIVE_RESOLUTION` times the largest range of
+    any joint: a rule on the scale of the path, not a threshold on q' and q'' at each
+    point (which rounding in a URDF exceeds while the joint still does not move).
+
+    Args:
+        q: joint angles along the path, (N, dof) [rad].
+    """
+    q = np.asarray(q, dtype=float)
+    span = np.ptp(q, axis=0) if q.shape[0] else np.zeros(q.shape[1])
+    largest = float(np.max(span, initial=0.0))
+    return np.asarray(span <= max(ANGLE_RESOLUTION, RELATIVE_RESOLUTION * largest))
 
 
 def stationary(dq: np.ndarray, ddq: np.ndarray | None = None) -> np.ndarray:
