@@ -255,3 +255,85 @@ def strict_json(path: Any) -> Any:
         raise AssertionError(f"{path}: {token} is not JSON (JSON.parse refuses it)")
 
     return json.loads(Path(path).read_text(encoding="utf-8"), parse_constant=refuse)
+
+
+def panda_like_urdf() -> str:
+    """A 7-DOF arm with Franka Panda kinematics (modified DH: d1 0.333, d3 0.316,
+    a4 0.0825, a5 −0.0825, d5 0.384, a7 0.088, flange 0.107 m), Panda-like masses and
+    joint limits, and a gripper: two prismatic fingers off the chain to ``flange``."""
+    half = "1.5707963267948966"
+    links = [
+        ("link0", _inertial(2.9, (-0.025, 0, 0.06), 0.01, 0.01, 0.01)),
+        ("link1", _inertial(4.97, (0.0, -0.04, -0.1), 0.70, 0.70, 0.01)),
+        ("link2", _inertial(0.65, (0.0, -0.1, 0.03), 0.008, 0.003, 0.008)),
+        ("link3", _inertial(3.23, (0.03, 0.04, -0.07), 0.037, 0.036, 0.011)),
+        ("link4", _inertial(3.59, (-0.05, 0.1, 0.03), 0.026, 0.020, 0.028)),
+        ("link5", _inertial(1.23, (-0.01, 0.04, -0.1), 0.036, 0.029, 0.009)),
+        ("link6", _inertial(1.67, (0.06, -0.01, 0.01), 0.002, 0.004, 0.005)),
+        ("link7", _inertial(0.74, (0.01, 0.01, 0.08), 0.013, 0.010, 0.006)),
+        ("flange", ""),
+        ("hand", _inertial(0.73, (0, 0, 0.03), 0.001, 0.0025, 0.0017)),
+        ("left_finger", _inertial(0.015, (0, 0.01, 0.02), 2e-6, 2e-6, 1e-6)),
+        ("right_finger", _inertial(0.015, (0, -0.01, 0.02), 2e-6, 2e-6, 1e-6)),
+    ]
+    # (name, parent, child, xyz, rpy, lower, upper, velocity, effort)
+    joints = [
+        ("joint1", "link0", "link1", "0 0 0.333", "0 0 0", -2.8973, 2.8973, 2.175, 87),
+        ("joint2", "link1", "link2", "0 0 0", f"-{half} 0 0", -1.7628, 1.7628, 2.175, 87),
+        ("joint3", "link2", "link3", "0 -0.316 0", f"{half} 0 0", -2.8973, 2.8973, 2.175, 87),
+        ("joint4", "link3", "link4", "0.0825 0 0", f"{half} 0 0", -3.0718, -0.0698, 2.175,
+         87),
+        ("joint5", "link4", "link5", "-0.0825 0.384 0", f"-{half} 0 0", -2.8973, 2.8973,
+         2.61, 12),
+        ("joint6", "link5", "link6", "0 0 0", f"{half} 0 0", -0.0175, 3.7525, 2.61, 12),
+        ("joint7", "link6", "link7", "0.088 0 0", f"{half} 0 0", -2.8973, 2.8973, 2.61, 12),
+    ]
+    parts = ['<?xml version="1.0"?>', '<robot name="panda_like">']
+    parts += [f'<link name="{n}">{i}</link>' for n, i in links]
+    for name, parent, child, xyz, rpy, lo, hi, vel, effort in joints:
+        parts.append(
+            f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="{child}"/><origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="0 0 1"/>'
+            f'<limit lower="{lo}" upper="{hi}" effort="{effort}" velocity="{vel}"/></joint>')
+    parts.append('<joint name="flange_joint" type="fixed"><parent link="link7"/>'
+                 '<child link="flange"/><origin xyz="0 0 0.107" rpy="0 0 0"/></joint>')
+    parts.append('<joint name="hand_joint" type="fixed"><parent link="flange"/>'
+                 '<child link="hand"/><origin xyz="0 0 0" rpy="0 0 -0.785398"/></joint>')
+    for name, child, axis in (("finger_joint1", "left_finger", "0 1 0"),
+                              ("finger_joint2", "right_finger", "0 -1 0")):
+        parts.append(
+            f'<joint name="{name}" type="prismatic"><parent link="hand"/>'
+            f'<child link="{child}"/><origin xyz="0 0 0.0584" rpy="0 0 0"/>'
+            f'<axis xyz="{axis}"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/>'
+            '</joint>')
+    parts.append("</robot>")
+    return "\n".join(parts)
+
+
+#: Panda-like sidecar: acceleration limits, friction and the fingers' opening.
+PANDA_SIDECAR = """
+flange_frame: flange
+limits:
+  joint1: {acceleration: 15.0}
+  joint2: {acceleration: 7.5}
+  joint3: {acceleration: 10.0}
+  joint4: {acceleration: 12.5}
+  joint5: {acceleration: 15.0}
+  joint6: {acceleration: 20.0}
+  joint7: {acceleration: 20.0}
+friction:
+  joint1: {type: coulomb_viscous, fc: 0.5, fv: 0.3}
+  joint2: {type: coulomb_viscous, fc: 0.5, fv: 0.3}
+  joint3: {type: coulomb_viscous, fc: 0.5, fv: 0.3}
+  joint4: {type: coulomb_viscous, fc: 0.5, fv: 0.3}
+  joint5: {type: coulomb_viscous, fc: 0.2, fv: 0.1}
+  joint6: {type: coulomb_viscous, fc: 0.2, fv: 0.1}
+  joint7: {type: coulomb_viscous, fc: 0.2, fv: 0.1}
+  finger_joint1: {type: coulomb_viscous, fc: 1.0, fv: 1.0}
+hold:
+  finger_joint1: 0.02
+  finger_joint2: 0.02
+"""
+
+#: The Panda's "ready" pose [rad].
+PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])

@@ -18,7 +18,9 @@ from joulepath.errors import (
     SingularityError,
     UnreachablePoint,
 )
+from joulepath.friction.at_rest import resting_joints
 from joulepath.kinematics.analytic_ik import wrap_angle
+from joulepath.kinematics.numeric_ik import task_error
 
 if TYPE_CHECKING:
     from joulepath.kinematics.analytic_ik import Configuration
@@ -80,6 +82,10 @@ class JointPath:
         dq: q'(s) = dq/ds, (N, dof) [rad/m].
         ddq: q''(s) = d²q/ds², (N, dof) [rad/m²].
         cartesian: the Cartesian path it was made from, if any.
+
+    A joint whose whole motion stays below the resolution
+    (:func:`joulepath.friction.at_rest.resting_joints`) is held at the middle of its
+    range, with dq and ddq 0.
     """
 
     s: np.ndarray
@@ -97,8 +103,20 @@ class JointPath:
         n = s.shape[0]
         q = check_array(self.q, "q", (n, None))
         dof = q.shape[1]
-        for name, arr in (("s", s), ("q", q), ("dq", check_array(self.dq, "dq", (n, dof))),
-                          ("ddq", check_array(self.ddq, "ddq", (n, dof)))):
+        dq = check_array(self.dq, "dq", (n, dof))
+        ddq = check_array(self.ddq, "ddq", (n, dof))
+        # A joint whose motion along the path is below the resolution (friction.at_rest)
+        # does not move: it is held at the middle of its range, q' = q'' = 0 exactly, so
+        # no consumer (the interpolant between the nodes included) charges it friction
+        # from the sign of rounding noise. The TCP moves by less than that range times
+        # the joint's lever arm (1.5e-6 rad: ~0.15 µm on a 0.1 m wrist).
+        rest = resting_joints(q)
+        if np.any(rest):
+            q, dq, ddq = q.copy(), dq.copy(), ddq.copy()
+            q[:, rest] = 0.5 * (q[:, rest].min(axis=0) + q[:, rest].max(axis=0))
+            dq[:, rest] = 0.0
+            ddq[:, rest] = 0.0
+        for name, arr in (("s", s), ("q", q), ("dq", dq), ("ddq", ddq)):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
@@ -246,6 +264,9 @@ class JointPath:
         dof = robot.dof
         seed = robot.q_home if q_seed is None else check_array(q_seed, "q_seed", (dof,))
         track = _Tracker(robot, s, targets, p, x1, x2, sing, max_joint_step)
+        if dof > robot.task_dim:  # redundant: a null-space resolution along the path
+            track.redundant(seed)
+            return cls(s, track.q, track.dq, track.ddq, cartesian=path)
         track.pointwise(0, seed, configuration, stop=1)
         start = track.batch() if method == "batch" else 1
         track.pointwise(start, seed, None)
@@ -325,6 +346,97 @@ class _Tracker:
             q[k] = qk
             dq[k] = np.linalg.solve(j, self.x1[k])
             ddq[k] = np.linalg.solve(j, self.x2[k] - robot.task_drift(qk, dq[k]))
+
+    def redundant(self, seed: np.ndarray) -> None:
+        r"""Track a redundant arm (dof > task dim) by a posture optimum at every point.
+
+        Each point's q is the configuration nearest the middle of the joint ranges that
+        puts the TCP on the path: q(s) minimises h(q) = ½ Σ_j ((q_j − q̄_j) / r_j)² subject
+        to FK(q) = x(s) (a local optimum, followed from the first point's IK at the seed
+        by warm-started Newton steps). Its optimality condition is φ(q) = Nᵀ ∇h = 0, N a
+        basis of the null space of the task Jacobian J, so q(s) depends on the pose
+        alone: continuous, and the same at the two ends of a closed path (a cyclic
+        motion repeats). Differentiating FK(q) = x and φ(q) = 0 along s gives the square
+        systems [J; G] q' = [x'; 0] and [J; G] q'' = [x'' − J̇ q'; −D²φ[q', q']],
+        G = ∂φ/∂q and D²φ by central differences (relative error ~1e-9). The null space
+        is a lever for energy too (see the module's redundancy note); here it is fixed by
+        the posture rule.
+
+        Raises:
+            UnreachablePoint: no configuration on the path (from the seed, or tracking).
+            LimitViolation: the path drives a joint out of its range.
+            SingularityError: the task Jacobian, or the posture condition, is singular.
+        """
+        robot, s, q, dq, ddq = self.robot, self.s, self.q, self.dq, self.ddq
+        lim = robot.limits
+        mid = 0.5 * (lim.q_min + lim.q_max)
+        width = lim.q_max - lim.q_min
+        rng2 = np.where(np.isfinite(width), width, 2.0 * np.pi) ** 2
+        ref: list[np.ndarray] = []
+
+        def basis(qk: np.ndarray) -> np.ndarray:
+            """Null-space basis of J at qk, (dof, r), aligned with the last one used."""
+            _, _, vt = np.linalg.svd(robot.task_jacobian(qk))
+            nb = vt[robot.task_dim:].T
+            if ref:
+                u, _, wt = np.linalg.svd(nb.T @ ref[0])
+                nb = nb @ (u @ wt)
+            return np.asarray(nb)
+
+        def phi(qk: np.ndarray) -> np.ndarray:
+            return np.asarray(basis(qk).T @ ((qk - mid) / rng2))
+
+        def grad(qk: np.ndarray) -> np.ndarray:
+            h = 1e-6
+            eye = np.eye(qk.shape[0])
+            return np.column_stack([(phi(qk + h * e) - phi(qk - h * e)) / (2 * h)
+                                    for e in eye])
+
+        def optimum(k: int, start: np.ndarray) -> np.ndarray:
+            qk = start.copy()
+            for _ in range(50):
+                ref[:] = [basis(qk)]
+                e = task_error(robot, qk, self.targets[k])
+                f = phi(qk)
+                if np.linalg.norm(e) < 1e-12 and np.linalg.norm(f) < 1e-12:
+                    return qk
+                a = np.vstack([robot.task_jacobian(qk), grad(qk)])
+                step = np.linalg.lstsq(a, np.concatenate([e, -f]), rcond=None)[0]
+                qk = qk + step
+            if np.linalg.norm(task_error(robot, qk, self.targets[k])) < 1e-9:
+                return qk
+            raise UnreachablePoint(self.p[k], "no posture optimum on the path near the "
+                                   "previous point (redundant arm)", s=float(s[k]))
+
+        try:
+            first = robot.ik(self.targets[0], seed=seed)
+        except UnreachablePoint as e:
+            raise UnreachablePoint(self.p[0], e.reason, s=float(s[0])) from e
+        for k in range(s.shape[0]):
+            if k == 0:
+                start = first
+            else:
+                hk = s[k] - s[k - 1]
+                start = q[k - 1] + dq[k - 1] * hk + 0.5 * ddq[k - 1] * hk * hk
+            qk = optimum(k, start)
+            if k > 0 and np.max(np.abs(qk - start)) > self.step:
+                JointPath._explain_jump(robot, start, qk, float(s[k]), self.step)
+            robot.check_position(qk, float(s[k]))
+            jac = robot.task_jacobian(qk)
+            JointPath._check_singularity(jac, float(s[k]), self.sing)
+            ref[:] = [basis(qk)]
+            a = np.vstack([jac, grad(qk)])
+            cond = np.linalg.cond(a)
+            if not cond <= self.sing.max_condition:
+                raise SingularityError(float(s[k]), "condition number of the posture "
+                                       "condition", float(cond), self.sing.max_condition)
+            q[k] = qk
+            dq[k] = np.linalg.solve(a, np.concatenate([self.x1[k], np.zeros(a.shape[0]
+                                                                             - jac.shape[0])]))
+            eps = 1e-4 / max(float(np.max(np.abs(dq[k]))), 1e-12)
+            curv = (phi(qk + eps * dq[k]) - 2.0 * phi(qk) + phi(qk - eps * dq[k])) / eps**2
+            ddq[k] = np.linalg.solve(a, np.concatenate(
+                [self.x2[k] - robot.task_drift(qk, dq[k]), -curv]))
 
     def _regular(self, jac: np.ndarray, det: np.ndarray) -> np.ndarray:
         """:meth:`JointPath._check_singularity` passes, per Jacobian (N, d, d) -> (N,).

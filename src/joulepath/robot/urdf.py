@@ -22,6 +22,14 @@ them, in SI units::
                inertia: [[0.55, 0, 0], [0, 0.55, 0], [0, 0, 0.06]]}
     rotor_inertia:                 # per joint, motor rotor seen by the arm, n² J_m [kg·m²]
       joint_1: 0.5                 # (Pinocchio's armature; joints not named: 0)
+    hold:                          # joints off the chain base -> flange (gripper fingers)
+      finger_joint1: 0.02          # are no degrees of freedom: held here [rad or m]
+                                   # (default 0); their links ride on their parent
+
+Only the joints on the chain from the base to the flange frame are degrees of freedom; the
+others (a gripper's fingers, a camera mount) are locked at ``hold`` (Pinocchio's reduced
+model, their masses lumped into the link they hang from). Entries of the other sections
+that name such a joint are ignored.
 """
 
 from __future__ import annotations
@@ -89,6 +97,7 @@ class Sidecar(_Strict):
     inertials: dict[str, _InertialSpec] = Field(default_factory=dict)
     rotor_inertia: dict[str, Annotated[float, Field(ge=0, allow_inf_nan=False)]] = Field(
         default_factory=dict)
+    hold: dict[str, Annotated[float, Field(allow_inf_nan=False)]] = Field(default_factory=dict)
 
 
 def load_sidecar(path: str | Path) -> Sidecar:
@@ -398,14 +407,24 @@ def robot_fields(path: str | Path, tcp_frame: str | None = None,
     side = load_sidecar(sidecar) if sidecar is not None else Sidecar()
     apply_inertials(model, side.inertials, urdf_link_inertials(path)
                     if side.inertials else {})
-    names = list(model.names[1:])
-    if side.rotor_inertia:
-        model.armature = armature_from_sidecar(names, side.rotor_inertia)
-    limits = limits_from_urdf(model, side.limits)
     flange = tcp_frame or side.flange_frame or model.frames[len(model.frames) - 1].name
     if not model.existFrame(flange):
         raise ModelError(f"frame '{flange}' is not in the URDF; frames: "
                          + ", ".join(f.name for f in model.frames))
+    model, held = chain_model(model, flange, side.hold)
+    if held:
+        side = _without(side, held)
+    names = list(model.names[1:])
+    if side.rotor_inertia:
+        model.armature = armature_from_sidecar(names, side.rotor_inertia)
+    elif not np.any(np.asarray(model.armature) > 0):
+        # Behind a gearbox the motor's rotor is often the largest inertia a joint sees
+        # (n² J_m); a URDF rarely has it, and without it torques and energies at speed
+        # are too low.
+        warnings.warn("no rotor inertia for any joint (the URDF has none; add the sidecar's "
+                      "rotor_inertia, n² J_m per joint): inertial torques and energies may "
+                      "be underestimated", UserWarning, stacklevel=2)
+    limits = limits_from_urdf(model, side.limits)
     return dict(
         name=model.name or Path(path).stem,
         bare_model=model,
@@ -416,5 +435,50 @@ def robot_fields(path: str | Path, tcp_frame: str | None = None,
         sample_time=side.sample_time,
         flange_frame=flange,
         sources={"model": f"URDF {Path(path).name}"
-                 + (f" + sidecar {Path(sidecar).name}" if sidecar else "")},
+                 + (f" + sidecar {Path(sidecar).name}" if sidecar else "")
+                 + (f"; held off the chain: {', '.join(held)}" if held else "")},
     )
+
+
+def chain_model(model: pin.Model, flange: str, hold: dict[str, float]
+                ) -> tuple[pin.Model, list[str]]:
+    """The model reduced to the joints on the chain from the base to ``flange``.
+
+    Args:
+        model: the URDF's model.
+        flange: the frame the tool is mounted on.
+        hold: values [rad or m] of joints off the chain (default 0).
+
+    Returns:
+        (the reduced model, or ``model`` itself when every joint is on the chain; the
+        names of the joints held).
+
+    Raises:
+        InvalidInput: ``hold`` names a joint that is not in the URDF or is on the chain.
+    """
+    j = model.frames[model.getFrameId(flange)].parentJoint
+    chain: set[int] = set()
+    while j > 0:
+        chain.add(j)
+        j = model.parents[j]
+    names = list(model.names)
+    off = [k for k in range(1, model.njoints) if k not in chain]
+    wrong = [n for n in hold if n not in names[1:] or names.index(n) in chain]
+    if wrong:
+        raise InvalidInput("sidecar.hold", f"joints off the chain base -> '{flange}' "
+                           f"({', '.join(names[k] for k in off) or 'none'})",
+                           ", ".join(wrong))
+    if not off:
+        return model, []
+    q_ref = pin.neutral(model)
+    for name, value in hold.items():
+        q_ref[model.joints[names.index(name)].idx_q] = value
+    return pin.buildReducedModel(model, off, q_ref), [names[k] for k in off]
+
+
+def _without(side: Sidecar, held: list[str]) -> Sidecar:
+    """The sidecar without entries for the held joints (they are no degrees of freedom)."""
+    drop = set(held)
+    return side.model_copy(update={
+        key: {k: v for k, v in getattr(side, key).items() if k not in drop}
+        for key in ("limits", "friction", "drives", "gears", "rotor_inertia")})

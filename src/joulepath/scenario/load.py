@@ -108,6 +108,18 @@ def build_robot(sc: Scenario, base_dir: Path) -> Robot:
     payload = Payload(sc.tool.payload_mass, np.array(sc.tool.payload_com)) \
         if sc.tool.payload_mass > 0 else None
     robot = robot.with_tool(tool, payload)
+    if spec.lock:
+        unknown = [n for n in spec.lock if n not in robot.joint_names]
+        if unknown:
+            raise InvalidInput("robot.lock", f"joint names of the robot "
+                               f"({', '.join(robot.joint_names)})", ", ".join(unknown))
+        if len(spec.lock) >= robot.dof:
+            raise InvalidInput("robot.lock", f"at most {robot.dof - 1} of the "
+                               f"{robot.dof} joints", f"{len(spec.lock)}")
+        q_ref = robot.q_home.copy()
+        idx = [robot.joint_names.index(n) for n in spec.lock]
+        q_ref[idx] = list(spec.lock.values())
+        robot = robot.lock_joints(idx, q_ref)
     lim = robot.limits
     scale = sc.limits
     if (scale.velocity, scale.acceleration, scale.torque) != (1.0, 1.0, 1.0):
@@ -231,7 +243,13 @@ def build(sc: Scenario, base_dir: str | Path = ".") -> Built:
     base = Path(base_dir)
     robot = build_robot(sc, base)
     path = build_path(sc, base)
-    jp = JointPath.from_cartesian(robot, path, n=sc.grid)
+    seed = None
+    if sc.ik.seed is not None:
+        if len(sc.ik.seed) != robot.dof:
+            raise InvalidInput("ik.seed", f"{robot.dof} joint angles "
+                               f"({', '.join(robot.joint_names)})", f"{len(sc.ik.seed)}")
+        seed = np.array(sc.ik.seed, dtype=float)
+    jp = JointPath.from_cartesian(robot, path, n=sc.grid, q_seed=seed)
     if sc.boundary == "cyclic":
         check_cyclic(path, jp)
     return Built(sc, robot, path, jp, build_problem(sc, robot, jp))

@@ -36,6 +36,9 @@ class RobotSpec(_Strict):
     urdf: str | None = Field(default=None, description="URDF file (relative to the scenario)")
     sidecar: str | None = Field(default=None, description="sidecar YAML for the URDF")
     tcp_frame: str | None = Field(default=None, description="URDF frame the tool is mounted on")
+    lock: dict[str, Angle] = Field(default_factory=dict, description="joints held at a "
+                                   "value (name -> angle) and so no degrees of freedom, e.g. "
+                                   "one joint of a 7-DOF arm")
 
     @model_validator(mode="after")
     def _one_source(self) -> RobotSpec:
@@ -372,6 +375,14 @@ Method = Literal["industrial", "time_optimal", "fourier", "energy_optimal"]
 ALL_METHODS: tuple[Method, ...] = ("industrial", "time_optimal", "fourier", "energy_optimal")
 
 
+class IKSpec(_Strict):
+    """How the joint path starts: the IK branch of its first point."""
+
+    seed: list[Angle] | None = Field(default=None, description="joint angles near which "
+                                     "the first point's IK starts (one per joint, after "
+                                     "locking); default the calibration pose")
+
+
 class Scenario(_Strict):
     """A joulepath scenario file."""
 
@@ -380,6 +391,7 @@ class Scenario(_Strict):
     robot: RobotSpec
     tool: ToolSpec = Field(default_factory=ToolSpec)
     path: PathSpec
+    ik: IKSpec = Field(default_factory=IKSpec)
     energy_model: str = Field(default="absolute", description="a registered energy model",
                               json_schema_extra=lambda s: s.update(
                                   enum=list(energy_model_names())))

@@ -79,13 +79,13 @@ def write_rapid(traj: Trajectory, robot: Robot, path: str | Path, *,
         The written path.
 
     Raises:
-        InvalidInput: malformed trajectory, a bad option, more than six joints.
+        InvalidInput: malformed trajectory, a bad option, more than seven joints.
         LimitViolation: the re-check found a limit violated (nothing is written).
     """
     require_within_limits(traj, robot, what=str(path))
-    if robot.dof > RAPID_AXES:
-        raise InvalidInput("robot", f"at most {RAPID_AXES} joints for a jointtarget's robax",
-                           f"{robot.dof} joints")
+    if robot.dof > RAPID_AXES + 1:
+        raise InvalidInput("robot", f"at most {RAPID_AXES + 1} joints for a jointtarget "
+                           "(robax, and eax_a for a seventh arm axis)", f"{robot.dof} joints")
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,31}", tool):
         raise InvalidInput("tool", "a RAPID identifier", repr(tool))
     plan = rapid_plan(traj, robot, time_tol=time_tol, path_tol=path_tol,
@@ -105,9 +105,12 @@ def _rapid_text(traj: Trajectory, robot: Robot, plan: RapidPlan, mod: str, tool:
     lines = [f"MODULE {mod}"]
     head = [
         title or "Time law planned by joulepath",
-        f"Robot: {robot.name}; joints {', '.join(robot.joint_names)} -> robax 1..{robot.dof}"
-        + ("" if robot.dof == RAPID_AXES else
-           f"; axes {robot.dof + 1}..{RAPID_AXES} at 0 deg (locked in the model)"),
+        f"Robot: {robot.name}; joints {', '.join(robot.joint_names)} -> robax "
+        f"1..{min(robot.dof, RAPID_AXES)}"
+        + ("" if robot.dof >= RAPID_AXES else
+           f"; axes {robot.dof + 1}..{RAPID_AXES} at 0 deg (locked in the model)")
+        + ("; the seventh as eax_a (the arm angle of a 7-axis arm, as on YuMi)"
+           if robot.dof > RAPID_AXES else ""),
         f"Planned: cycle time {traj.duration:.4f} s, {traj.t.shape[0]} samples at "
         f"{1e3 * robot.sample_time:.3f} ms, energy {e0:.3f} J (absolute model)",
         "",
@@ -151,11 +154,12 @@ def _rapid_text(traj: Trajectory, robot: Robot, plan: RapidPlan, mod: str, tool:
     lines += ["    ! " + _ascii(h) if h else "    !" for h in head]
     lines.append("")
     for n, i in enumerate(plan.indices):
-        vals = np.zeros(RAPID_AXES)
+        vals = np.zeros(max(RAPID_AXES, robot.dof))
         vals[:robot.dof] = traj.q[i] * scale
-        robax = ",".join(_num(v) for v in vals)
+        robax = ",".join(_num(v) for v in vals[:RAPID_AXES])
+        eax_a = _num(vals[RAPID_AXES]) if robot.dof > RAPID_AXES else "9E+09"
         lines.append(f"    CONST jointtarget jp{n}:=[[{robax}],"
-                     "[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]];")
+                     f"[{eax_a},9E+09,9E+09,9E+09,9E+09,9E+09]];")
     lines.append("")
     for n, (vt, vo) in enumerate(zip(plan.v_tcp, plan.v_ori, strict=True), start=1):
         lines.append(f"    CONST speeddata sp{n}:=[{_num(max(vt, 0.01), 3)},"
