@@ -413,3 +413,55 @@ def test_global_flags_before_or_after_the_command(tmp_path: Path, where: str) ->
     # a command's own options still parse after the flag
     code, output = _run(["check", "--quiet", str(tmp_path / "nope.yaml")])
     assert code == 2 and "not found" in output
+
+
+def test_default_methods_on_the_default_rest_boundary_all_plan(tmp_path: Path) -> None:
+    """No methods: written and the default boundary (rest): every method that plans a
+    rest-to-rest motion runs and none fails for it (Fourier needs cyclic: not listed)."""
+    scenario = _write(tmp_path, """
+    name: d
+    robot: {builtin: irb1600, simplified: true}
+    path:
+      segments:
+        - line: {start: [0.6, -0.1, 0.13], end: [0.7, 0.1, 0.2]}
+    grid: 60
+    certificate: {enabled: false}
+    pareto: {enabled: false}
+    simulation: {enabled: false}
+    """)
+    out = tmp_path / "out"
+    code, output = _run(["optimize", str(scenario), "--out", str(out)])
+    assert code == 0, output
+    assert "warning" not in output, output
+    methods = json.loads((out / "summary.json").read_text())["methods"]
+    assert "fourier" not in methods and {"industrial", "energy_optimal"} <= set(methods)
+    assert all(m["verified"] for m in methods.values()), methods
+
+
+def test_methods_lists_only_options_a_scenario_accepts() -> None:
+    """`joulepath methods` shows each section's options; each one listed parses in a
+    scenario (with its default value), and Python-only keywords are not listed."""
+    from joulepath.scenario import parse_scenario
+    from joulepath.scenario.schema import Scenario
+    from joulepath.timelaw.methods import method_names, method_spec
+
+    res = runner.invoke(app, ["methods"], terminal_width=200)
+    assert res.exit_code == 0, res.output
+    rows = {line.split("│")[1].strip(): line for line in res.output.splitlines()
+            if line.startswith("│") and line.split("│")[1].strip() in method_names()}
+    assert set(rows) == set(method_names())
+    base = {"robot": {"builtin": "irb1600", "simplified": True},
+            "path": {"segments": [{"line": {"start": [0.6, 0, 0.13], "end": [0.7, 0, 0.13]}}]}}
+    for name in method_names():
+        spec = method_spec(name)
+        shown = rows[name].split("│")[3].strip()
+        if not spec.section:
+            assert shown == "—"
+            continue
+        listed = [o.strip() for o in shown.split(",")]
+        fields = Scenario.model_fields[spec.section].annotation.model_fields  # type: ignore[union-attr]
+        assert listed == list(fields)
+        for opt in listed:
+            default = fields[opt].default
+            parse_scenario({**base, spec.section: {opt: default}})  # accepted
+    assert "jerk" not in rows["industrial"] and "penalty_gain" not in rows["fourier"]

@@ -128,7 +128,9 @@ def test_registered_names_reach_the_schema(toys: None) -> None:
     listing = CliRunner().invoke(app, ["methods"])
     assert listing.exit_code == 0
     assert "toy_speed" in listing.output and "toy_double" in listing.output
-    assert "scale" in listing.output  # its option, read from the signature
+    # its option `scale` is a Python keyword (read from the signature, see the next
+    # test); without a scenario section a scenario cannot set it, so it is not listed
+    assert "scale" not in listing.output
 
 
 def test_front_door_options_come_from_the_signature(toys: None) -> None:

@@ -529,13 +529,21 @@ def methods() -> None:
     from joulepath.timelaw.methods import method_names, method_spec
 
     with _errors():
+        from joulepath.scenario.schema import Scenario
+
         t = Table(title="time-law methods (scenario `methods:`)", title_justify="left")
-        for col in ("method", "options", "scenario section", "boundary", "what"):
+        for col in ("method", "scenario section", "its options", "boundary", "what"):
             t.add_column(col)
         for name in method_names():
             m = method_spec(name)
-            opts = "any" if m.options is None else ", ".join(m.options) or "—"
-            t.add_row(name, opts, m.section or "—", "cyclic only" if m.needs_cyclic else
+            # What a scenario file accepts: the fields of the method's section (the
+            # Python keywords of joulepath.solve are a superset, documented there).
+            opts = "—"
+            if m.section:
+                section = Scenario.model_fields[m.section].annotation
+                fields = getattr(section, "model_fields", {})
+                opts = ", ".join(fields) or "—"
+            t.add_row(name, m.section or "—", opts, "cyclic only" if m.needs_cyclic else
                       "rest, cyclic", m.description)
         e = Table(title="energy models (scenario `energy_model:`)", title_justify="left")
         for col in ("model", "scenario section", "what"):

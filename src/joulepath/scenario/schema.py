@@ -13,7 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from joulepath.energy.registry import energy_model_names
 from joulepath.scenario.units import Angle, Length, Mass, Speed, Time
-from joulepath.timelaw.methods import method_names
+from joulepath.timelaw.methods import method_names, method_spec
 
 Vec3 = tuple[Length, Length, Length]
 
@@ -404,7 +404,8 @@ class Scenario(_Strict):
     grid: int = Field(default=500, ge=20, description=f"grid points along the path (at most "
                       f"{GRID_MAX}, and {MIN_POINTS_PER_REVOLUTION} per circle revolution)")
     methods: list[str] = Field(default_factory=lambda: list(method_names()), min_length=1,
-                               description="registered time-law methods (default: all)",
+                               description="registered time-law methods (default: all that "
+                               "plan the boundary; Fourier only for cyclic motions)",
                                json_schema_extra=lambda s: s.update(
                                    items={"enum": list(method_names()), "type": "string"}))
     industrial: IndustrialSpec = Field(default_factory=IndustrialSpec)
@@ -442,6 +443,14 @@ class Scenario(_Strict):
                              f"time grows faster than linearly (grid 500 plans in seconds, "
                              f"{GRID_MAX} in many minutes); at most {GRID_MAX}")
         return v
+
+    @model_validator(mode="after")
+    def _default_methods_plan_the_boundary(self) -> Scenario:
+        # Not written: every registered method that plans this boundary (a rest-to-rest
+        # default no longer lists Fourier only to report it failed). Written: as given.
+        if "methods" not in self.model_fields_set and self.boundary != "cyclic":
+            self.methods = [m for m in self.methods if not method_spec(m).needs_cyclic]
+        return self
 
     @model_validator(mode="after")
     def _grid_per_revolution(self) -> Scenario:
