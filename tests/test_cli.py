@@ -465,3 +465,26 @@ def test_methods_lists_only_options_a_scenario_accepts() -> None:
             default = fields[opt].default
             parse_scenario({**base, spec.section: {opt: default}})  # accepted
     assert "jerk" not in rows["industrial"] and "penalty_gain" not in rows["fourier"]
+
+
+def test_pareto_prints_the_front_up_to_the_operating_point(tmp_path: Path) -> None:
+    """The front reaches the comparison cycle time (9.4 s, beyond 4 T_min) and is printed;
+    the summary holds the same points; the table's headers carry their units."""
+    scenario = _write(tmp_path, THESIS.replace("pareto: {enabled: false}",
+                                               "pareto: {points: 3}"))
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["pareto", str(scenario), "--out", str(out)], terminal_width=160)
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    front = summary["pareto"]
+    t_op = summary["cycle_time_s"]
+    assert max(front["cycle_times_s"]) == pytest.approx(t_op, rel=1e-9)
+    assert t_op > 4.0 * front["t_min_s"]  # beyond the default max_factor
+    assert "energy-optimal front" in res.output and "operating point" in res.output
+    # the printed energy at the operating point is the energy-optimal method's
+    e_op = summary["methods"]["energy_optimal"]["energy_J"]
+    assert front["energies_J"][-1] == pytest.approx(e_op, rel=1e-6)
+    assert f"{front['energies_J'][-1]:.3f}" in res.output
+    for header in ("T [s]", "E [J]", "saving [%]", "solve [s]", "absolute [J]"):
+        assert header in res.output, header
+    assert (out / "plots" / "pareto.png").stat().st_size > 1000

@@ -30,9 +30,11 @@ def table(summary: dict[str, Any], title: str) -> Table:
     """The methods table: one row per method, one energy column per registered model."""
     t = Table(title=title, title_justify="left")
     models = energy_model_names()  # one column per registered energy model
-    for col in ("method", "status", "T [s]", "E [J]", "vs industrial", *models,
-                "peak [W]", "solve [s]", "verified"):
-        t.add_column(col, justify="left" if col in ("method", "status") else "right",
+    t.caption = "saving: energy saved against the industrial baseline at the same T"
+    for col in ("method", "status", "T [s]", "E [J]", "saving [%]",
+                *(f"{m} [J]" for m in models), "peak [W]", "solve [s]", "verified"):
+        # escape: "[s]" is Rich markup (strike-through) and vanished from the header
+        t.add_column(escape(col), justify="left" if col in ("method", "status") else "right",
                      no_wrap=True)
     savings = summary.get("savings_vs_industrial_pct", {})
 
@@ -43,7 +45,7 @@ def table(summary: dict[str, Any], title: str) -> Table:
         e = m["energies_J"]
         s = savings.get(name)
         t.add_row(name, m["status"], f(m["cycle_time_s"]), f(m["energy_J"]),
-                  "—" if s is None else f"{s:+.2f} %", *(f(e.get(n)) for n in models),
+                  "—" if s is None else f"{s:+.2f}", *(f(e.get(n)) for n in models),
                   f(m["peak_power_W"], ".1f"),
                   f(m["solve_time_s"], ".2f"), "yes" if m["verified"] else "no")
     return t
@@ -60,9 +62,10 @@ def print_summary(summary: dict[str, Any], title: str) -> None:
         t = Table(title=f"closed loop on the true robot (mass ×{first.get('mass_scale')}, "
                   f"friction ×{first.get('friction_scale')}, friction feed-forward "
                   f"{first.get('friction_feedforward')})", title_justify="left")
-        for col in ("method", "E [J]", "vs plan", "path error max [mm]", "RMS [mm]", "T [s]",
-                    "completed"):
-            t.add_column(col, justify="left" if col == "method" else "right", no_wrap=True)
+        for col in ("method", "E [J]", "vs plan [%]", "path error max [mm]", "RMS [mm]",
+                    "T [s]", "completed"):
+            t.add_column(escape(col), justify="left" if col == "method" else "right",
+                         no_wrap=True)
         def g(sim: dict[str, Any], key: str, scale: float = 1.0, fmt: str = ".3f") -> str:
             v = sim.get(key)
             return "—" if v is None else format(v * scale, fmt)
@@ -70,7 +73,7 @@ def print_summary(summary: dict[str, Any], title: str) -> None:
         for name, sim in sims.items():
             failed = not sim.get("completed")
             vs = sim.get("energy_vs_plan_pct")
-            t.add_row(name, g(sim, "energy_J"), "—" if vs is None else f"{vs:+.2f} %",
+            t.add_row(name, g(sim, "energy_J"), "—" if vs is None else f"{vs:+.2f}",
                       g(sim, "path_error_max_m", 1e3), g(sim, "path_error_rms_m", 1e3),
                       "—" if failed else g(sim, "cycle_time_s"),
                       "yes" if not failed else f"FAILED at s = {g(sim, 'stopped_at')} m")
@@ -79,6 +82,21 @@ def print_summary(summary: dict[str, Any], title: str) -> None:
             if not sim.get("completed"):
                 err_console.print(f"[yellow]warning:[/] closed loop {name} failed: "
                                   f"{sim.get('reason')}", highlight=False)
+    front = summary.get("pareto") or {}
+    if front.get("cycle_times_s"):
+        t_op = summary.get("cycle_time_s")
+        f = Table(title=f"energy-optimal front (T_min {front.get('t_min_s') or 0.0:.3f} s)",
+                  title_justify="left")
+        for col in ("T [s]", "T / T_min", "E [J]", ""):
+            f.add_column(escape(col), justify="right", no_wrap=True)
+        t_min = front.get("t_min_s")
+        for t, e in zip(front["cycle_times_s"], front["energies_J"], strict=True):
+            mark = ("operating point" if t_op is not None and t is not None
+                    and abs(t - t_op) <= 1e-6 * t_op else "")
+            f.add_row("—" if t is None else f"{t:.3f}",
+                      "—" if t is None or not t_min else f"{t / t_min:.2f}",
+                      "—" if e is None else f"{e:.3f}", mark)
+        out_console.print(f)
     cert = summary.get("certificate")
     if cert:
         def j(x: float | None) -> str:

@@ -94,10 +94,18 @@ def run_scenario(built: Built, progress: Progress = _noop) -> RunResult:
     if sc.pareto.enabled and "energy_optimal" in sc.methods:
         progress("pareto")
         from joulepath.timelaw.pareto import pareto_front
+        from joulepath.timelaw.tmin import minimum_time_of
 
+        # The front reaches the operating point: the comparison cycle time, when it lies
+        # beyond max_factor · T_min (the thesis circle: 9.425 s against 4 T_min = 3.76 s),
+        # is the slowest point.
+        factor = sc.pareto.max_factor
+        t_min = minimum_time_of(problem).t_min
+        t_op = problem.cycle_time.value
+        if t_min is not None and t_op is not None and t_op > factor * t_min:
+            factor = t_op / t_min
         try:
-            result.pareto = pareto_front(problem, points=sc.pareto.points,
-                                         max_factor=sc.pareto.max_factor)
+            result.pareto = pareto_front(problem, points=sc.pareto.points, max_factor=factor)
         except MethodFailed as e:  # the plans stand; the front is reported as failed
             result.extra["pareto"] = {"status": "failed", "reason": str(e)}
     return result
