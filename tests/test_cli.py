@@ -488,3 +488,25 @@ def test_pareto_prints_the_front_up_to_the_operating_point(tmp_path: Path) -> No
     for header in ("T [s]", "E [J]", "saving [%]", "solve [s]", "absolute [J]"):
         assert header in res.output, header
     assert (out / "plots" / "pareto.png").stat().st_size > 1000
+
+
+def test_report_has_the_closed_loop_section(tmp_path: Path) -> None:
+    """report.html shows the closed-loop figures the terminal and summary.json have."""
+    import re
+
+    scenario = _write(tmp_path, THESIS + "simulation: {enabled: true}\n")
+    out = tmp_path / "out"
+    code, output = _run(["optimize", str(scenario), "--out", str(out)])
+    assert code == 0, output
+    sims = json.loads((out / "summary.json").read_text())["simulation"]
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert "Closed loop on the true robot" in page
+    table = page[page.index("id='closed-loop'"):]
+    table = table[:table.index("</table>")]
+    rows = re.findall(r"<tr><td class='l'>.*?</tr>", table)
+    assert len(rows) == len(sims)
+    for row, (name, sim) in zip(rows, sims.items(), strict=True):
+        cells = re.findall(r"<td[^>]*>([^<]*)</td>", row)
+        assert float(cells[1]) == pytest.approx(sim["energy_J"], abs=5e-4), name
+        assert float(cells[3]) == pytest.approx(1e3 * sim["path_error_max_m"], abs=5e-4)
+        assert "completed" in row

@@ -269,6 +269,7 @@ def render_report(result: RunResult, plots: Mapping[str, Path] | None = None) ->
         rows = "".join(f"<dt>{_e(k)}</dt><dd>{_e(v)}</dd>" for k, v in _kv(result.certificate))
         cert = f"<section><h2>Optimality certificate</h2><dl class='kv'>{rows}</dl></section>"
     cert += _placement_section(result.extra.get("placement"))
+    cert = _simulation_section(result) + cert
     scenario = "".join(f"<dt>{_e(k)}</dt><dd>{_e(v)}</dd>" for k, v in _kv(result.scenario))
     figures = _figures(plots or {})
     data = _json_script(report_data(result))
@@ -396,3 +397,47 @@ def _placement_section(placement: Mapping[str, Any] | None) -> str:
 timing {_num(split['timing_pct'], '.2f')} % ({res['evaluated']} placements evaluated,
 {res['feasible']} feasible, {res['workers']} worker(s), {_num(res['wall_s'], '.1f')} s).</p>
 <div class='figs'>{img}</div></section>"""
+
+
+def _simulation_section(result: RunResult) -> str:
+    """The closed-loop table (what the terminal and summary.json show), or ''."""
+    sims = [(name, run) for name, run in result.methods.items() if run.simulation]
+    if not sims:
+        return ""
+    col = colours(result)
+
+    def get(sim: Any, key: str) -> Any:
+        return sim.get(key) if isinstance(sim, Mapping) else None
+
+    def num(v: Any, fmt: str, scale: float = 1.0) -> str:
+        return "–" if not isinstance(v, int | float) or not math.isfinite(v) else \
+            format(v * scale, fmt)
+
+    first = sims[0][1].simulation
+    rows = []
+    for name, run in sims:
+        sim = run.simulation
+        done = bool(get(sim, "completed"))
+        state = ("<td class='l ok'>✓ completed</td>" if done else
+                 f"<td class='l bad' title='{_e(get(sim, 'reason') or '')}'>✗ failed at "
+                 f"s = {num(get(sim, 'stopped_at'), '.3f')} m</td>")
+        energy = get(sim, "energy_J")
+        rows.append(
+            f"<tr><td class='l'><span class='swatch' style='background:{col[name]}'></span>"
+            f"{_e(method_label(name, run))}</td>"
+            f"<td>{num(get(sim, 'planned_energy_J'), '.3f')}</td>"
+            f"<td>{num(energy, '.3f')}</td><td>{num(get(sim, 'energy_vs_plan_pct'), '+.2f')}"
+            f"</td><td>{num(get(sim, 'path_error_max_m'), '.3f', 1e3)}</td>"
+            f"<td>{num(get(sim, 'path_error_rms_m'), '.3f', 1e3)}</td>"
+            f"<td>{num(get(sim, 'cycle_time_s') if done else None, '.3f')}</td>{state}</tr>")
+    head = ("<th class='l'>method</th><th>planned E [J]</th><th>closed-loop E [J]</th>"
+            "<th>vs plan [%]</th><th>path error max [mm]</th><th>path error RMS [mm]</th>"
+            "<th>cycle time [s]</th><th class='l'>run</th>")
+    return f"""<section><h2>Closed loop on the true robot</h2>
+<p class="small muted">Each planned law tracked by the inverse-dynamics PD+ controller
+(path-progress indexing, 3-sample delay compensated, friction feed-forward
+{_e(get(first, 'friction_feedforward'))}) on a robot with mass ×{_e(get(first, 'mass_scale'))}
+and friction ×{_e(get(first, 'friction_scale'))} of the planning model; energies under the
+planning energy model, cyclic laws in their second (steady) cycle.</p>
+<div class='tablewrap'><table class='summary' id='closed-loop'><thead><tr>{head}</tr></thead>
+<tbody>{''.join(rows)}</tbody></table></div></section>"""
