@@ -628,3 +628,28 @@ def test_failed_dp_leaves_energy_optimal_alone(circle: Problem,
     out = build_summary(result, "test")["certificate"]
     assert out["status"] == "not_tight" and out["dp_optimum_J"] is None
     assert out["message"] == cert.message
+
+
+def test_a_subgrid_too_coarse_for_the_nlp_is_refined_and_said(
+        irb3: Robot, thesis_joint_path: JointPathOfN) -> None:
+    """Near T_min a coarse subgrid has a larger T_min of its own (its interior rows span
+    longer intervals): the NLP there is infeasible. The certificate doubles the subgrid
+    (bounded) until the NLP solves, and its message says why; where it never does, the
+    status is not_run with the NLP's own reason, not a bare 'nothing to certify'."""
+    from joulepath.timelaw import energy_optimal
+    from joulepath.timelaw.certificate import subsample
+    from joulepath.timelaw.tmin import minimum_time
+
+    base = Problem.from_path(irb3, thesis_joint_path(200), boundary="cyclic", min_speed=0.01)
+    t_min = minimum_time(base)
+    assert minimum_time(subsample(base, 20)) > 1.01 * t_min  # the case this tests
+    assert minimum_time(subsample(base, 40)) < 1.01 * t_min
+    cert, _ = energy_optimal.certified(base.with_(cycle_time=CycleTime.fixed(1.01 * t_min)),
+                                       n_s=20, n_b=40)
+    assert cert.n_s == 40 and cert.status != "not_run"
+    assert "subgrid refined" in cert.message and "20 points" in cert.message
+    # a T below every subgrid's T_min the refinement can reach: not_run, with the reason
+    close = base.with_(cycle_time=CycleTime.fixed(1.0005 * t_min))
+    cert, _ = energy_optimal.certified(close, n_s=20, n_b=40)
+    assert cert.status == "not_run"
+    assert "below the time-optimal minimum" in cert.message and "refining from" in cert.message

@@ -631,6 +631,11 @@ def _time_optimal_minimum(problem: Problem) -> float | None:
     return minimum_time_of(problem, jerk=False).t_min
 
 
+#: How often :func:`certified` doubles a subgrid on which the NLP fails before it says
+#: the certificate was not run (and why).
+REFINE_SUBGRID = 2
+
+
 def certified(problem: Problem, solution: Solution | None = None, *, n_s: int = 120,
               n_b: int = 300, tolerance_pct: float | None = None, **dp_options: Any
               ) -> tuple[Certificate, Solution]:
@@ -704,7 +709,26 @@ def certified(problem: Problem, solution: Solution | None = None, *, n_s: int = 
                               n_b=n_b, tolerance_pct=tol)
 
     nlp = solve(sub)
+    # A subgrid too coarse for the NLP (it fails, e.g. its law misses a limit between the
+    # coarse points): refine it on its own, doubling the points (the DP's cost grows
+    # with them linearly) at most REFINE_SUBGRID times, and say so.
+    tried: list[str] = []
+    while not nlp.ok and len(tried) < REFINE_SUBGRID and sub.dynamics.n < problem.path.n:
+        tried.append(f"{sub.dynamics.n} points: {nlp.status.value}, {nlp.reason}")
+        n_s = min(2 * sub.dynamics.n, problem.path.n)
+        sub = cert.subsample(problem, n_s)
+        nlp = solve(sub)
     result = check(nlp)
+    if tried or (result.status == "not_run" and not nlp.ok):
+        history = "; ".join(tried)
+        if result.status == "not_run":
+            why = (f"the energy-optimal NLP failed on the {sub.dynamics.n}-point subgrid "
+                   f"({nlp.status.value}: {nlp.reason})"
+                   + (f" after refining from {history}" if tried else "")
+                   + "; a finer grid (certificate n_s) may certify it")
+        else:
+            why = f"subgrid refined ({history}) to {sub.dynamics.n} points"
+        result = dataclasses.replace(result, message=f"{result.message} — {why}")
     if (result.status in ("gap", "not_run") and result.dp is not None
             and result.dp.solution.ok):
         again = solve(sub, warm_start=result.dp.profile)
