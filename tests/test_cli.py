@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import textwrap
 from pathlib import Path
 
@@ -510,3 +511,26 @@ def test_report_has_the_closed_loop_section(tmp_path: Path) -> None:
         assert float(cells[1]) == pytest.approx(sim["energy_J"], abs=5e-4), name
         assert float(cells[3]) == pytest.approx(1e3 * sim["path_error_max_m"], abs=5e-4)
         assert "completed" in row
+
+
+def test_one_off_overrides_without_editing_the_file(tmp_path: Path) -> None:
+    """--set KEY=VALUE and --cycle-time change this run only; a malformed one is exit 2
+    with a message and nothing written; the file is untouched."""
+    scenario = _write(tmp_path, THESIS)
+    before = scenario.read_text()
+    out = tmp_path / "out"
+    code, output = _run(["optimize", str(scenario), "--out", str(out), "--set", "grid=40",
+                         "--cycle-time", "5 s", "--set", "industrial.ramp=scurve"])
+    assert code == 0, output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["grid_points"] == 40
+    assert summary["cycle_time_s"] == pytest.approx(5.0)
+    assert summary["methods"]["energy_optimal"]["cycle_time_s"] == pytest.approx(5.0)
+    assert scenario.read_text() == before
+    for bad, pattern in (("grid", "KEY=VALUE"), ("grid=abc", r"grid.*integer"),
+                         ("path.segments.0=1", "mapping"), ("grid=[", "YAML value")):
+        target = tmp_path / f"bad_{abs(hash(bad))}"
+        code, output = _run(["optimize", str(scenario), "--out", str(target), "--set", bad])
+        assert code == 2, (bad, output)
+        assert re.search(pattern, " ".join(output.split())), (bad, output)
+        assert not target.exists()

@@ -138,7 +138,8 @@ def _seconds(x: float | None) -> str:
 
 def run_file(scenario: Path, out: Path | None, *, json_out: bool = False,
              pareto: bool | None = None, report: bool = True, force: bool = False,
-             simulation: bool | None = None, command: str = "optimize") -> dict[str, Any]:
+             simulation: bool | None = None, command: str = "optimize",
+             overrides: list[str] | None = None) -> dict[str, Any]:
     """Load, plan and write one scenario; returns the summary.
 
     The output folder is checked before anything is planned (see
@@ -148,7 +149,7 @@ def run_file(scenario: Path, out: Path | None, *, json_out: bool = False,
     from joulepath.scenario import build, load_scenario, run_scenario
     from joulepath.summary import build_summary
 
-    sc = load_scenario(scenario)
+    sc = load_scenario(scenario, overrides or ())
     if pareto is not None:
         sc = sc.model_copy(update={"pareto": sc.pareto.model_copy(update={"enabled": pareto})})
     if simulation is not None:
@@ -197,30 +198,50 @@ ForceOpt = Annotated[bool, typer.Option("--force", help="also replace a non-empt
 JsonOpt = Annotated[bool, typer.Option("--json", help="print the summary as JSON on stdout")]
 
 
+SetOpt = Annotated[list[str] | None, typer.Option(
+    "--set", help="override a scenario field for this run: KEY=VALUE, dotted key and YAML "
+    "value (--set grid=600 --set industrial.speed='0.2 m/s'); repeatable")]
+CycleOpt = Annotated[str | None, typer.Option(
+    "--cycle-time", help="compare at this fixed cycle time instead of the file's (5s, "
+    "'9.4 s'); the same as --set cycle_time='{kind: fixed, value: ...}'")]
+
+
+def _overrides(sets: list[str] | None, cycle_time: str | None) -> list[str]:
+    items = list(sets or [])
+    if cycle_time is not None:
+        items.append(f"cycle_time={{kind: fixed, value: {json_dumps(cycle_time)}}}")
+    return items
+
+
 @app.command()
 def optimize(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = False,
-             force: ForceOpt = False) -> None:
+             force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None
+             ) -> None:
     """Plan every method of a scenario at equal cycle time and write the output folder."""
     with _errors():
-        run_file(scenario, out, json_out=json_, force=force)
+        run_file(scenario, out, json_out=json_, force=force,
+                 overrides=_overrides(set_, cycle_time))
 
 
 @app.command("pareto")
 def pareto_cmd(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = False,
-               force: ForceOpt = False) -> None:
+               force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None
+               ) -> None:
     """Like optimize, with the energy/cycle-time front always computed."""
     with _errors():
-        run_file(scenario, out, json_out=json_, pareto=True, force=force, command="pareto")
+        run_file(scenario, out, json_out=json_, pareto=True, force=force, command="pareto",
+                 overrides=_overrides(set_, cycle_time))
 
 
 @app.command()
 def simulate(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = False,
-             force: ForceOpt = False) -> None:
+             force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None
+             ) -> None:
     """Like optimize, and simulate every planned law closed loop on the true robot."""
     with _errors():
         # Simulation switched on, the mismatch as the file states it.
         run_file(scenario, out, json_out=json_, simulation=True, force=force,
-                 command="simulate")
+                 command="simulate", overrides=_overrides(set_, cycle_time))
 
 
 KINDS = ("coulomb_viscous", "stribeck", "polynomial")

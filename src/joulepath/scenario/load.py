@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,20 +38,61 @@ from joulepath.scenario.schema import Scenario
 from joulepath.timelaw.problem import CycleTime, Problem
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario YAML file.
+def load_scenario(path: str | Path, overrides: Sequence[str] = ()) -> Scenario:
+    """Read and validate a scenario YAML file, with one-off overrides.
+
+    Args:
+        path: the scenario file.
+        overrides: ``KEY=VALUE`` strings (``--set``): a dotted key into the scenario
+            (``grid``, ``cycle_time.value``, ``industrial.speed``) and a YAML value
+            (``600``, ``5 s``, ``{kind: fixed, value: 5 s}``), applied before validation.
 
     Raises:
         InvalidInput: missing, binary or non-UTF-8 file, malformed YAML, a key given
-            twice, unknown keys, wrong types or units; the message names the file and the
-            field.
+            twice, unknown keys, wrong types or units, a malformed override; the message
+            names the file (or ``--set``) and the field.
     """
     p = Path(path)
     raw = load_yaml(p, "scenario")
     if not isinstance(raw, dict):
         raise InvalidInput(f"{p.name}", "a mapping of scenario fields",
                            type(raw).__name__ if raw is not None else "an empty file")
-    return parse_scenario(raw, p.name)
+    for item in overrides:
+        apply_override(raw, item)
+    return parse_scenario(raw, p.name + (" with --set" if overrides else ""))
+
+
+def apply_override(raw: dict[str, Any], item: str) -> None:
+    """Set ``KEY=VALUE`` (dotted key, YAML value) in the scenario mapping ``raw``.
+
+    Raises:
+        InvalidInput: no ``=``, an empty key, a value that is not YAML, or a key whose
+            parent is not a mapping.
+    """
+    import yaml
+
+    key, sep, text = item.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise InvalidInput("--set", "KEY=VALUE with a dotted scenario key (grid=600, "
+                           "cycle_time.value=5s)", repr(item))
+    if len(text) > 10_000:
+        raise InvalidInput("--set", "a value of at most 10000 characters", f"{len(text)}")
+    try:
+        value = yaml.safe_load(text) if text.strip() else None
+    except yaml.YAMLError as e:
+        raise InvalidInput("--set", f"a YAML value for {key}", repr(text)) from e
+    node: Any = raw
+    parts = key.split(".")
+    for i, part in enumerate(parts[:-1]):
+        child = node.get(part)
+        if child is None:
+            child = node[part] = {}
+        if not isinstance(child, dict):
+            raise InvalidInput("--set", f"'{'.'.join(parts[:i + 1])}' to be a mapping to set "
+                               f"'{key}' in", type(child).__name__)
+        node = child
+    node[parts[-1]] = value
 
 
 def parse_scenario(raw: dict[str, Any], source: str = "scenario") -> Scenario:
