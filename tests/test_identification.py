@@ -190,3 +190,25 @@ def test_plot_and_core_without_matplotlib(ident: FrictionIdentification, tmp_pat
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert res.stdout.strip() == "False"
+
+
+def test_the_shipped_example_log_identifies_its_true_friction(tmp_path: Path) -> None:
+    """examples/friction_log/friction_log.csv (see make_log.py there): simulated on a
+    robot with 1.3x the built-in friction; identify-friction on it, as the README says
+    to try it, recovers that friction."""
+    import yaml
+    from typer.testing import CliRunner
+
+    from joulepath.cli import app
+    from joulepath.robots import irb1600
+
+    log = Path(__file__).resolve().parents[1] / "examples" / "friction_log" / "friction_log.csv"
+    out = tmp_path / "friction.yaml"
+    res = CliRunner().invoke(app, ["--quiet", "identify-friction", str(log), "--out", str(out),
+                                   "--torque-timing", "hold"])
+    assert res.exit_code == 0, res.output
+    found = yaml.safe_load(out.read_text())
+    robot = irb1600(simplified=True)
+    for name, f in zip(robot.joint_names, robot.friction, strict=True):
+        assert found[name]["fc"] == pytest.approx(1.3 * f.fc, rel=0.03), name  # type: ignore[attr-defined]
+        assert found[name]["fv"] == pytest.approx(1.3 * f.fv, rel=0.05), name  # type: ignore[attr-defined]
