@@ -375,3 +375,19 @@ def test_six_dof_search_finds_the_gravity_work_optimum(tmp_path: Path) -> None:
     e_best = gravity_work(best["dz"], best["pitch"])
     assert e_best <= grid[i, j] + tol
     assert best["energy_J"] == pytest.approx(e_best, rel=0.01)
+
+
+def test_place_refuses_a_cyclic_law_on_an_open_path(tmp_path: Path) -> None:
+    """What optimize and check refuse, place refuses too: boundary cyclic on a line."""
+    text = SCENARIO.replace(
+        "    - circle: {center: [0.60, 0.0, 0.13], radius: 150 mm, start: [0.75, 0.0, 0.13]}",
+        "    - line: {start: [0.55, -0.1, 0.13], end: [0.75, 0.1, 0.13]}")
+    scenario = tmp_path / "open.yaml"
+    scenario.write_text(text)
+    runner = CliRunner()
+    for args in (["optimize", str(scenario), "--out", str(tmp_path / "o")],
+                 ["place", str(scenario), "--out", str(tmp_path / "p")]):
+        res = runner.invoke(app, args)
+        assert res.exit_code == 2, (args[0], res.output)
+        assert "'cyclic' needs a closed path" in " ".join(res.output.split()), res.output
+    assert not (tmp_path / "o").exists() and not (tmp_path / "p").exists()

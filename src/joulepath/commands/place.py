@@ -338,8 +338,14 @@ def run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
     if workers is not None and workers < 0:
         raise InvalidInput("--workers", "0 (serial) or more workers", str(workers))
     inputs = _inputs(sc, scenario_file)
-    out = check_out(out, resume=resume, force=force, inputs=inputs)
     ctx = PlacementContext(sc, str(scenario_file.parent.resolve()))
+    if sc.boundary == "cyclic":
+        # What optimize and check refuse, place refuses too (before any output): a
+        # cyclic law on an open path, wherever it is placed.
+        from joulepath.scenario.load import check_closed
+
+        check_closed(ctx.path)
+    out = check_out(out, resume=resume, force=force, inputs=inputs)
     space: Space = space_of(sc.placement)
     opts = options_of(sc, budget)
     n_map = len(map_tasks(space, opts)) - 1

@@ -241,6 +241,32 @@ CYCLIC_Q_TOL = 1e-5
 CYCLIC_DQ_TOL = 1e-3
 
 
+#: How far apart [m, rad] the two ends of a path may be and still count as closed.
+CLOSED_TOL = 1e-6
+
+
+def check_closed(path: CartesianPath) -> None:
+    """A cyclic boundary needs a closed path; this is the Cartesian half of the check.
+
+    Independent of where the path is placed (a rigid motion keeps it closed or open), so
+    ``place`` runs it before its study, as ``optimize`` and ``check`` do (through
+    :func:`build`, which also compares the joint states: :func:`check_cyclic`).
+
+    Raises:
+        InvalidValue: the start and end poses differ by more than :data:`CLOSED_TOL`.
+    """
+    ends = np.array([0.0, path.length])
+    p0, p1 = path.position(ends)
+    r0, r1 = path.rotation(ends).reshape(2, 3, 3)
+    dist = float(np.linalg.norm(p1 - p0))
+    angle = float(np.linalg.norm(pin.log3(r0.T @ r1)))
+    if dist <= CLOSED_TOL and angle <= CLOSED_TOL:
+        return
+    raise InvalidValue("boundary", f"'cyclic' needs a closed path that repeats smoothly, but "
+                       f"the start and end poses are {dist * 1e3:.4g} mm and "
+                       f"{np.degrees(angle):.4g}° apart; use boundary: rest, or close the path")
+
+
 def check_cyclic(path: CartesianPath, jp: JointPath) -> None:
     """A cyclic boundary needs a closed path: same joint state and tangent at both ends.
 
@@ -293,6 +319,7 @@ def build(sc: Scenario, base_dir: str | Path = ".") -> Built:
         seed = np.array(sc.ik.seed, dtype=float)
     jp = JointPath.from_cartesian(robot, path, n=sc.grid, q_seed=seed)
     if sc.boundary == "cyclic":
+        check_closed(path)
         check_cyclic(path, jp)
     return Built(sc, robot, path, jp, build_problem(sc, robot, jp))
 
