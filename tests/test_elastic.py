@@ -341,3 +341,43 @@ def test_sidecar_gears_reach_the_elastic_plant(write_urdf, tmp_path) -> None:
 def test_sidecar_gears_bad_input(write_urdf, tmp_path, text: str, match: str) -> None:
     with pytest.raises(InvalidInput, match=match):
         _gear_arm(write_urdf, tmp_path, text)
+
+
+def _thesis_sim(simulation: dict[str, object]) -> dict[str, object]:
+    from joulepath.scenario import build, parse_scenario
+    from joulepath.scenario.runner import comparison_problem, simulate_solution
+
+    sc = parse_scenario({
+        "name": "t", "robot": {"builtin": "irb1600", "simplified": True},
+        "path": {"segments": [{"circle": {"center": [0.6, 0, 0.13], "radius": 0.15,
+                                          "start": [0.75, 0, 0.13]}}]},
+        "grid": 60, "boundary": "cyclic", "methods": ["industrial"],
+        "certificate": {"enabled": False}, "pareto": {"enabled": False},
+        "simulation": {"enabled": True, **simulation}})
+    problem, ind = comparison_problem(build(sc, "."))
+    return simulate_solution(problem, ind, sc)
+
+
+def test_elastic_plant_converges_to_the_rigid_one_all_the_way_up() -> None:
+    """Closed loop on the thesis circle: as the gear stiffness grows the energy approaches
+    the rigid plant's with the same axis servo, and beyond what the implicit step resolves
+    (1e20 N·m/rad made it 1.1 % low and flipped the ranking) the plant is that rigid one."""
+    energies = {k: _thesis_sim({"elasticity": True, "stiffness": [k] * 3})["energy_J"]
+                for k in (1e9, 1e12, 1e20, 1e30)}
+    rigid = energies[1e30]
+    assert isinstance(rigid, float)
+    assert energies[1e20] == rigid  # both beyond the step: the rigid plant, same servo
+    gaps = [abs(energies[k] - rigid) for k in (1e9, 1e12)]  # type: ignore[operator]
+    assert gaps[1] < gaps[0] and gaps[0] < 1e-3 * rigid
+
+
+def test_a_gearbox_too_soft_or_a_servo_too_fast_is_said() -> None:
+    from joulepath.errors import InvalidInput
+
+    soft = _thesis_sim({"elasticity": True, "stiffness": [1e-6] * 3})
+    assert soft["status"] == "failed" and not soft["completed"]
+    assert "left finite values" in str(soft["reason"]) and soft["energy_J"] is None
+    with pytest.raises(InvalidInput, match="servo_bandwidth"):
+        _thesis_sim({"elasticity": True, "servo_bandwidth": 1e4})
+    with pytest.raises(InvalidInput, match=r"stiffness.*at most"):
+        _thesis_sim({"elasticity": True, "stiffness": [1e20, 1e20, 1e5]})

@@ -137,6 +137,8 @@ def simulate(
     if ff is not None and not ff.any:
         ff = None
     elastic = elasticity is not None and not elasticity.is_rigid(dof)
+    if elasticity is not None:
+        elastic = _resolvable(elasticity, true, ts / substeps, substeps) and elastic
     rigid_servo = elasticity.servo_gains(dof) if elasticity is not None else None
     sim: Plant | ElasticPlant = ElasticPlant(true, ts, substeps, elasticity) \
         if elastic and elasticity is not None else Plant(true, ts, substeps, rigid_servo)
@@ -218,6 +220,7 @@ def simulate(
     qm_prev = q.copy()
     stop_at = math.inf
     finished = False
+    diverged = math.nan  # the time the plant's state left finite values, if it did
     k = 0
     loop0 = time.perf_counter()
     while k < n_max:
@@ -375,16 +378,76 @@ def simulate(
             tnodes[k] = sim.node_torque
         else:
             q, v, nd = sim.advance(q, v, tau_apply)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            # The plant diverged (a gearbox far too soft to hold the arm, a servo the step
+            # does not resolve): stop with the last finite state, and say so.
+            diverged = t
+            k += 1
+            break
         nodes[k] = nd
         k += 1
     loop_time = time.perf_counter() - loop0
-    m = k
-    completed = finished
-    reason = "" if finished else (
-        f"stalled: not finished after {max_time:.3g} s, the path coordinate stopped at "
+    m = k if math.isnan(diverged) else k - 1
+    completed = finished and math.isnan(diverged)
+    reason = "" if completed else (
+        f"the plant's state left finite values at t = {diverged:.4g} s (the joints could "
+        "not be held: check the gear stiffness and the gains)" if not math.isnan(diverged)
+        else f"stalled: not finished after {max_time:.3g} s, the path coordinate stopped at "
         f"s = {s_true[m - 1]:.4g} m of {s_finish:.4g} m" if is_path else
         f"not finished after {max_time:.3g} s")
     return finish(reference, robot, true, noise, rng, m, ts, t_ramp, t_done, by_time, ramp,
                   s0, length, cycles, rows, tcp, s_true, s_ctrl, nodes, sim, tau_max,
                   energy_models, completed, reason, wall0, loop_time, max_path_error,
                   tnodes)
+
+
+#: Largest θ²h²K/B (gear stiffness over rotor inertia, per sub-step) the elastic plant's
+#: implicit step resolves: beyond it the spring term swamps the inertia in the step's
+#: linear system by more than 1e8 (K = 1e20 N·m/rad on the IRB 1600 gave closed-loop
+#: energies 1.1 % below the rigid plant's and flipped the ranking; 1e9 and 1e14 matched
+#: the rigid plant). Such a gearbox deflects less than the model resolves: the joint is
+#: rigid.
+STIFF_RATIO = 1e8
+#: Largest ω h of the axis servo on the motor side (ω = √(K_s / B), K_s its position
+#: gain, B the rotor inertia; h the plant's sub-step) the simulation resolves: a 1e4 Hz
+#: servo loop on 2 ms sub-steps reported a "completed" closed loop drawing 1e5 J on a
+#: plan of 89 J. The default 10 Hz gives ω h ≈ 0.1-0.5 on the IRB 1600.
+SERVO_OMEGA_H = 2.0
+
+
+def _resolvable(elasticity: Elasticity, true: Robot, h: float, substeps: int) -> bool:
+    """Whether the elastic plant's stiffness needs the elastic step (else: rigid).
+
+    Raises:
+        InvalidInput: some joints stiffer than the step resolves and others not (name the
+            largest stiffness it resolves), or an axis servo faster than the sub-step.
+    """
+    dof = true.dof
+    k = elasticity.arrays(dof)[0]
+    arm = np.asarray(true.model.armature, dtype=float)
+    ks = elasticity.servo_gains(dof)[0]
+    if np.any(ks > 0) and np.all(arm > 0):
+        omega = np.sqrt(ks / arm)  # ≥ the servo's own ω: K_s = J ω², J ≥ B
+        worst = int(np.argmax(omega))
+        if omega[worst] * h > SERVO_OMEGA_H:
+            factor = omega[worst] * h / SERVO_OMEGA_H
+            raise InvalidInput("simulation.servo_bandwidth", f"an axis loop the "
+                               f"{h * 1e3:.3g} ms sub-steps resolve (motor-side ω h at most "
+                               f"{SERVO_OMEGA_H:g}): about {factor:.3g}x slower",
+                               f"ω h = {omega[worst] * h:.3g} on joint "
+                               f"'{true.joint_names[worst]}'")
+    if np.all(np.isinf(k)) or not np.all(arm > 0):
+        return True  # the rigid plant, or ElasticPlant says what is missing
+    theta = float(elasticity.implicitness)
+    ratio = (theta * h) ** 2 * k / arm
+    stiff = ratio > STIFF_RATIO
+    if np.all(stiff):
+        return False  # every gearbox stiffer than resolvable: the rigid limit
+    if np.any(stiff):
+        j = int(np.argmax(ratio))
+        top = STIFF_RATIO * arm[j] / (theta * h) ** 2
+        raise InvalidInput("simulation.stiffness", f"at most {top:.3g} N·m/rad on joint "
+                           f"'{true.joint_names[j]}' (the elastic step resolves no stiffer "
+                           "gearbox), or every joint that stiff (the rigid plant)",
+                           f"{k[j]:.3g} N·m/rad")
+    return True
