@@ -324,3 +324,47 @@ def test_demo_checks_both_folders_before_planning(tmp_path: Path) -> None:
     # The 3-DOF folder, first in line, was not written either.
     assert sorted(p.name for p in demo.iterdir()) == ["irb1600_circle_6dof"]
     assert (tmp_path / "f").read_text() == "keep"
+
+
+@pytest.mark.parametrize("pointee", ["foreign", "joulepath"])
+def test_force_through_a_symlink_replaces_the_link_never_its_target(
+        tmp_path: Path, pointee: str) -> None:
+    """--out a link: refused without --force (naming the link); with it the link is
+    replaced by the new folder and the folder it pointed to is left as it was."""
+    real = tmp_path / "elsewhere"
+    if pointee == "joulepath":
+        write_folder(real, lambda t: (t / "old.txt").write_text("old"))
+    else:
+        real.mkdir()
+        (real / "thesis.tex").write_text("months of work")
+    before = _listing(real)
+    link = tmp_path / "out"
+    link.symlink_to(real, target_is_directory=True)
+    with pytest.raises(OutputRefused, match="symbolic link"):
+        write_folder(link, _write_a)
+    assert link.is_symlink() and _listing(real) == before
+    write_folder(link, _write_a, force=True)
+    assert not link.is_symlink() and (link / "a.txt").exists()
+    assert _listing(real) == before  # the pointee untouched
+    _no_temporaries(tmp_path)
+    # a single file through a link: the same rule
+    target = tmp_path / "real.yaml"
+    target.write_text("mine\n")
+    flink = tmp_path / "f.yaml"
+    flink.symlink_to(target)
+    with pytest.raises(OutputRefused, match="symbolic link"):
+        write_file(flink, lambda p: p.write_text(f"# {SIGNATURE}\n"))
+    write_file(flink, lambda p: p.write_text(f"# {SIGNATURE}\n"), force=True)
+    assert not flink.is_symlink() and target.read_text() == "mine\n"
+
+
+def test_optimize_does_not_replace_a_placement_study(tmp_path: Path) -> None:
+    """A place study (its marker says so) is replaced by place only, or with --force."""
+    study = write_folder(tmp_path / "study", lambda t: (t / "placements.csv").write_text(
+        "key\n"), command="place")
+    before = _listing(study)
+    with pytest.raises(OutputRefused, match="placement study"):
+        check_output_dir(study, command="optimize")
+    assert _listing(study) == before
+    check_output_dir(study, command="place")  # its own command may
+    check_output_dir(study, command="optimize", force=True)  # and --force

@@ -157,7 +157,7 @@ def run_file(scenario: Path, out: Path | None, *, json_out: bool = False,
             update={"enabled": simulation})})
     inputs = input_files(sc, scenario)
     if out is not None:
-        out = check_output_dir(out, force=force, inputs=inputs)
+        out = check_output_dir(out, force=force, inputs=inputs, command=command)
     with _progress(f"planning {sc.name}") as progress:
         progress("joint path")
         built = build(sc, scenario.parent)

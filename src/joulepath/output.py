@@ -75,6 +75,28 @@ def _resolve(path: str | Path) -> Path:
     return Path(os.path.realpath(os.path.abspath(os.fspath(path))))
 
 
+def _out_path(path: str | Path) -> Path:
+    """Where an output goes: the parent resolved, the last name kept as written.
+
+    A symbolic link at the output's place is the thing replaced (with ``force``), never
+    the folder or file it points to: resolving it too made ``--force`` delete a foreign
+    folder through a link.
+    """
+    absolute = Path(os.path.abspath(os.fspath(path)))
+    if absolute.name in ("", ".", ".."):
+        return _resolve(absolute)
+    return _resolve(absolute.parent) / absolute.name
+
+
+def output_command(path: Path) -> str | None:
+    """The command that wrote the output folder at ``path`` (its marker), or None."""
+    try:
+        data = json.loads((path / MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return str(data.get("command")) if isinstance(data, dict) else None
+
+
 def _protected(target: Path, inputs: Iterable[str | Path]) -> str | None:
     """Why target may never be replaced (cwd, an ancestor of cwd or of an input), or None."""
     cwd = _resolve(Path.cwd())
@@ -123,24 +145,40 @@ def is_joulepath_file(path: Path) -> bool:
 
 
 def check_output_dir(path: str | Path, *, force: bool = False, option: str = "--out",
-                     inputs: Iterable[str | Path] = ()) -> Path:
+                     inputs: Iterable[str | Path] = (), command: str = "") -> Path:
     """Validate an output folder before anything is written; returns its resolved path.
 
     Args:
         path: the folder the user asked for.
-        force: allow replacing a non-empty folder joulepath did not write.
+        force: allow replacing a non-empty folder joulepath did not write, a symbolic
+            link (the link is replaced, never what it points to) or another command's
+            placement study.
         option: the option's name, for the message.
         inputs: input files (the scenario): their folders are never replaced.
+        command: the command writing it (a ``place`` study is replaced by ``place``
+            only, or with ``force``).
 
     Raises:
         OutputRefused: see the module docstring for the rules.
     """
-    target = _resolve(path)
+    target = _out_path(path)
     why = _protected(target, inputs)
+    if why is None and not target.is_symlink():
+        why = _protected(_resolve(target), inputs)
     if why is not None:
         raise OutputRefused(option, target, why + "; choose a new folder", force_helps=False)
     _check_parent(option, target)
-    if target.exists() or target.is_symlink():
+    if target.is_symlink():
+        if not force:
+            raise OutputRefused(option, target, f"it is a symbolic link (to "
+                                f"{os.readlink(target)}); with --force the link is replaced, "
+                                "never what it points to")
+        return target
+    if (target.is_dir() and not force and command != "place"
+            and output_command(target) == "place"):
+        raise OutputRefused(option, target, "it is a placement study (joulepath place); "
+                            "choose a new folder")
+    if target.exists():
         if not target.is_dir():
             raise OutputRefused(option, target, "it is a file, and joulepath writes a folder "
                                 "there", force_helps=False)
@@ -158,11 +196,17 @@ def check_output_file(path: str | Path, *, force: bool = False, option: str = "-
         OutputRefused: a folder is there, an input file is there, a parent is a file, or
             a file joulepath did not write is there (without ``force``).
     """
-    target = _resolve(path)
+    target = _out_path(path)
     for p in inputs:
-        if _resolve(p) == target:
+        if _resolve(p) in (target, _resolve(target)):
             raise OutputRefused(option, target, f"it is the input file {p}", force_helps=False)
     _check_parent(option, target)
+    if target.is_symlink():
+        if not force:
+            raise OutputRefused(option, target, f"it is a symbolic link (to "
+                                f"{os.readlink(target)}); with --force the link is replaced, "
+                                "never what it points to")
+        return target
     if target.is_dir():
         raise OutputRefused(option, target, "it is a folder; give a file name",
                             force_helps=False)
@@ -193,7 +237,8 @@ def write_folder(path: str | Path, write: Callable[[Path], Any], *, force: bool 
         The resolved folder.
     """
     inputs = list(inputs)
-    target = check_output_dir(path, force=force, option=option, inputs=inputs)
+    target = check_output_dir(path, force=force, option=option, inputs=inputs,
+                              command=command)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
     try:
@@ -201,7 +246,7 @@ def write_folder(path: str | Path, write: Callable[[Path], Any], *, force: bool 
         (tmp / MARKER).write_text(_marker_text(command), encoding="utf-8")
         apply_umask(tmp)
         # The run may have taken minutes: check again what is there now.
-        check_output_dir(target, force=force, option=option, inputs=inputs)
+        check_output_dir(target, force=force, option=option, inputs=inputs, command=command)
         _swap_in(tmp, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -250,13 +250,14 @@ def check_out(out: Path, *, resume: bool, force: bool, inputs: Sequence[Path]) -
     Raises:
         OutputRefused: see the module docstring.
     """
-    target = check_output_dir(out, force=force, inputs=inputs)
+    target = check_output_dir(out, force=force, inputs=inputs, command="place")
     if _is_study(target) and not resume and not force:
         raise OutputRefused("--out", target, f"it holds a placement study ({TABLE}); pass "
                             "--resume to continue it, --force to start it over, or choose a "
                             "new folder", force_helps=False)
     if target.is_dir():
-        check_output_dir(target / "best", force=force, option="--out (best/)", inputs=inputs)
+        check_output_dir(target / "best", force=force, option="--out (best/)", inputs=inputs,
+                         command="place")
     return target
 
 
