@@ -607,3 +607,43 @@ def test_bad_identify_option(case: str, tmp_path: Path) -> None:
     assert code == 2, output
     assert "Traceback" not in output and re.search(pattern, output), output
     assert sorted(p.name for p in tmp_path.iterdir()) == ["log.csv"]
+
+
+def _alias_bomb(levels: int) -> str:
+    text = "name: bomb\nl0: &l0 [x, x, x, x, x, x, x, x, x, x]\n"
+    for i in range(1, levels):
+        text += f"l{i}: &l{i} [" + ", ".join([f"*l{i - 1}"] * 10) + "]\n"
+    return text + f"description: *l{levels - 1}\n"
+
+
+@pytest.mark.parametrize("kind", ["alias_bomb", "deep", "fifo", "device", "huge"])
+def test_hostile_scenario_files_are_refused_quickly(tmp_path: Path, kind: str) -> None:
+    """Exit 2 with a message naming the file, fast, and nothing written: an 800-byte alias
+    bomb (was MemoryError after 61 s), 5000 levels of nesting (RecursionError), a FIFO
+    (hung), /dev/zero (MemoryError), a 5 MB scenario (parsed for minutes at 37 MB)."""
+    import os
+    import time
+
+    path = tmp_path / "s.yaml"
+    if kind == "alias_bomb":
+        path.write_text(_alias_bomb(10))
+        pattern = "aliases"
+    elif kind == "deep":
+        path.write_text("name: x\ndescription: " + "[" * 5000 + "]" * 5000 + "\n")
+        pattern = "nested at most"
+    elif kind == "fifo":
+        os.mkfifo(path)
+        pattern = "regular"
+    elif kind == "device":
+        path = Path("/dev/zero")
+        pattern = "regular"
+    else:
+        path.write_text("name: x\n" + "# padding\n" * 520_000)
+        pattern = "at most 4 MB"
+    out = tmp_path / "out"
+    t0 = time.perf_counter()
+    res = runner.invoke(app, ["optimize", str(path), "--out", str(out)])
+    assert time.perf_counter() - t0 < 10.0
+    assert res.exit_code == 2, res.output
+    assert re.search(pattern, " ".join(res.output.split())), res.output
+    assert not out.exists()
