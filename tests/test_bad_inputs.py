@@ -647,3 +647,51 @@ def test_hostile_scenario_files_are_refused_quickly(tmp_path: Path, kind: str) -
     assert res.exit_code == 2, res.output
     assert re.search(pattern, " ".join(res.output.split())), res.output
     assert not out.exists()
+
+
+PLACE = """
+name: p
+robot: {builtin: irb1600, simplified: true}
+path:
+  segments:
+    - circle: {center: [0.60, 0.0, 0.13], radius: 0.15, start: [0.75, 0.0, 0.13]}
+grid: 40
+boundary: cyclic
+methods: [industrial, energy_optimal]
+certificate: {enabled: false}
+pareto: {enabled: false}
+placement: {dx: [-0.05, 0.05], map: {dx: 2}, budget: BUDGET, grid: 20, refine: 1}
+"""
+
+
+def test_unbounded_budgets_are_refused_naming_the_cap(tmp_path: Path) -> None:
+    """--budget 1e12, placement.budget 1e12, tune --evals 1e9 ran without bound."""
+    from joulepath.scenario.schema import PLACEMENT_MAX_BUDGET
+    from joulepath.simulation.tune import MAX_EVALS
+
+    ok = tmp_path / "ok.yaml"
+    ok.write_text(PLACE.replace("BUDGET", "3"))
+    huge = tmp_path / "huge.yaml"
+    huge.write_text(PLACE.replace("BUDGET", "1000000000000"))
+    for args, field in ((["place", str(ok), "--budget", "1000000000000"], "--budget"),
+                        (["place", str(huge)], "budget"),
+                        (["tune", str(ok), "--evals", "1000000000"], "evals")):
+        out = tmp_path / "out"
+        res = runner.invoke(app, [*args, "--out", str(out)])
+        assert res.exit_code == 2, (args, res.output)
+        text = " ".join(res.output.split())
+        assert field in text, text
+        cap = PLACEMENT_MAX_BUDGET if args[0] == "place" else MAX_EVALS
+        assert str(cap) in text, text
+        assert not out.exists()
+
+
+def test_tune_says_when_the_margin_was_missed(tmp_path: Path) -> None:
+    """--min-margin 1e6 cannot be met: the default gains are written, and it says so."""
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(PLACE.replace("BUDGET", "3"))
+    res = runner.invoke(app, ["tune", str(scenario), "--out", str(tmp_path / "gains.yaml"),
+                              "--evals", "4", "--min-margin", "1e6"])
+    assert res.exit_code == 0, res.output
+    text = " ".join(res.output.split())
+    assert "default gains are written" in text and "--min-margin" in text, text

@@ -501,6 +501,14 @@ def tune(
                 res, tmp, metadata={"Software": f"{SIGNATURE} {__version__}"}), force=force,
                 option="--plot", inputs=[*inputs, out])
         summary = res.summary()
+        from joulepath.commands.console import warn
+
+        if res.best is res.default:
+            warn(f"no trial cheaper than the default gains kept the stability margin "
+                 f"x{min_margin:g}: the default gains are written")
+        if res.margin_tuned < min_margin:
+            warn(f"the written gains survive a gain factor of x{res.margin_tuned:g} only, "
+                 f"less than --min-margin x{min_margin:g}")
         if json_:
             sys.stdout.write(json_dumps(summary, indent=2, default=float) + "\n")
         elif not State.quiet:

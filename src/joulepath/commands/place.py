@@ -334,8 +334,11 @@ def run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
     if sc.placement is None:
         raise InvalidInput(f"{scenario_file.name}: placement", "a placement section (ranges "
                            "dx, dy, dz, yaw, ... and keep-out boxes)", "none")
-    if budget is not None and budget < 1:
-        raise InvalidInput("--budget", "a positive number of placements", str(budget))
+    from joulepath.scenario.schema import PLACEMENT_MAX_BUDGET
+
+    if budget is not None and not 1 <= budget <= PLACEMENT_MAX_BUDGET:
+        raise InvalidInput("--budget", f"1 to {PLACEMENT_MAX_BUDGET} placements (each "
+                           "~0.3-2 s: a working day at most)", str(budget))
     if workers is not None and workers < 0:
         raise InvalidInput("--workers", "0 (serial) or more workers", str(workers))
     inputs = _inputs(sc, scenario_file)

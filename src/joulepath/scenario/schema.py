@@ -228,6 +228,9 @@ DP_MAX_BYTES = 4e9
 DP_MAX_SECONDS = 3600.0
 #: Each Pareto point is one energy-optimal solve (seconds to a minute at grid 500).
 PARETO_MAX_POINTS = 100
+#: Each placement is a joint path and an energy-optimal solve (~0.3-2 s on two cores):
+#: 20000 are a working day; a budget of 1e12 ran without bound.
+PLACEMENT_MAX_BUDGET = 20_000
 #: Grid points per circle revolution below which the joint path is too coarse to follow
 #: (15° per interval).
 MIN_POINTS_PER_REVOLUTION = 24
@@ -356,11 +359,12 @@ class PlacementSpec(_Strict):
     grid: int = Field(default=60, ge=20, le=20000, description="path grid of the map and "
                       "the search (the best few are re-solved at the scenario's grid)")
     map: PlacementMapSpec = Field(default_factory=PlacementMapSpec)
-    budget: int = Field(default=200, ge=1, description="placements evaluated by map and "
-                        "search together")
+    budget: int = Field(default=200, ge=1, le=PLACEMENT_MAX_BUDGET,
+                        description="placements evaluated by map and search together "
+                        f"(at most {PLACEMENT_MAX_BUDGET}: ~0.3-2 s each)")
     refine: int = Field(default=3, ge=1, description="best placements re-solved at the "
                         "scenario's grid")
-    seed: int = Field(default=1, description="seed of the CMA-ES search")
+    seed: int = Field(default=1, ge=0, le=2**32 - 1, description="seed of the CMA-ES search")
 
     @model_validator(mode="after")
     def _ranges(self) -> PlacementSpec:

@@ -61,6 +61,11 @@ class Trial:
     failed: bool
 
 
+#: Most simulations one tuning runs (each 1-3 s on the thesis circle: ~1 h); 1e9 ran
+#: without bound.
+MAX_EVALS = 2000
+
+
 @dataclass(frozen=True)
 class TuneResult:
     """Tuned gains, the default's and the tuned figures, every trial, robustness checks."""
@@ -142,8 +147,9 @@ def tune(
 
     if not references:
         raise InvalidInput("laws", "at least one planned law to tune on", "none")
-    if isinstance(evals, bool) or not isinstance(evals, int) or evals < 4:
-        raise InvalidInput("evals", "an integer ≥ 4", repr(evals))
+    if isinstance(evals, bool) or not isinstance(evals, int) or not 4 <= evals <= MAX_EVALS:
+        raise InvalidInput("evals", f"an integer from 4 to {MAX_EVALS} (each simulation "
+                           "takes one to a few seconds: about an hour at most)", repr(evals))
     dof = robot.dof
     tau_max = np.asarray(plant.limits.tau_max, dtype=float)
     ts = robot.sample_time
@@ -170,10 +176,10 @@ def tune(
             cost = 1e3 + (pe / 1e-3 if math.isfinite(pe) else 1e3)
         return Trial(kp, kd, cost, pe if not failed else math.nan, ratio, failed)
 
-    default = score(np.full(dof, KP0), np.full(dof, KD0))
-    trials = [default]
     if not (math.isfinite(min_margin) and min_margin >= 1.0):
         raise InvalidInput("min_margin", "a gain factor ≥ 1", repr(min_margin))
+    default = score(np.full(dof, KP0), np.full(dof, KD0))
+    trials = [default]
     es = cma.CMAEvolutionStrategy(np.zeros(2 * dof), 0.5,
                                   {"bounds": [-2.0, 2.0], "seed": seed, "verbose": -9,
                                    "maxfevals": evals})
