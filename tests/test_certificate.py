@@ -601,11 +601,18 @@ def test_failed_dp_leaves_energy_optimal_alone(circle: Problem,
     assert full.status == Status.OPTIMAL and full.cycle_time <= 1.1 * (1 + 1e-6)
     with pytest.raises(InfeasibleProblem, match="fastest"):
         dp_optimum(fast, n_s=20, n_b=20)
+    # The certificate refines a subgrid the NLP fails on by itself (see
+    # test_a_subgrid_too_coarse_for_the_nlp_is_refined_and_said); with that off, the DP
+    # failure itself is what the certificate reports.
+    refined, _ = eo.certified(fast, full, n_s=20, n_b=20)
+    assert refined.n_s > 20 and "subgrid refined" in refined.message
+    monkeypatch.setattr(eo, "REFINE_SUBGRID", 0)
     cert, sol = eo.certified(fast, full, n_s=20, n_b=20)
     assert cert.status == "not_run" and cert.dp is None
     assert "InfeasibleProblem" in cert.message and "fastest" in cert.message
     assert sol is full and sol.verification is not None and sol.verification.passed
     assert np.isnan(cert.dp_optimum_J) and cert.slow_limit_J == slow_limit(fast)
+    monkeypatch.setattr(eo, "REFINE_SUBGRID", 2)
 
     # A wrong option of the caller stays an error.
     result = example_result(n=100)
