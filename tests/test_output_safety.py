@@ -368,3 +368,14 @@ def test_optimize_does_not_replace_a_placement_study(tmp_path: Path) -> None:
     assert _listing(study) == before
     check_output_dir(study, command="place")  # its own command may
     check_output_dir(study, command="optimize", force=True)  # and --force
+
+
+def test_plot_and_out_the_same_file_is_said_as_such(tmp_path: Path) -> None:
+    log = Path(__file__).resolve().parents[1] / "examples" / "friction_log" / "friction_log.csv"
+    same = tmp_path / "f.yaml"
+    res = runner.invoke(app, ["identify-friction", str(log), "--out", str(same), "--plot",
+                              str(same)])
+    assert res.exit_code == 2, res.output
+    text = " ".join(res.output.split())
+    assert "it is also --out" in text and "input file" not in text
+    assert not same.exists()

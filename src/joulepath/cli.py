@@ -285,7 +285,8 @@ def identify_friction_cmd(
         # Where we write is checked before the logs are read.
         check_output_file(out, force=force, inputs=logs)
         if plot is not None:
-            check_output_file(plot, force=force, option="--plot", inputs=[*logs, out])
+            check_output_file(plot, force=force, option="--plot", inputs=logs,
+                              others={"--out": out})
         from joulepath.identification import identify_friction, read_log_csv
 
         robot = None
@@ -463,7 +464,8 @@ def tune(
         inputs = input_files(sc, scenario)
         check_output_file(out, force=force, inputs=inputs)
         if plot is not None:
-            check_output_file(plot, force=force, option="--plot", inputs=[*inputs, out])
+            check_output_file(plot, force=force, option="--plot", inputs=inputs,
+                              others={"--out": out})
         names = [n.strip() for n in laws.split(",") if n.strip()]
         unknown = [n for n in names if n not in method_names()]
         if unknown or not names:

@@ -189,14 +189,27 @@ def check_output_dir(path: str | Path, *, force: bool = False, option: str = "--
 
 
 def check_output_file(path: str | Path, *, force: bool = False, option: str = "--out",
-                      inputs: Iterable[str | Path] = ()) -> Path:
+                      inputs: Iterable[str | Path] = (),
+                      others: dict[str, str | Path] | None = None) -> Path:
     """Validate an output file before anything is written; returns its resolved path.
+
+    Args:
+        path: the file the user asked for.
+        force: allow replacing a file joulepath did not write (or a link: the link).
+        option: the option's name, for the message.
+        inputs: input files, never replaced.
+        others: the command's other outputs by option (``{"--out": ...}``): the same
+            file for two of them is refused, naming both.
 
     Raises:
         OutputRefused: a folder is there, an input file is there, a parent is a file, or
             a file joulepath did not write is there (without ``force``).
     """
     target = _out_path(path)
+    for name, other in (others or {}).items():
+        if _out_path(other) == target:
+            raise OutputRefused(option, target, f"it is also {name}; give two files",
+                                force_helps=False)
     for p in inputs:
         if _resolve(p) in (target, _resolve(target)):
             raise OutputRefused(option, target, f"it is the input file {p}", force_helps=False)
