@@ -379,3 +379,12 @@ def test_plot_and_out_the_same_file_is_said_as_such(tmp_path: Path) -> None:
     text = " ".join(res.output.split())
     assert "it is also --out" in text and "input file" not in text
     assert not same.exists()
+
+
+def test_an_output_where_nothing_can_be_created_names_the_place(tmp_path: Path) -> None:
+    """--out /proc/x: the message names /proc, not a temporary folder's name."""
+    if not Path("/proc/self").exists():
+        pytest.skip("no /proc on this system")
+    with pytest.raises(OutputRefused, match=r"no folder can be created in /proc") as e:
+        write_folder("/proc/joulepath_test_x", _write_a)
+    assert ".tmp" not in str(e.value)

@@ -252,8 +252,12 @@ def write_folder(path: str | Path, write: Callable[[Path], Any], *, force: bool 
     inputs = list(inputs)
     target = check_output_dir(path, force=force, option=option, inputs=inputs,
                               command=command)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
+    except OSError as e:  # /proc, a read-only mount: say where, not a temporary's name
+        raise OutputRefused(option, target, f"no folder can be created in {target.parent} "
+                            f"({e.strerror or e})", force_helps=False) from e
     try:
         write(tmp)
         (tmp / MARKER).write_text(_marker_text(command), encoding="utf-8")
@@ -279,8 +283,13 @@ def write_file(path: str | Path, write: Callable[[Path], Any], *, force: bool = 
     """
     inputs = list(inputs)
     target = check_output_file(path, force=force, option=option, inputs=inputs)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+                                    dir=target.parent)
+    except OSError as e:
+        raise OutputRefused(option, target, f"no file can be created in {target.parent} "
+                            f"({e.strerror or e})", force_helps=False) from e
     os.close(fd)
     tmp = Path(name)
     try:
