@@ -388,3 +388,23 @@ def test_an_output_where_nothing_can_be_created_names_the_place(tmp_path: Path) 
     with pytest.raises(OutputRefused, match=r"no folder can be created in /proc") as e:
         write_folder("/proc/joulepath_test_x", _write_a)
     assert ".tmp" not in str(e.value)
+
+
+def test_a_killed_runs_temporaries_are_cleaned_by_the_next(tmp_path: Path) -> None:
+    """A run killed mid-write leaves .out.tmp-*; the next run into out removes it once it
+    is old (a run writing right now keeps its own), and nothing else."""
+    import time
+
+    stale = tmp_path / ".out.tmp-abcd1234"
+    fresh = tmp_path / ".out.tmp-efgh5678"
+    other = tmp_path / ".other.tmp-abcd1234"  # another output's: not ours to judge here
+    mine = tmp_path / "notes.tmp-abcd1234"
+    for p in (stale, fresh, other, mine):
+        p.mkdir()
+        (p / "x").write_text("x")
+    old = time.time() - 3600
+    for p in (stale, other, mine):
+        os.utime(p, (old, old))
+    write_folder(tmp_path / "out", _write_a)
+    assert not stale.exists()
+    assert fresh.exists() and other.exists() and mine.exists()

@@ -252,6 +252,7 @@ def write_folder(path: str | Path, write: Callable[[Path], Any], *, force: bool 
     inputs = list(inputs)
     target = check_output_dir(path, force=force, option=option, inputs=inputs,
                               command=command)
+    _clean_stale(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
@@ -301,6 +302,35 @@ def write_file(path: str | Path, write: Callable[[Path], Any], *, force: bool = 
         tmp.unlink(missing_ok=True)
         raise
     return target
+
+
+#: Age [s] after which a temporary or set-aside folder of an earlier run (killed before
+#: it could remove it: SIGKILL, power loss) is removed by the next run into the same place.
+STALE_AFTER_S = 600.0
+
+
+def _clean_stale(target: Path) -> None:
+    """Remove ``.<name>.tmp-*`` / ``.<name>.old-*`` folders beside target left by a killed run.
+
+    Only names joulepath makes (``tempfile.mkdtemp``'s eight characters, the set-aside
+    folder's eight hex digits), only folders, only when older than :data:`STALE_AFTER_S`
+    (a run writing right now keeps its own).
+    """
+    import re
+    import time
+
+    pattern = re.compile(rf"\.{re.escape(target.name)}\.(tmp-[A-Za-z0-9_]{{8}}|"
+                         r"old-[0-9a-f]{8})")
+    try:
+        entries = list(target.parent.iterdir()) if target.parent.is_dir() else []
+    except OSError:
+        return
+    now = time.time()
+    for p in entries:
+        if pattern.fullmatch(p.name) and p.is_dir() and not p.is_symlink():
+            with contextlib.suppress(OSError):
+                if now - p.stat().st_mtime > STALE_AFTER_S:
+                    shutil.rmtree(p, ignore_errors=True)
 
 
 def _swap_in(tmp: Path, target: Path) -> None:
