@@ -21,6 +21,7 @@ from joulepath.friction import (
     CoulombViscous,
     LowSpeedPenalty,
     NoFriction,
+    Scaled,
     Stribeck,
 )
 from joulepath.path import Circle
@@ -67,6 +68,7 @@ def test_objective_terms_reproduce_supply_power(irb6: Robot, model: object) -> N
     Stribeck(1.5, 2.5, 0.05, 0.4, exponent=1.3),
     AsymmetricPolynomial((0.5, 1.2, -0.1), (-0.6, 1.0, 0.2)),
     LowSpeedPenalty(CoulombViscous(2.0, 0.7), 0.05, 1.0),
+    Scaled(Stribeck(1.5, 2.5, 0.05, 0.4), 1.3),  # a plant's friction: supported too
 ], ids=lambda m: type(m).__name__)
 def test_path_friction_is_the_exact_law_with_its_derivatives(law: object) -> None:
     rng = np.random.default_rng(2)
@@ -439,3 +441,23 @@ def test_line_search_and_corrector_options_reach_ipopts_optimum(
     energy = profile_energy(problem.dynamics, Profile(problem.s, v * v),
                             problem.energy_model).total
     assert abs(energy - ref.energy) <= 1e-7 * ref.energy
+
+
+
+def test_a_subclass_that_changes_the_law_is_not_given_its_parents_derivatives() -> None:
+    """Each class writes its own magnitude derivatives; one that changes the law without
+    them is refused by the fast solver (it falls back), not priced as its parent."""
+    import dataclasses
+
+    from joulepath.timelaw._path_friction import UnsupportedFriction
+
+    @dataclasses.dataclass(frozen=True)
+    class Doubled(CoulombViscous):
+        def _torque(self, x: np.ndarray) -> np.ndarray:
+            return 2.0 * super()._torque(x)
+
+    law = Doubled(2.0, 0.7)
+    assert law.magnitude_derivatives(np.ones(3), 1.0) is None
+    assert CoulombViscous(2.0, 0.7).magnitude_derivatives(np.ones(3), 1.0) is not None
+    with pytest.raises(UnsupportedFriction, match="Doubled"):
+        PathFriction((law,), np.ones((4, 1)), np.ones((4, 1)))

@@ -323,6 +323,37 @@ class FrictionModel(ABC):
         x, ops = dispatch(w, "w")
         return self._magnitude(x, float(direction), ops)
 
+    def magnitude_derivatives(self, w: npt.ArrayLike, direction: float
+                              ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        """:meth:`magnitude` and its first two derivatives in ``w``, in NumPy, or None.
+
+        What the fast solver and the time-optimal passes need along the path. A model
+        has them only where its own class writes them (``_magnitude_derivatives`` in
+        the class itself, not inherited): a subclass that changes the law but not its
+        derivatives gets None (the fast solver then falls back to the CasADi reference,
+        which differentiates :meth:`magnitude` itself) instead of its parent's
+        derivatives.
+
+        Args:
+            w: joint speed abs(q̇) ≥ 0 [rad/s], any shape.
+            direction: the sign of q̇, +1 or −1.
+
+        Returns:
+            (m, dm/dw, d²m/dw²), each of the shape of ``w``, or None.
+        """
+        if "_magnitude_derivatives" not in type(self).__dict__:
+            return None
+        return self._magnitude_derivatives(as_float_array(w), float(direction))
+
+    def with_static_peak(self, ratio: float, stribeck_velocity: float
+                         ) -> FrictionModel | None:
+        """The same friction with a static (breakaway) level ``ratio`` × its Coulomb level.
+
+        For a simulated plant with stiction (:func:`joulepath.simulation.perturbed_robot`).
+        Default None: the model has no such form (it is used unchanged).
+        """
+        return None
+
     def coulomb(self, direction: int) -> float:
         """Breakaway level: the limit of ``|torque(qd)|`` as ``qd -> 0`` from one side.
 
@@ -391,6 +422,11 @@ class FrictionModel(ABC):
     def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
         """The magnitude for ``w`` ≥ 0; the default goes through the smooth law."""
         return direction * self.torque_smooth(direction * w)
+
+    def _magnitude_derivatives(self, w: FloatArray, direction: float
+                               ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        """(m, m', m'') for ``w`` ≥ 0 (see :meth:`magnitude_derivatives`); None here."""
+        return None
 
     @abstractmethod
     def _limit(self, direction: int) -> float:

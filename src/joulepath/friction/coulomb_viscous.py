@@ -53,6 +53,18 @@ class CoulombViscous(FrictionModel):
     def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
         return self.fc + self.fv * w
 
+
+    def _magnitude_derivatives(self, w: FloatArray, direction: float
+                               ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        return (self.fc + self.fv * w, np.full_like(w, self.fv), np.zeros_like(w))
+
+    def with_static_peak(self, ratio: float, stribeck_velocity: float) -> FrictionModel:
+        """Stribeck friction with fs = ratio · fc, the same fc, fv and range."""
+        from joulepath.friction.stribeck import Stribeck
+
+        return Stribeck(self.fc, ratio * self.fc, stribeck_velocity, self.fv,
+                        velocity_range=self.velocity_range)
+
     def _limit(self, direction: int) -> float:
         return self.fc * direction
 

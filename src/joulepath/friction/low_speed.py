@@ -79,6 +79,18 @@ class LowSpeedPenalty(FrictionModel):
     def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
         return self.base.magnitude(w, direction) + self.gain * ops.exp(-((w / self.v0) ** 2))
 
+
+    def _magnitude_derivatives(self, w: FloatArray, direction: float
+                               ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        base = self.base.magnitude_derivatives(w, direction)
+        if base is None:
+            return None
+        m0, m1, m2 = base
+        x = w / self.v0
+        bump = self.gain * np.exp(-(x**2))
+        return (m0 + bump, m1 - 2.0 * x / self.v0 * bump,
+                m2 + (4.0 * x**2 - 2.0) / self.v0**2 * bump)
+
     def _limit(self, direction: int) -> float:
         return self.base._limit(direction) + self.gain * direction
 

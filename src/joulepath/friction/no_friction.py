@@ -38,6 +38,12 @@ class NoFriction(FrictionModel):
     def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
         return 0.0 * w
 
+
+    def _magnitude_derivatives(self, w: FloatArray, direction: float
+                               ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        z = np.zeros_like(w)
+        return z, z, z
+
     def _limit(self, direction: int) -> float:
         return 0.0
 

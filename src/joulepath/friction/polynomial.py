@@ -72,6 +72,17 @@ class AsymmetricPolynomial(FrictionModel):
             poly = poly + float(c) * x**k
         return direction * poly
 
+
+    def _magnitude_derivatives(self, w: FloatArray, direction: float
+                               ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        coeffs = np.asarray(self.pos_coeffs if direction > 0 else self.neg_coeffs,
+                            dtype=float)
+        pp = np.polynomial.polynomial
+        x = direction * w
+        return (np.asarray(direction * pp.polyval(x, coeffs), dtype=float),
+                np.asarray(pp.polyval(x, pp.polyder(coeffs)), dtype=float),
+                np.asarray(direction * pp.polyval(x, pp.polyder(coeffs, 2)), dtype=float))
+
     def _limit(self, direction: int) -> float:
         return self.pos_coeffs[0] if direction > 0 else self.neg_coeffs[0]
 

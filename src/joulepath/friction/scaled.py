@@ -47,6 +47,14 @@ class Scaled(FrictionModel):
     def _magnitude(self, w: Any, direction: float, ops: Ops) -> Any:
         return self.factor * self.base.magnitude(w, direction)
 
+
+    def _magnitude_derivatives(self, w: FloatArray, direction: float
+                               ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        base = self.base.magnitude_derivatives(w, direction)
+        if base is None:
+            return None
+        return (self.factor * base[0], self.factor * base[1], self.factor * base[2])
+
     def _dtorque_smooth(self, x: FloatArray, eps: float) -> FloatArray:
         return np.asarray(self.factor * self.base.dtorque_smooth(x, eps))
 

@@ -93,6 +93,26 @@ class Stribeck(FrictionModel):
         return self.fc + (self.fs - self.fc) * ops.exp(-((w / self.vs) ** self.exponent)) \
             + self.fv * w
 
+
+    def _magnitude_derivatives(self, w: FloatArray, direction: float
+                               ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        p, vs = self.exponent, self.vs
+        x = w / vs
+        e = np.exp(-(x**p))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            g1 = np.where(x > 0, p * x ** (p - 1.0) / vs, 0.0 if p > 1 else np.inf)
+            g2 = np.where(x > 0, p * (p - 1.0) * x ** (p - 2.0) / vs**2,
+                          0.0 if p > 2 else np.inf)
+        drop = self.fs - self.fc
+        return (self.fc + drop * e + self.fv * w, -drop * g1 * e + self.fv,
+                drop * e * (g1**2 - g2))
+
+    def with_static_peak(self, ratio: float, stribeck_velocity: float) -> FrictionModel:
+        """This model with its static level replaced by ratio · fc."""
+        import dataclasses
+
+        return dataclasses.replace(self, fs=ratio * self.fc)
+
     def _limit(self, direction: int) -> float:
         return self.fs * direction
 

@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from joulepath.errors import InvalidInput
-from joulepath.friction import CoulombViscous, FrictionModel, Scaled, Stribeck
+from joulepath.friction import FrictionModel, Scaled
 from joulepath.robot.robot import Payload, Robot
 
 
@@ -51,12 +51,8 @@ def with_stiction(model: FrictionModel, ratio: float, stribeck_velocity: float =
     """
     if not ratio >= 1.0:
         raise InvalidInput("stiction", "a ratio fs / fc ≥ 1", repr(ratio))
-    if isinstance(model, CoulombViscous):
-        return Stribeck(model.fc, ratio * model.fc, stribeck_velocity, model.fv,
-                        velocity_range=model.velocity_range)
-    if isinstance(model, Stribeck):
-        return dataclasses.replace(model, fs=ratio * model.fc)
-    return model
+    peaked = model.with_static_peak(ratio, stribeck_velocity)  # the class's own form
+    return model if peaked is None else peaked
 
 
 def perturbed_robot(

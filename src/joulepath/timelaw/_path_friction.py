@@ -3,10 +3,12 @@
 Moving forward along the path (ṡ = v ≥ 0), joint j turns at q̇_j = q'_j v, so its
 friction torque is τ_f = d · |τ_f|(|q'_j| v) with d = sign(q̇_j) known from the path
 (the one-sided direction at rest, as in :mod:`joulepath.timelaw._nlp`). The fast solver
-needs τ_f, dτ_f/dv and d²τ_f/dv² in NumPy; this module holds the magnitude laws of the
-built-in models (one function per model type, registered by class) — the same laws as
-the CasADi reference ``_nlp._magnitude``. A model without an entry is not supported by the
-fast solver (it then falls back to the reference).
+needs τ_f, dτ_f/dv and d²τ_f/dv² in NumPy: each friction class writes its magnitude
+and the magnitude's first two derivatives itself
+(:meth:`~joulepath.friction.FrictionModel.magnitude_derivatives`, next to the law the
+CasADi reference writes, :meth:`~joulepath.friction.FrictionModel.magnitude`), so a new
+model is one file in ``friction/``; this module applies them along the path. A class
+without them is not supported by the fast solver (it then falls back to the reference).
 """
 
 from __future__ import annotations
@@ -15,81 +17,33 @@ from collections.abc import Callable
 
 import numpy as np
 
-from joulepath.friction import (
-    AsymmetricPolynomial,
-    CoulombViscous,
-    FrictionModel,
-    LowSpeedPenalty,
-    NoFriction,
-    Stribeck,
-)
+from joulepath.friction import CoulombViscous, FrictionModel, NoFriction
 
 #: (magnitude, d/dw, d²/dw²) of the friction torque at joint speed w ≥ 0, direction d.
 Law = tuple[np.ndarray, np.ndarray, np.ndarray]
 MagnitudeFn = Callable[[FrictionModel, np.ndarray, float], Law]
 
 
-def _none(model: FrictionModel, w: np.ndarray, d: float) -> Law:
-    z = np.zeros_like(w)
-    return z, z, z
-
-
-def _coulomb_viscous(model: FrictionModel, w: np.ndarray, d: float) -> Law:
-    assert isinstance(model, CoulombViscous)
-    return model.fc + model.fv * w, np.full_like(w, model.fv), np.zeros_like(w)
-
-
-def _stribeck(model: FrictionModel, w: np.ndarray, d: float) -> Law:
-    assert isinstance(model, Stribeck)
-    p, vs = model.exponent, model.vs
-    x = w / vs
-    e = np.exp(-(x**p))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        g1 = np.where(x > 0, p * x ** (p - 1.0) / vs, 0.0 if p > 1 else np.inf)
-        g2 = np.where(x > 0, p * (p - 1.0) * x ** (p - 2.0) / vs**2, 0.0 if p > 2 else np.inf)
-    drop = model.fs - model.fc
-    return (model.fc + drop * e + model.fv * w, -drop * g1 * e + model.fv,
-            drop * e * (g1**2 - g2))
-
-
-def _polynomial(model: FrictionModel, w: np.ndarray, d: float) -> Law:
-    assert isinstance(model, AsymmetricPolynomial)
-    coeffs = np.asarray(model.pos_coeffs if d > 0 else model.neg_coeffs, dtype=float)
-    x = d * w
-    p0 = np.polynomial.polynomial.polyval(x, coeffs)
-    p1 = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coeffs))
-    p2 = np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyder(coeffs, 2))
-    return d * p0, p1, d * p2
-
-
-def _low_speed(model: FrictionModel, w: np.ndarray, d: float) -> Law:
-    assert isinstance(model, LowSpeedPenalty)
-    base = magnitude_law(model.base)
-    m0, m1, m2 = base(model.base, w, d)
-    x = w / model.v0
-    bump = model.gain * np.exp(-(x**2))
-    return (m0 + bump, m1 - 2.0 * x / model.v0 * bump,
-            m2 + (4.0 * x**2 - 2.0) / model.v0**2 * bump)
-
-
-_LAWS: dict[type[FrictionModel], MagnitudeFn] = {
-    NoFriction: _none,
-    CoulombViscous: _coulomb_viscous,
-    Stribeck: _stribeck,
-    AsymmetricPolynomial: _polynomial,
-    LowSpeedPenalty: _low_speed,
-}
-
-
 class UnsupportedFriction(Exception):
-    """A friction model without a NumPy magnitude law here."""
+    """A friction model without its own magnitude derivatives (see FrictionModel)."""
 
 
 def magnitude_law(model: FrictionModel) -> MagnitudeFn:
-    """The magnitude law of a model (exact type match; subclasses may change the law)."""
-    law = _LAWS.get(type(model))
-    if law is None:
+    """The model's own magnitude law with its derivatives.
+
+    :meth:`~joulepath.friction.FrictionModel.magnitude_derivatives` of its class.
+
+    Raises:
+        UnsupportedFriction: the model's class does not write them.
+    """
+    if model.magnitude_derivatives(np.zeros(1), 1.0) is None:
         raise UnsupportedFriction(type(model).__name__)
+
+    def law(m: FrictionModel, w: np.ndarray, d: float) -> Law:
+        out = m.magnitude_derivatives(w, d)
+        assert out is not None  # checked above for this model
+        return out
+
     return law
 
 
