@@ -391,3 +391,26 @@ def test_place_refuses_a_cyclic_law_on_an_open_path(tmp_path: Path) -> None:
         assert res.exit_code == 2, (args[0], res.output)
         assert "'cyclic' needs a closed path" in " ".join(res.output.split()), res.output
     assert not (tmp_path / "o").exists() and not (tmp_path / "p").exists()
+
+
+def test_a_study_another_process_writes_is_refused(tmp_path: Path) -> None:
+    """Two place runs into one study both appended to its table; the second is refused
+    now (the lock another run holds is simulated here by holding it), nothing touched."""
+    import fcntl
+    import os
+
+    scenario = tmp_path / "tiny.yaml"
+    scenario.write_text(SCENARIO)
+    out = tmp_path / "study"
+    lock = tmp_path / ".study.lock"
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        os.write(fd, b"4242")
+        res = CliRunner().invoke(app, ["place", str(scenario), "--out", str(out),
+                                       "--workers", "0"])
+        assert res.exit_code == 2, res.output
+        assert "another joulepath place (pid 4242)" in " ".join(res.output.split())
+        assert not out.exists()
+    finally:
+        os.close(fd)

@@ -305,11 +305,58 @@ def _inputs(sc: Scenario, scenario_file: Path) -> list[Path]:
     return input_files(sc, scenario_file)
 
 
+@contextmanager
+def study_lock(out: Path) -> Iterator[None]:
+    """Hold the study at ``out`` for this process (an exclusive ``flock``), or refuse.
+
+    Two ``place`` runs (or ``--resume`` runs) into the same study both passed the output
+    checks while their clusters started and both appended to one table (60 rows, 29
+    duplicate keys, 2 lost). The lock is a file ``.<name>.lock`` beside the study (the
+    study folder itself is renamed into place); the operating system releases it when
+    the process ends, however it ends, and the small file stays.
+
+    Raises:
+        OutputRefused: another process holds the study.
+    """
+    import fcntl
+
+    target = Path(os.path.abspath(out))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    lock = target.parent / f".{target.name}.lock"
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 64).decode("ascii", "replace").strip() or "?"
+            raise OutputRefused("--out", target, f"another joulepath place (pid {holder}) is "
+                                "writing this study; wait for it, or choose another folder",
+                                force_helps=False) from None
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
 def run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
               workers: int | None = None, scheduler: str | None = None, resume: bool = False,
               force: bool = False,
               on_row: Callable[[dict[str, Any], int], None] | None = None,
               on_total: Callable[[int], None] | None = None, version: str = "") -> dict[str, Any]:
+    """The whole study, holding its lock (:func:`study_lock`); see :func:`_run_place`."""
+    with study_lock(out):
+        return _run_place(scenario_file, out, budget=budget, workers=workers,
+                          scheduler=scheduler, resume=resume, force=force, on_row=on_row,
+                          on_total=on_total, version=version)
+
+
+def _run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
+               workers: int | None = None, scheduler: str | None = None,
+               resume: bool = False, force: bool = False,
+               on_row: Callable[[dict[str, Any], int], None] | None = None,
+               on_total: Callable[[int], None] | None = None, version: str = ""
+               ) -> dict[str, Any]:
     """The whole study: sweep (appending to the table), summary, heat map, best/ output.
 
     Args:
