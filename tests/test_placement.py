@@ -414,3 +414,22 @@ def test_a_study_another_process_writes_is_refused(tmp_path: Path) -> None:
         assert not out.exists()
     finally:
         os.close(fd)
+
+
+def test_a_variable_fixed_at_a_value_holds_in_the_best_placement(tmp_path: Path) -> None:
+    """dz: [80 mm, 80 mm] with dx, dy free: every candidate and the best keep dz = 0.08
+    (the original, at dz = 0, came back as the best with dz = 0)."""
+    text = SCENARIO.replace("  dy: [-100 mm, 100 mm]\n", "  dy: [-100 mm, 100 mm]\n"
+                            "  dz: [80 mm, 80 mm]\n")
+    scenario = tmp_path / "fixed.yaml"
+    scenario.write_text(text)
+    out = tmp_path / "study"
+    res = CliRunner().invoke(app, ["--quiet", "place", str(scenario), "--out", str(out),
+                                   "--workers", "0"])
+    assert res.exit_code == 0, res.output
+    result = strict_json(out / "placement.json")
+    assert result["best"]["pose"]["dz"] == pytest.approx(0.08, abs=1e-12)
+    rows = read_table(out / "placements.csv")
+    for key, row in rows.items():
+        if row["stage"] in ("map", "search", "refine"):
+            assert float(row["dz"]) == pytest.approx(0.08, abs=1e-12), key

@@ -152,7 +152,7 @@ def _pct(a: float, b: float, base: float) -> float:
 
 
 def summarise(rows: dict[str, dict[str, Any]], *, wall_s: float, workers: int,
-              energy_model: str) -> dict[str, Any]:
+              energy_model: str, space: Space | None = None) -> dict[str, Any]:
     """placement.json: original, best, the saving and its split, counts.
 
     The split runs industrial@original → energy-optimal@original → industrial@best →
@@ -173,8 +173,12 @@ def summarise(rows: dict[str, dict[str, Any]], *, wall_s: float, workers: int,
     if not refined:
         raise InfeasibleProblem("no placement in the range is feasible at the full grid")
     best = refined[0]
-    if best["energy_J"] > orig["energy_J"]:
-        best = orig  # the original is a candidate too
+    in_space = space is None or space.contains({k: float(orig[k]) for k in VARIABLES})
+    if in_space and best["energy_J"] > orig["energy_J"]:
+        # The original is a candidate too, where the ranges allow it: a variable fixed
+        # at a value (dz: [0.08, 0.08]) or a range without 0 rules it out (it came back
+        # as the best with dz = 0).
+        best = orig
     base = float(orig["industrial_energy_J"])
 
     def entry(r: dict[str, Any]) -> dict[str, Any]:
@@ -428,7 +432,8 @@ def _run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
         # A finished study resumed: nothing new, so its result and best/ stand.
         return dict(json.loads((out / RESULT).read_text(encoding="utf-8")))
     rows = read_table(table)
-    result = summarise(rows, wall_s=wall, workers=n_workers, energy_model=sc.energy_model)
+    result = summarise(rows, wall_s=wall, workers=n_workers, energy_model=sc.energy_model,
+                       space=space)
     result["scenario"] = sc.name
     result["pivot_m"] = ctx.pivot.tolist()
     from joulepath.report.placement_plots import plot_placement_map

@@ -57,6 +57,14 @@ class Space:
                 fixed[k] = float(a)
         return cls(tuple(names), np.array(lo), np.array(hi), fixed)
 
+    def contains(self, pose: dict[str, float], tol: float = 1e-12) -> bool:
+        """Whether a pose lies in the space: free variables in range, fixed ones at value."""
+        for k, v in self.fixed.items():
+            if abs(float(pose.get(k, 0.0)) - v) > tol * max(1.0, abs(v)):
+                return False
+        return all(lo - tol <= float(pose.get(k, 0.0)) <= hi + tol
+                   for k, lo, hi in zip(self.names, self.lo, self.hi, strict=True))
+
     @property
     def dim(self) -> int:
         """Number of free variables d."""
@@ -193,8 +201,11 @@ def search(ctx: PlacementContext, space: Space, opts: SearchOptions, executor: E
         yield from _cma(space, opts, rows, remaining, run, table)
     elif space.dim == 1 and remaining > 0:
         yield from _line(space, opts, rows, remaining, run, table)
-    # The full-grid original (key "original") is a reference, not a candidate.
-    coarse = [r for k, r in table.items() if k != "original"]
+    # The full-grid original (key "original") is a reference, not a candidate; the
+    # coarse original is one only where the ranges hold it (a variable fixed at a
+    # non-zero value, or a range without 0, rule it out).
+    coarse = [r for k, r in table.items() if k != "original"
+              and space.contains({v: float(r[v]) for v in VARIABLES})]
     best = best_rows(coarse, opts.refine, ("original", "map", "search"))
     final = [Task("original", "original", _zero(), opts.full_grid)]
     final += [Task(f"refine:{i}", "refine", {k: float(r[k]) for k in VARIABLES},
