@@ -14,6 +14,7 @@ from typer.testing import CliRunner
 from helpers import strict_json
 from joulepath.cli import app
 from joulepath.commands.place import append_row, executor_for, read_table
+from joulepath.errors import OutputRefused
 from joulepath.joint_path import JointPath
 from joulepath.output import is_output_folder
 from joulepath.path import Circle, Line
@@ -433,3 +434,38 @@ def test_a_variable_fixed_at_a_value_holds_in_the_best_placement(tmp_path: Path)
     for key, row in rows.items():
         if row["stage"] in ("map", "search", "refine"):
             assert float(row["dz"]) == pytest.approx(0.08, abs=1e-12), key
+
+
+def test_a_torn_last_row_is_recomputed_never_trusted(tmp_path: Path) -> None:
+    """A run stopped mid-row leaves a line without its newline. Cut inside a number it
+    still parses; it is dropped (with a warning) and computed again, and the next row
+    starts its own line (it was glued to the torn one: '9search:0:4' in a number)."""
+    import warnings
+
+    sc, opts = _small()
+    ctx = PlacementContext(sc)
+    space = space_of(sc.placement)
+    full = tmp_path / "full.csv"
+    rows = []
+    for row in search(ctx, space, opts, SerialExecutor()):
+        append_row(full, row)
+        rows.append(row)
+    part = tmp_path / "part.csv"
+    for row in rows[:3]:
+        append_row(part, row)
+    text = full.read_text()
+    fourth = text.splitlines(keepends=True)[4]
+    part.write_text(part.read_text() + fourth[:-8])  # the 4th row cut in its last field
+    with pytest.warns(UserWarning, match="torn"):
+        done = read_table(part)
+    assert len(done) == 3 and rows[3]["key"] not in done
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for row in search(ctx, space, opts, SerialExecutor(), done=done):
+            append_row(part, row)
+        _same(read_table(part), read_table(full))
+    # a table that is a symbolic link is not appended to
+    link = tmp_path / "link.csv"
+    link.symlink_to(full)
+    with pytest.raises(OutputRefused, match="symbolic link"):
+        append_row(link, rows[0])

@@ -53,8 +53,30 @@ _TEXT = {"key", "stage", "status", "reason_class", "reason", "backend", "certifi
 
 # ---------------------------------------------------------------------- the table
 def append_row(path: Path, row: dict[str, Any]) -> None:
-    """Append one row to the CSV table (header first if the file is new), flushed."""
+    """Append one row to the CSV table (header first if the file is new), flushed.
+
+    A table that is a symbolic link is refused (a resume appended through one into a
+    file outside the study). A last line torn by a stopped run (no newline after it:
+    :func:`read_table` drops it, the row is computed again) is cut off first, so the new
+    row starts a line of its own instead of being glued to the torn one.
+
+    Raises:
+        OutputRefused: the table is a symbolic link.
+    """
+    if path.is_symlink():
+        raise OutputRefused("--out", path, "the study's table is a symbolic link; joulepath "
+                            "appends only to the study's own file", force_helps=False)
     new = not path.exists() or path.stat().st_size == 0
+    if not new:
+        with path.open("rb+") as f:
+            f.seek(0, os.SEEK_END)
+            size = f.tell()
+            f.seek(max(0, size - 65536))
+            tail = f.read()
+            if not tail.endswith(b"\n"):
+                cut = tail.rfind(b"\n")
+                f.truncate(size - len(tail) + cut + 1 if cut >= 0 else 0)
+                new = cut < 0 and size - len(tail) == 0
     with path.open("a", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(COLUMNS), extrasaction="ignore")
         if new:
@@ -73,7 +95,18 @@ def read_table(path: Path) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     if not path.exists():
         return out
-    with path.open(newline="") as f:
+    text = path.read_text(encoding="utf-8", errors="replace")
+    if text and not text.endswith("\n"):
+        # The line a stopped run was writing: never trusted (a number cut short still
+        # parses), computed again; append_row cuts it off before the next row.
+        import warnings
+
+        warnings.warn(f"{path.name}: its last line was torn (a run stopped while writing "
+                      "it): that placement is computed again", UserWarning, stacklevel=2)
+        text = text[:text.rfind("\n") + 1]
+    import io
+
+    with io.StringIO(text, newline="") as f:
         reader = csv.DictReader(f)
         if reader.fieldnames is None or list(reader.fieldnames) != list(COLUMNS):
             raise InvalidInput(str(path), f"a placements table with columns {', '.join(COLUMNS)}",
