@@ -212,3 +212,30 @@ def test_the_shipped_example_log_identifies_its_true_friction(tmp_path: Path) ->
     for name, f in zip(robot.joint_names, robot.friction, strict=True):
         assert found[name]["fc"] == pytest.approx(1.3 * f.fc, rel=0.03), name  # type: ignore[attr-defined]
         assert found[name]["fv"] == pytest.approx(1.3 * f.fv, rel=0.05), name  # type: ignore[attr-defined]
+
+
+def test_a_log_with_torques_no_joint_has_is_refused(tmp_path: Path) -> None:
+    """Torques of 1e300 N·m (a corrupt export) overflowed the fit into an internal error;
+    now exit 2 naming the column, the bound and the row."""
+    from typer.testing import CliRunner
+
+    from joulepath.cli import app
+
+    log = Path(__file__).resolve().parents[1] / "examples" / "friction_log" / "friction_log.csv"
+    lines = log.read_text().splitlines()
+    header = lines[0].split(",")
+    cols = [i for i, h in enumerate(header) if h.startswith("tau")]
+    out = [lines[0]]
+    for line in lines[1:400]:
+        cells = line.split(",")
+        for i in cols:
+            cells[i] = repr(float(cells[i]) * 1e300)
+        out.append(",".join(cells))
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(out) + "\n")
+    res = CliRunner().invoke(app, ["identify-friction", str(bad), "--out",
+                                   str(tmp_path / "f.yaml")])
+    assert res.exit_code == 2, res.output
+    text = " ".join(res.output.split())
+    assert "tau" in text and "within ±1e+07" in text and "row 1" in text
+    assert not (tmp_path / "f.yaml").exists()

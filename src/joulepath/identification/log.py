@@ -80,6 +80,16 @@ class FrictionLog:
                 row = int(np.argmax(~np.isfinite(arr).reshape(m, -1).all(axis=1)))
                 raise InvalidInput(f"{self.source}: {name}", "finite numbers",
                                    f"NaN or inf in row {row + 1}")
+        # Magnitudes no joint has (a unit slip, a corrupt export): the fit would overflow
+        # (1e300 N·m: 'overflow encountered in square', then an internal error).
+        for name, arr, top, unit in (("t", t, 1e7, "s"), ("q", q, 1e4, "rad or m"),
+                                     ("tau", tau, 1e7, "N·m or N"),
+                                     ("qd", qd, 1e4, "rad/s or m/s")):
+            if arr is not None and np.any(np.abs(arr) > top):
+                row = int(np.argmax((np.abs(arr) > top).reshape(m, -1).any(axis=1)))
+                raise InvalidInput(f"{self.source}: {name}", f"values within ±{top:g} {unit} "
+                                   "(SI units, arm side)",
+                                   f"{np.abs(arr).max():.3g} in row {row + 1}")
         for lab in dict.fromkeys(exp.tolist()):
             tt = t[exp == lab]
             if tt.shape[0] < 2 or np.any(np.diff(tt) <= 0):
