@@ -534,3 +534,17 @@ def test_one_off_overrides_without_editing_the_file(tmp_path: Path) -> None:
         assert code == 2, (bad, output)
         assert re.search(pattern, " ".join(output.split())), (bad, output)
         assert not target.exists()
+
+
+def test_a_three_joint_urdf_arm_and_a_pose_path(tmp_path: Path) -> None:
+    """3 joints cannot follow position and orientation (it was LinAlgError, exit 1): exit 2
+    naming the fix; with robot.position_only the same arm plans the line."""
+    scenario = _urdf_scenario(tmp_path, arm_urdf())
+    code, output = _run(["check", str(scenario)])
+    assert code == 2, output
+    assert "position_only" in output and "3 joints" in " ".join(output.split())
+    text = scenario.read_text().replace("tcp_frame: tool0}", "tcp_frame: tool0, "
+                                        "position_only: true}")
+    scenario.write_text(text)
+    code, output = _run(["check", str(scenario)])
+    assert code == 0, output

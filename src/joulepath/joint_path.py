@@ -262,6 +262,11 @@ class JointPath:
             x1 = np.hstack([p1, path.omega(s)])
             x2 = np.hstack([p2, path.omega_d(s)])
         dof = robot.dof
+        if dof < robot.task_dim:
+            raise InvalidInput("robot", f"at least {robot.task_dim} joints to follow a path "
+                               "in position and orientation, or a position-only task "
+                               "(scenario robot: {position_only: true})",
+                               f"{dof} joints ({', '.join(robot.joint_names)})")
         seed = robot.q_home if q_seed is None else check_array(q_seed, "q_seed", (dof,))
         track = _Tracker(robot, s, targets, p, x1, x2, sing, max_joint_step)
         if dof > robot.task_dim:  # redundant: a null-space resolution along the path

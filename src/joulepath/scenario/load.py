@@ -132,7 +132,8 @@ def build_robot(sc: Scenario, base_dir: Path) -> Robot:
     else:
         assert spec.urdf is not None
         sidecar = base_dir / spec.sidecar if spec.sidecar else None
-        robot = Robot.from_urdf(base_dir / spec.urdf, tcp_frame=spec.tcp_frame, sidecar=sidecar)
+        robot = Robot.from_urdf(base_dir / spec.urdf, tcp_frame=spec.tcp_frame, sidecar=sidecar,
+                                position_only=spec.position_only)
     if spec.friction_file:
         models = load_friction_yaml(base_dir / spec.friction_file)
         missing = [n for n in robot.joint_names if n not in models]

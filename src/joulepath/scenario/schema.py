@@ -36,6 +36,8 @@ class RobotSpec(_Strict):
     urdf: str | None = Field(default=None, description="URDF file (relative to the scenario)")
     sidecar: str | None = Field(default=None, description="sidecar YAML for the URDF")
     tcp_frame: str | None = Field(default=None, description="URDF frame the tool is mounted on")
+    position_only: bool = Field(default=False, description="the task is the TCP position "
+                                "only (a 3-joint arm); URDF robots only")
     lock: dict[str, Angle] = Field(default_factory=dict, description="joints held at a "
                                    "value (name -> angle) and so no degrees of freedom, e.g. "
                                    "one joint of a 7-DOF arm")
@@ -44,6 +46,9 @@ class RobotSpec(_Strict):
     def _one_source(self) -> RobotSpec:
         if (self.builtin is None) == (self.urdf is None):
             raise ValueError("give exactly one of 'builtin' and 'urdf'")
+        if self.position_only and self.builtin is not None:
+            raise ValueError("position_only is for URDF robots (the built-in's position-only "
+                             "model is simplified: true)")
         return self
 
 
