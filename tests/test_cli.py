@@ -548,3 +548,23 @@ def test_a_three_joint_urdf_arm_and_a_pose_path(tmp_path: Path) -> None:
     scenario.write_text(text)
     code, output = _run(["check", str(scenario)])
     assert code == 0, output
+
+
+def test_cycle_time_max_says_which_times_are_compared(tmp_path: Path) -> None:
+    """kind: max lets each method pick its T (time-optimal its minimum): the run says so
+    and names every method's T, instead of a table that reads as equal-time."""
+    scenario = _write(tmp_path, THESIS.replace(
+        "methods: [industrial, energy_optimal]",
+        "methods: [industrial, time_optimal, energy_optimal]")
+        + "cycle_time: {kind: max, value: 3 s}\n")
+    out = tmp_path / "out"
+    code, output = _run(["optimize", str(scenario), "--out", str(out)])
+    assert code == 0, output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["cycle_time_rule"] == "max"
+    times = {n: m["cycle_time_s"] for n, m in summary["methods"].items()}
+    assert times["time_optimal"] < 0.5 * times["energy_optimal"]  # the case this tests
+    text = " ".join(output.split())
+    assert "each method chose its own T" in text and "own T (see the warning)" in text
+    for name, t in times.items():
+        assert f"{name} {t:.4g} s" in text

@@ -85,6 +85,7 @@ def build_summary(result: RunResult, version: str) -> dict[str, Any]:
         "energy_model": result.problem.energy_model.name,
         "boundary": result.problem.boundary,
         "cycle_time_s": _num(result.problem.cycle_time.value),
+        "cycle_time_rule": result.problem.cycle_time.kind,
         "grid_points": result.joint_path.n,
         "path_length_m": _num(result.joint_path.length),
         "methods": methods,

@@ -30,7 +30,12 @@ def table(summary: dict[str, Any], title: str) -> Table:
     """The methods table: one row per method, one energy column per registered model."""
     t = Table(title=title, title_justify="left")
     models = energy_model_names()  # one column per registered energy model
-    t.caption = "saving: energy saved against the industrial baseline at the same T"
+    ts = [m.get("cycle_time_s") for m in summary["methods"].values()
+          if m.get("status") in ("optimal", "feasible") and m.get("cycle_time_s")]
+    same = not ts or max(ts) <= min(ts) * (1 + 1e-6)
+    t.caption = ("saving: energy saved against the industrial baseline at the same T" if same
+                 else "saving: energy saved against the industrial baseline, each method at "
+                 "its own T (see the warning)")
     for col in ("method", "status", "T [s]", "E [J]", "saving [%]",
                 *(f"{m} [J]" for m in models), "peak [W]", "solve [s]", "verified"):
         # escape: "[s]" is Rich markup (strike-through) and vanished from the header
@@ -138,6 +143,16 @@ def report_problems(summary: dict[str, Any]) -> None:
     for name, status in (summary.get("exports") or {}).items():
         if status != "ok":
             warn(f"{name}: export refused: {status}")
+    times = {name: m.get("cycle_time_s") for name, m in summary.get("methods", {}).items()
+             if m.get("status") in ("optimal", "feasible") and m.get("cycle_time_s")}
+    if times and max(times.values()) > min(times.values()) * (1 + 1e-6):
+        rule = summary.get("cycle_time_rule")
+        bound = summary.get("cycle_time_s")
+        head = (f"cycle_time kind max ({bound:.4g} s at most): each method chose its own T"
+                if rule == "max" and bound else "the methods ran at different cycle times")
+        warn(f"{head}, so their energies compare at unequal T: "
+             + ", ".join(f"{n} {t:.4g} s" for n, t in times.items())
+             + " (cycle_time kind fixed compares all at one T)")
     front = summary.get("pareto") or {}
     if front.get("status") == "failed":
         warn(f"pareto front not computed: {front.get('reason')}")
