@@ -7,6 +7,7 @@ import re
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -568,3 +569,33 @@ def test_cycle_time_max_says_which_times_are_compared(tmp_path: Path) -> None:
     assert "each method chose its own T" in text and "own T (see the warning)" in text
     for name, t in times.items():
         assert f"{name} {t:.4g} s" in text
+
+
+def test_simulate_takes_the_gains_tune_writes(tmp_path: Path) -> None:
+    import yaml
+
+    from joulepath.simulation.tune import TuneResult
+
+    scenario = _write(tmp_path, THESIS)
+    gains = tmp_path / "gains.yaml"
+    # The file as tune writes it (its format: TuneResult.gains_yaml; tune's own output is
+    # tested in test_place_output.test_tune_output_is_signed_and_replaced).
+    kp, kd = np.array([380.0, 420.0, 300.0]), np.array([38.0, 41.0, 35.0])
+    fake = TuneResult.__new__(TuneResult)
+    object.__setattr__(fake, "kp", kp)
+    object.__setattr__(fake, "kd", kd)
+    object.__setattr__(fake, "ki", 0.5 * kp * kd)
+    gains.write_text("# written by joulepath (tune)\n" + yaml.safe_dump(
+        fake.gains_yaml(["joint_1", "joint_2", "joint_3"]), sort_keys=False))
+    written = yaml.safe_load(gains.read_text())["simulation"]
+    out = tmp_path / "out"
+    code, output = _run(["--quiet", "simulate", str(scenario), "--out", str(out), "--gains",
+                         str(gains)])
+    assert code == 0, output
+    used = json.loads((out / "summary.json").read_text())["scenario"]["simulation"]
+    for k in ("kp", "kd", "ki"):
+        assert used[k] == pytest.approx(written[k], rel=1e-12), k
+    bad = _write(tmp_path, "simulation: {kp: [1, 2, 3], speed: 2}\n", "bad.yaml")
+    code, output = _run(["simulate", str(scenario), "--out", str(tmp_path / "o2"), "--gains",
+                         str(bad)])
+    assert code == 2 and "--gains" in output and not (tmp_path / "o2").exists()

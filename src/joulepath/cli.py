@@ -233,15 +233,35 @@ def pareto_cmd(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt 
                  overrides=_overrides(set_, cycle_time))
 
 
+def _gain_overrides(path: Path) -> list[str]:
+    """``--set`` items for the PD+ gains in a file `joulepath tune` wrote.
+
+    Raises:
+        InvalidInput: not such a file (a ``simulation:`` mapping of kp, kd, ki).
+    """
+    from joulepath._textfile import load_yaml
+    from joulepath.errors import InvalidInput
+
+    raw = load_yaml(path, "--gains")
+    sim = raw.get("simulation") if isinstance(raw, dict) else None
+    if not isinstance(sim, dict) or not sim or set(sim) - {"kp", "kd", "ki"}:
+        raise InvalidInput("--gains", "a gains file as `joulepath tune` writes it "
+                           "(simulation: {kp, kd, ki})", f"'{path}'")
+    return [f"simulation.{k}={json_dumps(v)}" for k, v in sim.items()]
+
+
 @app.command()
 def simulate(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = False,
-             force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None
-             ) -> None:
+             force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None,
+             gains: Annotated[Path | None, typer.Option(
+                 "--gains", help="PD+ gains from `joulepath tune` (its YAML) instead of the "
+                 "scenario's")] = None) -> None:
     """Like optimize, and simulate every planned law closed loop on the true robot."""
     with _errors():
         # Simulation switched on, the mismatch as the file states it.
+        items = _overrides(set_, cycle_time) + (_gain_overrides(gains) if gains else [])
         run_file(scenario, out, json_out=json_, simulation=True, force=force,
-                 command="simulate", overrides=_overrides(set_, cycle_time))
+                 command="simulate", overrides=items)
 
 
 KINDS = ("coulomb_viscous", "stribeck", "polynomial")
