@@ -88,6 +88,20 @@ def _out_path(path: str | Path) -> Path:
     return _resolve(absolute.parent) / absolute.name
 
 
+def _is_link(target: Path, force: bool, option: str) -> bool:
+    """Whether target is a symbolic link (then replaced itself, with ``force`` only).
+
+    Raises:
+        OutputRefused: a link without ``force``.
+    """
+    if not target.is_symlink():
+        return False
+    if not force:
+        raise OutputRefused(option, target, f"it is a symbolic link (to {os.readlink(target)});"
+                            " with --force the link is replaced, never what it points to")
+    return True
+
+
 def output_command(path: Path) -> str | None:
     """The command that wrote the output folder at ``path`` (its marker), or None."""
     try:
@@ -168,11 +182,7 @@ def check_output_dir(path: str | Path, *, force: bool = False, option: str = "--
     if why is not None:
         raise OutputRefused(option, target, why + "; choose a new folder", force_helps=False)
     _check_parent(option, target)
-    if target.is_symlink():
-        if not force:
-            raise OutputRefused(option, target, f"it is a symbolic link (to "
-                                f"{os.readlink(target)}); with --force the link is replaced, "
-                                "never what it points to")
+    if _is_link(target, force, option):
         return target
     if (target.is_dir() and not force and command != "place"
             and output_command(target) == "place"):
@@ -214,11 +224,7 @@ def check_output_file(path: str | Path, *, force: bool = False, option: str = "-
         if _resolve(p) in (target, _resolve(target)):
             raise OutputRefused(option, target, f"it is the input file {p}", force_helps=False)
     _check_parent(option, target)
-    if target.is_symlink():
-        if not force:
-            raise OutputRefused(option, target, f"it is a symbolic link (to "
-                                f"{os.readlink(target)}); with --force the link is replaced, "
-                                "never what it points to")
+    if _is_link(target, force, option):
         return target
     if target.is_dir():
         raise OutputRefused(option, target, "it is a folder; give a file name",
