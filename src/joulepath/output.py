@@ -23,8 +23,10 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import shutil
 import tempfile
+import time
 import uuid
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -322,9 +324,6 @@ def _clean_stale(target: Path) -> None:
     folder's eight hex digits), only folders, only when older than :data:`STALE_AFTER_S`
     (a run writing right now keeps its own).
     """
-    import re
-    import time
-
     pattern = re.compile(rf"\.{re.escape(target.name)}\.(tmp-[A-Za-z0-9_]{{8}}|"
                          r"old-[0-9a-f]{8})")
     try:

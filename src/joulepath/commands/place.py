@@ -19,10 +19,13 @@ rename (placement.json last: it exists only for a finished study).
 from __future__ import annotations
 
 import csv
+import fcntl
+import io
 import json
 import math
 import os
 import time
+import warnings
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -99,13 +102,9 @@ def read_table(path: Path) -> dict[str, dict[str, Any]]:
     if text and not text.endswith("\n"):
         # The line a stopped run was writing: never trusted (a number cut short still
         # parses), computed again; append_row cuts it off before the next row.
-        import warnings
-
         warnings.warn(f"{path.name}: its last line was torn (a run stopped while writing "
                       "it): that placement is computed again", UserWarning, stacklevel=2)
         text = text[:text.rfind("\n") + 1]
-    import io
-
     with io.StringIO(text, newline="") as f:
         reader = csv.DictReader(f)
         if reader.fieldnames is None or list(reader.fieldnames) != list(COLUMNS):
@@ -355,8 +354,6 @@ def study_lock(out: Path) -> Iterator[None]:
     Raises:
         OutputRefused: another process holds the study.
     """
-    import fcntl
-
     target = Path(os.path.abspath(out))
     target.parent.mkdir(parents=True, exist_ok=True)
     lock = target.parent / f".{target.name}.lock"
