@@ -29,14 +29,15 @@ import numpy as np
 
 from joulepath.dynamics.rnea_batch import rnea_batch
 from joulepath.friction.at_rest import path_friction
+from joulepath.program.model import Load
 from joulepath.program.optimize import MovePlan, ProgramPlan, WaitPlan
-from joulepath.program.resolve import ResolvedMove, ResolvedWait
+from joulepath.program.resolve import ResolvedEvent, ResolvedMove, ResolvedWait
 from joulepath.report.export.common import atomic_write
 from joulepath.report.export.csv_table import csv_header
 from joulepath.report.export.rapid_module import _ascii, _num, _rapid_name
 from joulepath.report.export.ros import write_joint_trajectory_yaml
 from joulepath.report.recheck import recomputed_torque, require_within_limits
-from joulepath.robot.robot import Robot
+from joulepath.robot.robot import Payload, Robot
 from joulepath.trajectory import Trajectory
 
 
@@ -75,6 +76,28 @@ def _pieces(plan: ProgramPlan) -> list[_Piece]:
             wait(wait_of[id(item)], item.robot, item.q, f"{item.source} (wait)")
     idle = plan.waits[-1]
     wait(idle, idle.baseline.wait.robot, bl.resolved.end, "end-of-cycle idle")
+    return out
+
+
+def load_changes(plan: ProgramPlan) -> list[tuple[float, Payload]]:
+    """Where the payload changes in the optimised cycle: (time [s], payload) per GripLoad.
+
+    The time is the cycle clock at the ``GripLoad`` (the end of the segment before it,
+    moves and standstills laid end to end as :func:`cycle_trajectory` lays them); the
+    payload is the gripped load from then on (mass 0: none, RAPID's ``load0``).
+    """
+    bl = plan.baseline
+    move_of = {id(mp.move): mp for mp in plan.moves}
+    wait_of = {id(wp.baseline.wait): wp for wp in plan.waits}
+    out: list[tuple[float, Payload]] = []
+    now = 0.0
+    for item in bl.resolved.items:
+        if isinstance(item, ResolvedMove):
+            now += move_of[id(item)].time
+        elif isinstance(item, ResolvedWait):
+            now += max(wait_of[id(item)].duration, 0.0)
+        elif isinstance(item, ResolvedEvent) and isinstance(item.step, Load):
+            out.append((now, item.step.payload))
     return out
 
 
@@ -298,6 +321,10 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
     the sample before, zone ``z0`` (fly-by), ``fine`` before a standstill and at the
     end; a run of samples standing still (joints within :data:`STILL_TOL`) is one
     ``WaitTime`` of its duration. The tool is the first move's tooldata (TCP and load).
+    The payload history is program.mod's: every ``GripLoad`` of the program
+    (:func:`load_changes`) stands before the first sample after its time in the cycle
+    (a standstill that holds the change is cut there into two ``WaitTime``), so the
+    controller carries the same load over the same samples as the planned law.
     Before the text is made the samples are re-checked: the joint speed a controller
     needs from sample to sample, |Δq / Δt|, within the velocity limits of the robot
     that runs each stretch (every |Δq / Δt| is a mean of q̇ over its interval, so the
@@ -313,7 +340,7 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
         LimitViolation: a sample-to-sample joint speed above a velocity limit.
     """
     from joulepath.errors import LimitViolation
-    from joulepath.program.rapid_out import _loaddata, _quat, _vec
+    from joulepath.program.rapid_out import LOAD0_MASS, _loaddata, _quat, _vec
 
     first = plan.moves[0].move
     robot = first.robot
@@ -331,6 +358,33 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
             f"[{_vec(_quat(tool[:3, :3]), 9)}]],{_loaddata(step.tool_load)}];")
     still = np.all(np.abs(np.diff(q, axis=0)) <= STILL_TOL, axis=1)  # (M − 1,)
     body = [f"        MoveAbsJ {_absj_target(q[0])}, v1000, fine, tJpA;  ! cycle start"]
+    loads: dict[bytes, str] = {}
+    load_decls: list[str] = []
+    pending = load_changes(plan)
+    tol = 1e-9 * max(float(dt[0]) if dt.size else 1.0, 1e-12)
+
+    def grip(payload: Payload) -> str:
+        if payload.mass <= LOAD0_MASS:
+            return "        GripLoad load0;"
+        key = np.concatenate([[payload.mass], payload.com,
+                              np.ravel(payload.inertia)]).tobytes()
+        if key not in loads:
+            loads[key] = f"ldJpA{len(loads) + 1}"
+            load_decls.append(f"    PERS loaddata {loads[key]}:={_loaddata(payload)};")
+        return f"        GripLoad {loads[key]};"
+
+    def flush(t_a: float, t_b: float, wait: bool) -> None:
+        # GripLoad of every change before sample t_b goes before the line (t_a, t_b];
+        # a standstill is cut at a change inside it
+        while pending and pending[0][0] < t_b - tol:
+            t_c, payload = pending.pop(0)
+            if wait and t_c > t_a + tol:
+                body.append(f"        WaitTime {_num(t_c - t_a, 9)};")
+                t_a = t_c
+            body.append(grip(payload))
+        if wait:
+            body.append(f"        WaitTime {_num(t_b - t_a, 9)};")
+
     k = 0
     n_moves = 0
     while k < dt.shape[0]:
@@ -338,26 +392,29 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
             j = k
             while j < dt.shape[0] and still[j]:
                 j += 1
-            body.append(f"        WaitTime {_num(float(t[j] - t[k]), 9)};")
+            flush(float(t[k]), float(t[j]), wait=True)
             k = j
             continue
         last = k + 1 == dt.shape[0] or still[k + 1]
+        flush(float(t[k]), float(t[k + 1]), wait=False)
         body.append(f"        MoveAbsJ {_absj_target(q[k + 1])}, v5000\\T:="
                     f"{_num(float(dt[k]), 9)}, {'fine' if last else 'z0'}, tJpA;")
         n_moves += 1
         k += 1
+    body += [grip(payload) for _, payload in pending]  # a change at the cycle's end
     head = [
         title or f"Program {plan.baseline.resolved.program.name}: the optimised cycle",
         f"One MoveAbsJ per sample ({n_moves} moves, {t.shape[0]} samples every "
         f"{float(dt[0]) if dt.size else 0.0:.6g} s), \\T the time between samples;",
         "standstills as WaitTime. Cycle time "
         f"{float(t[-1]):.4f} s, {plan.energy:.3f} J planned ({plan.baseline.model.name}).",
-        "Payload changes (GripLoad) and I/O events are in program.mod; joint values follow",
-        "the robot model. How a controller blends hundreds of short \\T moves is its own.",
+        "GripLoad as in program.mod, before the first sample after the payload changes;",
+        "I/O events are in program.mod; joint values follow the robot model. How a",
+        "controller blends hundreds of short \\T moves is its own.",
     ]
     mod = _rapid_name(module, "Jp")
-    lines = [f"MODULE {mod}"] + ["    ! " + _ascii(h) for h in head] + ["", decl, "",
-                                                                          "    PROC main()"]
+    lines = [f"MODULE {mod}"] + ["    ! " + _ascii(h) for h in head] + [
+        "", decl, *load_decls, "", "    PROC main()"]
     lines += body + ["    ENDPROC", "ENDMODULE", ""]
     return "\n".join(lines)
 
