@@ -308,7 +308,9 @@ def test_a_zone_before_waittime_acts_as_fine() -> None:
     prog = parse_rapid(module(body="    MoveL p1, v100, z50, tool0;\n"
                                    "    SetDO do1, 1;\n    WaitTime 1;\n"))
     first: Any = prog.steps[0]
-    assert first.zone == 0.0  # the SetDO between does not let the robot blend on
+    # the zone stays as written (and is written back); the SetDO between does not let
+    # the robot blend on: the note says so, the planner stops there (zone_stop)
+    assert first.zone == pytest.approx(0.05)
     assert any("zone 50 mm before WaitTime" in n for n in prog.notes)
 
 

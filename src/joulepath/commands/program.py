@@ -50,12 +50,13 @@ from joulepath.program.exports import (
     write_cycle_ros,
 )
 from joulepath.program.load import load_program
+from joulepath.program.model import Event
 from joulepath.program.optimize import Options, ProgramPlan, optimise
 from joulepath.program.rapid_out import rapid_text, recheck_moves
-from joulepath.program.resolve import ResolvedMove, ResolvedWait, resolve
+from joulepath.program.resolve import ResolvedEvent, ResolvedMove, ResolvedWait, resolve
 from joulepath.program.speeddata import SpeedPlan, speeddata_plan
 from joulepath.program.standstill import Standstill
-from joulepath.program.timeline import Timeline, TimelineBuilder
+from joulepath.program.timeline import Timeline, TimelineBuilder, event_times
 from joulepath.scenario.load import build_robot, energy_model_of, input_files, load_scenario
 from joulepath.trajectory import Trajectory
 
@@ -84,11 +85,20 @@ def timelines(plan: ProgramPlan) -> tuple[Timeline, Timeline]:
     opt = TimelineBuilder(bl.model, bl.standstill)
     moves = iter(zip(bl.moves, plan.moves, strict=True))
     waits = iter(zip(bl.waits, plan.waits[:-1], strict=True))
+    inside = {id(ev) for m in bl.resolved.moves if m.flyby is not None
+              for _, ev in m.flyby.events}
     for item in bl.resolved.items:
         if isinstance(item, ResolvedMove):
             mb, mp = next(moves)
-            base.move(item.robot, mb.problem, mb.solution, item.kind, item.name)
-            opt.move(item.robot, mp.problem, mp.solution, item.kind, item.name)
+            names = [_event_name(ev) for _, ev in item.flyby.events] if item.flyby else []
+            base.move(item.robot, mb.problem, mb.solution, item.kind, item.name,
+                      list(zip(event_times(item, mb.solution), names, strict=True)))
+            opt.move(item.robot, mp.problem, mp.solution, item.kind, item.name,
+                     list(zip(event_times(item, mp.solution), names, strict=True)))
+        elif isinstance(item, ResolvedEvent):
+            if id(item) not in inside and isinstance(item.step, Event):
+                base.event(_event_name(item))
+                opt.event(_event_name(item))
         elif isinstance(item, ResolvedWait):
             wb, wp = next(waits)
             base.wait(wb.duration, wb.hold_power, wb.braked_power, False, "wait", item.q)
@@ -99,6 +109,22 @@ def timelines(plan: ProgramPlan) -> tuple[Timeline, Timeline]:
     opt.wait(idle_p.duration, idle_b.hold_power, idle_b.braked_power, idle_p.brakes, "idle",
              q_end)
     return base.build(), opt.build()
+
+
+def _event_name(ev: ResolvedEvent) -> str:
+    return ev.step.name if isinstance(ev.step, Event) else "GripLoad"
+
+
+def _events_entry(mb: Any, mp: Any) -> list[dict[str, Any]]:
+    """The I/O events a fly-by runs through: name, source, when in the move [s]."""
+    fb = mb.move.flyby
+    if fb is None:
+        return []
+    t_b, t_p = event_times(mb.move, mb.solution), event_times(mb.move, mp.solution)
+    return [{"name": _event_name(ev), "source": str(ev.step.source),
+             "source_line": ev.step.source.line, "after_part": k,
+             "baseline_at_s": tb, "at_s": tp}
+            for (k, ev), tb, tp in zip(fb.events, t_b, t_p, strict=True)]
 
 
 def summary_section(plan: ProgramPlan, jerk: CycleJerk | None = None) -> dict[str, Any]:
@@ -116,6 +142,10 @@ def summary_section(plan: ProgramPlan, jerk: CycleJerk | None = None) -> dict[st
             "time_s": mp.time, "baseline_energy_J": mb.energy, "energy_J": mp.energy,
             "baseline_speed": mb.speed, "shaped": mp.shape is not None,
             "kept_programmed_law": mp.solution is mb.solution,
+            # a programmed zone the plan stops at, and why (ResolvedMove.zone_stop)
+            "zone_m": mb.move.zone,
+            "zone_as_stop": mb.move.zone_stop or None,
+            "events": _events_entry(mb, mp),
             "band": None if getattr(mb.move.step, "band", None) is None else
             [mb.move.step.band.min, mb.move.step.band.max],  # type: ignore[union-attr]
         })

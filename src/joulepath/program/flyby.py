@@ -1,10 +1,10 @@
-r"""Fly-by next to air moves: moves joined by their zones planned as one joint path.
+r"""Fly-by: moves joined by their zones planned as one joint path.
 
 A zone > 0 at the end of a move means the controller does not stop there: ABB's zone
 semantics are that the corner path begins when the TCP enters the zone sphere (radius =
 the zone, centred on the programmed target) and ends where it leaves it on the next
-move. Where at least one of two consecutive moves is an air move (``MoveJ``,
-``MoveAbsJ``), :func:`join` replaces every such corner by a blend in joint space and
+move. Where two consecutive moves are not lines that :mod:`.resolve` already joins on
+one Cartesian polyline, :func:`join` replaces every such corner by a blend in joint space and
 the moves by one :class:`~joulepath.program.resolve.ResolvedMove` of kind ``"flyby"``
 on one joint path, so that one time law runs through the corner without stopping (every
 move's problem is rest to rest, so a fly-by must be planned as one path).
@@ -34,10 +34,21 @@ min_j a_j L / D_j [rad/s²] on an air part (:func:`air_acceleration`), the indus
 ramp's :data:`~joulepath.timelaw.methods.industrial.MAX_DEFAULT_ACCELERATION` (1 m/s²) on a
 process part, and none of its own inside a blend (the joint limits bound it there).
 
-What is joined: consecutive single moves (no wait, event or payload change between,
-the same tool and payload, no ``\T``, not themselves lines joined by zones) of which at
-least one is an air move, each but the last with a zone > 0. Every other zone stays as
-:mod:`.resolve` plans it.
+What is joined: consecutive single moves (no wait or payload change between, the same
+tool and payload, no ``\T``, not themselves lines joined by zones), each but the last
+with a zone > 0: air and process moves alike (``MoveL`` → ``MoveC`` → ``MoveL`` on a
+seam as well as a ``MoveJ`` into a ``MoveL``). I/O events between them (``SetDO``,
+``PulseDO``) do not stop the chain: ABB executes a logical instruction that follows a
+move with a zone when the robot reaches the middle of the corner path, so each event
+is kept on the fly-by (:attr:`Flyby.events`) at the middle of its blend. A ``WaitTime``,
+a ``GripLoad`` or a tool change after a zone is a stop (why: :data:`~joulepath.program.
+resolve.ZONE_STOPS`, recorded per move as :attr:`~joulepath.program.resolve.ResolvedMove.
+zone_stop`). Every other zone stays as :mod:`.resolve` plans it.
+
+Between two process moves the blend is in joint space too, not the controller's
+Cartesian corner path of ``MoveL``: the TCP inside it leaves the programmed lines, but
+only inside the zone sphere (its ends are on the sphere, and the tests bound its
+distance from the corner by the radius and measure its deviation from the lines).
 """
 
 from __future__ import annotations
@@ -53,7 +64,7 @@ from joulepath.joint_path import JointPath
 from joulepath.timelaw.methods._industrial_planner import MAX_DEFAULT_ACCELERATION
 
 if TYPE_CHECKING:
-    from joulepath.program.resolve import ResolvedMove
+    from joulepath.program.resolve import ResolvedEvent, ResolvedMove
     from joulepath.robot.robot import Robot
 
 #: Grid points of a blend, at least (and n // 4 for a grid of n per move).
@@ -77,6 +88,10 @@ class Flyby:
         ranges: (s_from, s_to) of every part's own coordinate that the joined path keeps.
         accel: the controller's path acceleration bound of every grid interval, (N − 1,)
             [m/s²] (``inf`` inside a blend).
+        events: the I/O events (``SetDO``, ``PulseDO``) the fly-by runs through, each
+            with the part it follows: it happens at the middle of the blend after that
+            part, ``corners[k]`` (ABB runs a logical instruction after a move with a
+            zone when the robot reaches the middle of the corner path).
     """
 
     parts: tuple[ResolvedMove, ...]
@@ -89,6 +104,11 @@ class Flyby:
     radii: tuple[float, ...]
     ranges: tuple[tuple[float, float], ...]
     accel: np.ndarray
+    events: tuple[tuple[int, ResolvedEvent], ...] = ()
+
+    def event_sigma(self) -> np.ndarray:
+        """σ of every event (:attr:`events`): its corner, the blend's middle, (e,)."""
+        return np.array([float(self.corners[k]) for k, _ in self.events])
 
     @property
     def zones(self) -> tuple[float, ...]:

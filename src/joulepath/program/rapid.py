@@ -896,12 +896,15 @@ class _Reader:
                            "with a mechanical unit) is not supported")
 
     def stop_before(self, src: Source, what: str) -> None:
-        """The move before a wait ends at rest: the controller cannot blend across it."""
+        """The move before a wait ends at rest: the controller cannot blend across it.
+
+        The zone stays as written (it is written back as such); the planner stops there
+        and says why (:attr:`joulepath.program.resolve.ResolvedMove.zone_stop`).
+        """
         for i in range(len(self.steps) - 1, -1, -1):
             s = self.steps[i]
             if isinstance(s, Process | Air):
                 if s.zone > 0:
-                    self.steps[i] = dataclasses.replace(s, zone=0.0)
                     self.notes.append(f"{s.source}: zone {s.zone * 1e3:g} mm before {what} at "
                                       f"line {src.line} acts as fine (the robot stops there)")
                 return

@@ -17,12 +17,17 @@ The module keeps the program's structure: one ``PROC main`` with the steps in or
   points on it (``z1`` between them), each with its planned ``\T``.
 * Lines the planner joined by their zones (one blended move) are written again one by
   one, each with its own zone and ``\T`` the planned time from corner to corner.
-* A fly-by move (moves joined at their zones next to an air move,
+* A fly-by move (moves joined at their zones,
   :mod:`joulepath.program.flyby`) is written part by part as programmed: ``MoveAbsJ``
   to an air part's end joints, ``MoveL`` / ``MoveC`` to a process part's target, each
   with its own zone and ``\T`` the planned time from corner to corner (the middle of
   each blend).
-* Zones are written as programmed (elsewhere the plan stops at every move's end).
+* I/O events a fly-by runs through (``SetDO`` / ``PulseDO`` between two of its parts)
+  are written back in place, between the two moves; the controller runs them at the
+  middle of the corner path, as the plan does.
+* Zones are written as programmed (elsewhere the plan stops at every move's end; where
+  a programmed zone is planned as a stop, the move's comment says why:
+  :attr:`~joulepath.program.resolve.ResolvedMove.zone_stop`).
 
 Before anything is written, every move's planned law is sampled at the controller rate
 and re-checked against the robot's limits by :func:`joulepath.report.recheck.
@@ -204,6 +209,9 @@ def rapid_text(plan: ProgramPlan, *, module: str = "JoulepathProgram", title: st
     by_index = {item.index: item for item in res.items}
     joined = {m for item in res.items if isinstance(item, ResolvedMove)
               for m in item.members[1:]}
+    # I/O events a fly-by runs through are written between its parts
+    joined |= {ev.index for item in res.items if isinstance(item, ResolvedMove)
+               and item.flyby is not None for _, ev in item.flyby.events}
     for i, step_i in enumerate(res.program.steps):
         if i in joined:  # written with the first line of its group
             continue
@@ -218,7 +226,8 @@ def rapid_text(plan: ProgramPlan, *, module: str = "JoulepathProgram", title: st
             mp = move_of[id(item)]
             tool = tool_name(item.step)
             zone = _zone(item.zone, zones, decls)
-            src = f"  ! {_ascii(str(item.source))}"
+            why = f"; zone planned as a stop: {item.zone_stop}" if item.zone_stop else ""
+            src = f"  ! {_ascii(str(item.source) + why)}"
             if item.flyby is not None:
                 # moves joined at their zones next to an air move: each part to its
                 # target with its own zone, timed from corner to corner (the middle of
@@ -229,12 +238,16 @@ def rapid_text(plan: ProgramPlan, *, module: str = "JoulepathProgram", title: st
                           tuple(_part_speed(mp, k) for k in range(len(fb.parts))))
                 assert isinstance(part_v, tuple)
                 for k, part in enumerate(fb.parts):
+                    # an event at the corner before this part, where it was written
+                    body.extend(_event_line(ev.step) for j, ev in fb.events  # type: ignore[arg-type]
+                                if j == k - 1)
                     pst = part.step
                     n_target += 1
                     zk = _zone(part.zone, zones, decls)
                     vname = _speed_decl(mp, n_target, decls, part_v[k])
                     tail = f"{timed(durations[k])}, {zk}, {tool}"
-                    src_k = f"  ! {_ascii(str(pst.source))}"
+                    src_k = (src if k == len(fb.parts) - 1
+                             else f"  ! {_ascii(str(pst.source))}")
                     q_end = np.asarray(part.path.q[-1])
                     if part.kind == "air":
                         decls.append(_jointtarget(f"jJp{n_target}", q_end))
@@ -267,7 +280,8 @@ def rapid_text(plan: ProgramPlan, *, module: str = "JoulepathProgram", title: st
                     vname = _speed_decl(mp, n_target, decls, v_tcp(mp))
                     body.append(f"        MoveL {name}, {vname}"
                                 f"{timed(t_k)}, {_zone(st.zone, zones, decls)}, {tool}"
-                                f"\\WObj:=wobj0;  ! {_ascii(str(st.source))}")
+                                f"\\WObj:=wobj0;  ! {_ascii(str(st.source))}"
+                                + (_ascii(why) if k == item.members[-1] else ""))
             elif item.kind == "process":
                 assert isinstance(item.step, Process)
                 n_target += 1
@@ -354,7 +368,8 @@ def rapid_text(plan: ProgramPlan, *, module: str = "JoulepathProgram", title: st
         "this module with that law). The exact law is in the joint trajectory exports.",
     ]) + [
         "The plan stops at the end of every move but between lines joined by a zone and",
-        "at zones next to air moves (fly-by); the zones are written as programmed.",
+        "at fly-by zones (I/O events run at the middle of the corner); the zones are",
+        "written as programmed, and where the plan stops at one a comment says why.",
         "Targets are in the base frame (wobj0); joint values follow the robot model.",
     ]
     lines = [f"MODULE {mod}"] + ["    ! " + _ascii(h) for h in head] + [""]

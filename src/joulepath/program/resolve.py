@@ -34,6 +34,7 @@ of ``PROC main`` running in a loop: its first move comes from the last step's po
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -108,6 +109,9 @@ class ResolvedMove:
             indices of every step of the group, in order (``step`` is the first);
             empty for a single step. For a fly-by move the indices of its parts' steps.
         flyby: how a fly-by move is made of its parts (``None`` for the others).
+        zone_stop: why the programmed :attr:`zone` (> 0) at the move's end is planned
+            as a stop (one of :data:`ZONE_STOPS`' texts), "" where there is no zone or
+            the move flies on.
     """
 
     kind: str
@@ -119,6 +123,7 @@ class ResolvedMove:
     zone: float
     members: tuple[int, ...] = ()
     flyby: Flyby | None = None
+    zone_stop: str = ""
 
     @property
     def source(self) -> Source:
@@ -487,32 +492,106 @@ def _payload_key(p: Payload | None) -> bytes:
 
 def _flies_into(a: Item, b: Item, keys: dict[int, tuple[bytes, bytes, int]]) -> bool:
     """Whether move a's zone blends it into move b (see :mod:`.flyby`)."""
-    if not (isinstance(a, ResolvedMove) and isinstance(b, ResolvedMove)):
-        return False
-    single = all(m.step.duration is None and not m.members and id(m) in keys
-                 for m in (a, b))
-    return single and a.zone > 0 and keys[id(a)] == keys[id(b)]
+    return isinstance(a, ResolvedMove) and isinstance(b, ResolvedMove) and \
+        a.zone > 0 and not _zone_stop(a, b, keys)
+
+
+#: Why a programmed zone is planned as a stop (:attr:`ResolvedMove.zone_stop`), by what
+#: follows the move. ABB's controller blends a corner only when it already knows the
+#: next move: a ``WaitTime`` (or the end of the routine) before it turns the zone into
+#: a stop point, and a ``GripLoad`` or another tooldata changes the dynamics the corner
+#: path is planned with, so both are stops here too. ``SetDO`` / ``PulseDO`` between two
+#: moves do not stop the robot (they run in the middle of the corner path).
+ZONE_STOPS = {
+    "wait": "WaitTime follows",
+    "load": "GripLoad follows (a payload change)",
+    "end": "last move of the cycle",
+    "tool": "tool change (other tooldata) at the next move",
+    "timed": "\\T: a move with a programmed duration is planned on its own",
+    "group": "lines joined by their zones are not chained on to other moves",
+}
+
+
+def _zone_stop(a: ResolvedMove, b: Item | None,
+               keys: dict[int, tuple[bytes, bytes, int]]) -> str:
+    """Why move a's zone (> 0) does not blend into item b; "" where it does.
+
+    b is the next item that is no I/O event (``None`` at the program's end).
+    """
+    if b is None:
+        return ZONE_STOPS["end"]
+    if isinstance(b, ResolvedWait):
+        return ZONE_STOPS["wait"]
+    if isinstance(b, ResolvedEvent):  # a Load: events are skipped over
+        return ZONE_STOPS["load"]
+    if a.step.duration is not None or b.step.duration is not None:
+        return ZONE_STOPS["timed"]
+    if a.members or b.members or id(a) not in keys or id(b) not in keys:
+        return ZONE_STOPS["group"]
+    if keys[id(a)] != keys[id(b)]:
+        return ZONE_STOPS["tool"]
+    return ""
+
+
+def _next_after(items: list[Item], j: int) -> int | None:
+    """The index of the first item after j that is not an I/O event (``None``: none)."""
+    k = j + 1
+    while k < len(items) and isinstance(items[k], ResolvedEvent) and \
+            isinstance(items[k].step, Event):
+        k += 1
+    return k if k < len(items) else None
 
 
 def _fly_by(items: list[Item], keys: dict[int, tuple[bytes, bytes, int]],
             n: int) -> list[Item]:
-    """Runs of moves joined by their zones, with an air move among them, as fly-by moves."""
+    """Runs of moves joined by their zones as fly-by moves, their zone stops named.
+
+    A run may pass I/O events (``SetDO``, ``PulseDO``): each is kept on the fly-by
+    (:attr:`Flyby.events`, at the corner it follows) and in the items after the move.
+    """
     out: list[Item] = []
     i = 0
     while i < len(items):
         j = i
-        while j + 1 < len(items) and _flies_into(items[j], items[j + 1], keys):
-            j += 1
+        while True:
+            k = _next_after(items, j)
+            if k is None or not _flies_into(items[j], items[k], keys):
+                break
+            j = k
         run = [m for m in items[i:j + 1] if isinstance(m, ResolvedMove)]
-        if len(run) > 1 and any(m.kind == "air" for m in run):
+        if len(run) > 1:
             path, fb = join(run, n)
+            events: list[tuple[int, ResolvedEvent]] = []
+            part = -1
+            for it in items[i:j + 1]:
+                if isinstance(it, ResolvedMove):
+                    part += 1
+                elif isinstance(it, ResolvedEvent):
+                    events.append((part, it))
+            fb = dataclasses.replace(fb, events=tuple(events))
             first, last = run[0], run[-1]
             out.append(ResolvedMove("flyby", first.step, first.index, first.robot, path,
-                                    None, last.zone, tuple(m.index for m in run), fb))
+                                    None, last.zone, tuple(m.index for m in run), fb,
+                                    _stop_reason(last, items, j, keys)))
+            out.extend(ev for _, ev in events)
         else:
-            out.extend(items[i:j + 1])
+            for it in items[i:j + 1]:
+                reason = (_stop_reason(it, items, i, keys)
+                          if isinstance(it, ResolvedMove) else "")
+                out.append(dataclasses.replace(it, zone_stop=reason)  # type: ignore[arg-type]
+                           if reason else it)
         i = j + 1
     return out
+
+
+def _stop_reason(move: ResolvedMove, items: list[Item], j: int,
+                 keys: dict[int, tuple[bytes, bytes, int]]) -> str:
+    """:attr:`ResolvedMove.zone_stop` of move (items[j]): "" for a stop written as such."""
+    if not move.zone > 0:
+        return ""
+    k = _next_after(items, j)
+    return _zone_stop(move, None if k is None else items[k], keys) or \
+        ZONE_STOPS["group"]
 
 
 def _joinable(step: Step) -> bool:

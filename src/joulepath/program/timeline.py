@@ -4,16 +4,20 @@ Every move's law is sampled at the controller rate (:func:`sample_trajectory`); 
 power is the energy model's ``supply_power(joint_power(τ, q̇))`` with τ recomputed by
 RNEA and friction at each sample, its TCP speed the finite difference of the TCP
 positions. A standstill draws its holding power, and the braked power once the brakes
-are on. The samples of consecutive segments are laid end to end.
+are on. The samples of consecutive segments are laid end to end. I/O events take no
+time: one between two segments happens at their boundary, one that a fly-by runs
+through at the middle of its blend (:func:`event_times`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from joulepath.energy import EnergyModel
+from joulepath.program.resolve import ResolvedMove
 from joulepath.program.standstill import Standstill
 from joulepath.robot.robot import Robot
 from joulepath.timelaw.problem import Problem
@@ -33,6 +37,7 @@ class Timeline:
         q: joint angles, (M, dof) [rad].
         qd: joint velocities, (M, dof) [rad/s].
         segment: the span index of every sample, (M,).
+        events: (time [s], label) of every I/O event in the cycle.
     """
 
     t: np.ndarray
@@ -42,6 +47,7 @@ class Timeline:
     q: np.ndarray
     qd: np.ndarray
     segment: np.ndarray
+    events: list[tuple[float, str]] = field(default_factory=list)
 
     @property
     def energy(self) -> float:
@@ -61,11 +67,21 @@ class TimelineBuilder:
         self.spans: list[tuple[float, float, str, str]] = []
         self.q: list[np.ndarray] = []
         self.qd: list[np.ndarray] = []
+        self.events: list[tuple[float, str]] = []
         self.now = 0.0
 
+    def event(self, label: str, at: float = 0.0) -> None:
+        """Mark an I/O event ``at`` [s] after the end of the segments so far."""
+        self.events.append((self.now + float(at), label))
+
     def move(self, robot: Robot, problem: Problem, sol: Solution, kind: str,
-             label: str) -> Trajectory:
-        """Append a move's law; returns its sampled trajectory."""
+             label: str, events: Sequence[tuple[float, str]] = ()) -> Trajectory:
+        """Append a move's law; returns its sampled trajectory.
+
+        ``events``: (time in the move [s], label) of the I/O events it runs through.
+        """
+        for at, name in events:
+            self.event(name, at)
         assert sol.profile is not None
         traj = sample_trajectory(problem.dynamics, sol.profile)
         power = self.model.supply_power(self.model.joint_power(traj.tau, traj.qd, robot))
@@ -104,8 +120,24 @@ class TimelineBuilder:
         """The collected cycle."""
         if not self.t:
             z = np.zeros(1)
-            return Timeline(z, z, z, [], np.zeros((1, 0)), np.zeros((1, 0)), z.astype(int))
+            return Timeline(z, z, z, [], np.zeros((1, 0)), np.zeros((1, 0)), z.astype(int),
+                            list(self.events))
         seg = np.concatenate([np.full(t.shape[0], k) for k, t in enumerate(self.t)])
         return Timeline(np.concatenate(self.t), np.concatenate(self.p),
                         np.concatenate(self.v), self.spans, np.concatenate(self.q),
-                        np.concatenate(self.qd), seg)
+                        np.concatenate(self.qd), seg, list(self.events))
+
+
+def event_times(move: ResolvedMove, sol: Solution) -> list[float]:
+    """When each I/O event a fly-by move runs through happens in its law [s from its start].
+
+    At the middle of the blend it follows (:attr:`~joulepath.program.flyby.Flyby.events`):
+    the law's time at that σ. Empty for a move that is no fly-by or runs through none.
+    """
+    fb = move.flyby
+    if fb is None or not fb.events:
+        return []
+    assert sol.profile is not None
+    prof = sol.profile
+    t = np.interp(fb.event_sigma(), np.asarray(prof.s), np.asarray(prof.times))
+    return [float(x) for x in t]

@@ -36,7 +36,9 @@ def render_program_report(summary: Mapping[str, Any], plot: Path | None = None) 
         plot: the whole-cycle plot (PNG), embedded if given.
     """
     p = summary["program"]
-    seg_rows = [[_e(f"{s['kind']} {s['name']}"), _e(s["source"]),
+    seg_rows = [[_e(f"{s['kind']} {s['name']}") + (
+                 f"<br><small>zone planned as a stop: {_e(s['zone_as_stop'])}</small>"
+                 if s.get("zone_as_stop") else ""), _e(s["source"]),
                  _n(s["baseline_time_s"], ".3f"), _n(s["time_s"], ".3f"),
                  _n(s["baseline_energy_J"], ".2f"), _n(s["energy_J"], ".2f")]
                 for s in p["segments"]]

@@ -20,7 +20,8 @@ def plot_program_power(baseline: Timeline, optimised: Timeline, path: Path, *,
 
     The baseline is dashed, the optimised program solid; the optimised segments are
     shaded by kind (process, air, wait; legend in the lower panel) in both panels, their
-    starts drawn as thin lines and the moves named above the upper panel.
+    starts drawn as thin lines and the moves named above the upper panel; the optimised
+    cycle's I/O events are dotted red lines (inside a fly-by: the middle of its blend).
     """
     fig = _figure(10.0, 5.5)
     ax_p, ax_v = fig.subplots(2, 1, sharex=True)
@@ -41,6 +42,11 @@ def plot_program_power(baseline: Timeline, optimised: Timeline, path: Path, *,
         if kind != "wait" and total > 0 and (t1 - t0) > 0.04 * total:
             ax_p.text(0.5 * (t0 + t1), 1.0, label, transform=ax_p.get_xaxis_transform(),
                       ha="center", va="bottom", fontsize=6, clip_on=False)
+    for t_e, label in optimised.events:  # I/O events: zero time, a dotted line each
+        for ax in (ax_p, ax_v):
+            ax.axvline(t_e, color="#cc0000", lw=0.6, ls=":")
+        ax_v.text(t_e, 0.02, label, transform=ax_v.get_xaxis_transform(), rotation=90,
+                  ha="right", va="bottom", fontsize=5, color="#cc0000")
     from matplotlib.patches import Patch
 
     kinds = list(dict.fromkeys(k for _, _, k, _ in optimised.spans))
