@@ -236,6 +236,7 @@ B = np.array([0.70, -0.20, 0.35])
 VIA = np.array([0.75, -0.15, 0.35])
 C = np.array([0.70, -0.10, 0.35])
 D = np.array([0.60, -0.10, 0.35])
+E = np.array([0.60, -0.02, 0.35])  # a 90° corner at D
 
 
 def _seam(zone: float) -> Program:
@@ -244,8 +245,9 @@ def _seam(zone: float) -> Program:
         Process(None, PoseTarget(B, TOOL_DOWN, name="pB"), 0.05, _src(2), zone=zone),
         Process(None, PoseTarget(C, TOOL_DOWN, name="pC"), 0.05, _src(3), zone=zone,
                 via=PoseTarget(VIA, TOOL_DOWN)),
-        Process(None, PoseTarget(D, TOOL_DOWN, name="pD"), 0.08, _src(4)),
-        Air(JointTarget(Q0), _src(5), speed=1.5),
+        Process(None, PoseTarget(D, TOOL_DOWN, name="pD"), 0.08, _src(4), zone=zone),
+        Process(None, PoseTarget(E, TOOL_DOWN, name="pE"), 0.05, _src(5)),
+        Air(JointTarget(Q0), _src(6), speed=1.5),
     ), start=Q0)
 
 
@@ -270,12 +272,12 @@ def _dist_to_arc(p: np.ndarray) -> np.ndarray:
 def test_moves_and_arcs_fly_by_each_other_inside_the_zone_spheres(robot, seam) -> None:
     mb = next(m for m in seam.moves if m.move.kind == "flyby")
     mv, fb = mb.move, mb.move.flyby
-    assert fb is not None and mv.members == (1, 2, 3)
-    np.testing.assert_allclose(fb.corner_tcp, [B, C], atol=1e-9)
+    assert fb is not None and mv.members == (1, 2, 3, 4)
+    np.testing.assert_allclose(fb.corner_tcp, [B, C, D], atol=1e-9)
     s = np.asarray(mv.path.s)
     p = _tcp(robot, mv.path.interpolate(np.linspace(s[0], s[-1], 3001))[0])
     on_path = np.minimum.reduce([_dist_to_segment(p, A, B), _dist_to_arc(p),
-                                 _dist_to_segment(p, C, D)])
+                                 _dist_to_segment(p, C, D), _dist_to_segment(p, D, E)])
     sig = np.linspace(s[0], s[-1], 3001)
     blend = np.zeros(sig.shape, dtype=bool)
     for (a, b), centre, r in zip(fb.blends, fb.corner_tcp, fb.radii, strict=True):
@@ -285,6 +287,8 @@ def test_moves_and_arcs_fly_by_each_other_inside_the_zone_spheres(robot, seam) -
         d = np.linalg.norm(p[inb] - centre, axis=1)
         assert np.max(d) <= r * (1 + 1e-6)
         # ... so it is at most r from the programmed corner path; it does leave it
+        # (most at the 90° corner, where a Cartesian arc tangent at the sphere would
+        # pass r (√2 − 1) = 4.1 mm from the corner)
         assert 1e-5 < np.max(on_path[inb]) <= r
     # outside the blends the TCP is on the programmed lines and arc (IK tracking)
     assert np.max(on_path[~blend]) < 1e-5
@@ -293,11 +297,11 @@ def test_moves_and_arcs_fly_by_each_other_inside_the_zone_spheres(robot, seam) -
 def test_the_process_fly_by_saves_the_stops_and_keeps_the_seam_speed(robot, seam) -> None:
     stop = baseline(resolve(_seam(0.0), robot, n=40), Electrical("regen"))
     assert [m.move.kind for m in stop.moves] == ["air", "process", "process", "process",
-                                                 "air"]
+                                                 "process", "air"]
     mb = next(m for m in seam.moves if m.move.kind == "flyby")
-    t_stops = sum(m.time for m in stop.moves[1:4])
-    # two stops at 50 mm/s and 1 m/s² cost at least a ramp down and up each (v / a)
-    assert mb.time < t_stops - 2 * 0.05 / 1.0 * 0.9
+    t_stops = sum(m.time for m in stop.moves[1:5])
+    # three stops at ≥ 50 mm/s and 1 m/s² cost at least a ramp down and up each (v / a)
+    assert mb.time < t_stops - 3 * 0.05 / 1.0 * 0.9
     # on the parts, away from the blends and ramps, the TCP runs at its speeddata
     traj = sample_trajectory(mb.problem.dynamics, mb.solution.profile)
     pos = _tcp(robot, traj.q)
