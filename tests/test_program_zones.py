@@ -313,3 +313,26 @@ def test_the_process_fly_by_saves_the_stops_and_keeps_the_seam_speed(robot, seam
 
 def _tcp(robot, q: np.ndarray) -> np.ndarray:
     return np.array([robot.fk(x)[:3, 3] for x in np.atleast_2d(q)])
+
+
+def test_every_programmed_law_keeps_v_tcp_through_the_process_corners(robot, seam) -> None:
+    """Under ``programmed`` the problem the optimisation solves caps b in every blend
+    between two process parts so that the TCP speed |J_p q'| σ̇ (the Jacobian here) stays
+    at or below v_tcp, linear in σ from one part's to the next's: every law it allows
+    keeps it (an energy-optimal solve of it takes ~10 s: the floors, section 6)."""
+    mb = next(m for m in seam.moves if m.move.kind == "flyby")
+    box = mb.problem.path_box
+    fb = mb.move.flyby
+    assert box is not None and fb is not None
+    s = np.asarray(mb.move.path.s)
+    tcp = np.linalg.norm(np.einsum("nij,nj->ni", np.array(
+        [robot.jacobian(q)[:3] for q in mb.move.path.q]), np.asarray(mb.move.path.dq)), axis=1)
+    v_max = np.sqrt(np.asarray(box.b_hi)) * tcp
+    for (a, b), v_a, v_b in zip(fb.blends, (0.05, 0.05, 0.08), (0.05, 0.08, 0.05),
+                                strict=True):
+        inner = (s > a) & (s < b)
+        assert np.any(inner)
+        v_lin = v_a + (s[inner] - a) / (b - a) * (v_b - v_a)
+        assert np.all(v_max[inner] <= v_lin * (1 + 1e-9))
+    # on the parts themselves the programmed problem keeps v_tcp already
+    assert np.max(v_max[np.isfinite(v_max)]) <= 0.08 * (1 + 1e-9)

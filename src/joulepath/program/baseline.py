@@ -36,6 +36,7 @@ pose.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -546,5 +547,11 @@ def flyby_baseline(move: ResolvedMove, model: EnergyModel,
     b = np.asarray(sol.profile.b, dtype=float)
     prog = flyby_problem(move, model, b, min_speed, "programmed", dyn, rates)
     free = flyby_problem(move, model, b, min_speed, "free", dyn, rates)
+    # under "programmed" a corner between two process parts keeps v_tcp as the
+    # controller's corner path does (the process parts' own caps stop at the blends)
+    corner = _process_corners(np.full(n, np.inf), move, rates[0])
+    if prog.path_box is not None and np.any(np.isfinite(corner)):
+        prog = prog.with_(path_box=dataclasses.replace(
+            prog.path_box, b_hi=np.minimum(prog.path_box.b_hi, corner)))
     return MoveBaseline(move, prog, float(sol.info.get("speed", math.nan)), 1.0, sol,
                         control, free)
