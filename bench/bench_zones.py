@@ -51,7 +51,7 @@ def blend_deviations(move) -> list[tuple[float, float, float]]:
 
 
 def main(grid: int = 100, only: str = "") -> None:
-    for sc in sorted(ROOT.glob(f"*{only}*.yaml")):
+    for sc in sorted(ROOT.glob(f"*{only}*.yaml" if only else "*.yaml")):
         t0 = time.perf_counter()
         _, bl, plan = run_program(sc, grid=grid)
         wall = time.perf_counter() - t0
