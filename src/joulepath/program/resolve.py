@@ -22,10 +22,14 @@ tool and orientation are one move where a zone > 0 joins them: a
 :class:`~joulepath.path.Polyline` through their targets whose corners are blended with
 the smallest of the group's zones (the blend starts that far from each corner, as the
 zone sphere does), the fly-by of the controller, in the baseline and the optimisation
-alike. A zone larger than half the segment next to it is refused. Every other zone
-(after an air move, an arc, a change of speed, tool or orientation) is planned as a stop
-(``fine``): recorded (:attr:`ResolvedMove.zone`) and written back to RAPID, but both the
-baseline and the optimised program stop there, so the comparison stays like for like.
+alike. A zone larger than half the segment next to it is refused. Other consecutive
+moves joined by zones (air or process moves, I/O events between them allowed) are
+fly-by moves (:mod:`.flyby`). A zone before a ``WaitTime`` or a ``GripLoad``, at a tool
+change, at a ``\T`` move, next to a group of joined lines or at the cycle's last move
+is planned as a stop (``fine``): recorded (:attr:`ResolvedMove.zone`, and why:
+:attr:`ResolvedMove.zone_stop`, :data:`ZONE_STOPS`) and written back to RAPID, but both
+the baseline and the optimised program stop there, so the comparison stays like for
+like.
 
 A program is a cycle. Without :attr:`Program.start` the steps are first resolved from
 the first target's joints; the cycle then starts where that pass ended (the steady state
