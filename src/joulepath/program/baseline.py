@@ -19,7 +19,7 @@ r"""The baseline: what the controller does with the program as written.
   the programmed TCP speed). The duration is the trapezoid's, L/V + V/A (or 2√(L/A) when
   the move is too short to reach V); the industrial planner builds exactly that law on
   the grid (and slows it where a torque limit would be broken).
-* **Fly-by** moves (:mod:`.flyby`: moves joined at their zones next to an air move): one
+* **Fly-by** moves (:mod:`.flyby`: moves joined at their zones): one
   industrial law through the chain (:func:`flyby_baseline`): the planner's ramp
   acceleration is 1 in the chain's coordinate σ (each part's own controller ramp), and
   its speed caps per node are each part's (:func:`flyby_caps`): v_tcp (and v_ori) on a

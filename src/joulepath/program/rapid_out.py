@@ -229,7 +229,7 @@ def rapid_text(plan: ProgramPlan, *, module: str = "JoulepathProgram", title: st
             why = f"; zone planned as a stop: {item.zone_stop}" if item.zone_stop else ""
             src = f"  ! {_ascii(str(item.source) + why)}"
             if item.flyby is not None:
-                # moves joined at their zones next to an air move: each part to its
+                # moves joined at their zones (fly-by): each part to its
                 # target with its own zone, timed from corner to corner (the middle of
                 # each blend), written as programmed (MoveAbsJ / MoveL / MoveC)
                 fb = item.flyby

@@ -102,7 +102,7 @@ class ResolvedMove:
 
     Attributes:
         kind: ``"process"``, ``"air"``, or ``"flyby"`` (moves joined at their zones
-            next to an air move, :mod:`.flyby`).
+            that are no group of lines, :mod:`.flyby`).
         step: the program step.
         index: the step's position in :attr:`Program.steps`.
         robot: the robot with the step's tool and the payload in force.
