@@ -336,3 +336,31 @@ def test_every_programmed_law_keeps_v_tcp_through_the_process_corners(robot, sea
         assert np.all(v_max[inner] <= v_lin * (1 + 1e-9))
     # on the parts themselves the programmed problem keeps v_tcp already
     assert np.max(v_max[np.isfinite(v_max)]) <= 0.08 * (1 + 1e-9)
+
+
+def test_the_weld_module_with_an_event_in_a_zone_and_a_zone_before_a_wait(robot) -> None:
+    """RAPID in: a SetDO between ``MoveJ … z50`` and ``MoveL`` keeps the fly-by (the
+    event on it, after the MoveJ); ``z5`` before ``SetDO; WaitTime`` is a stop that
+    says why (resolve only: the planning of both is tested above)."""
+    from pathlib import Path
+
+    mod = Path(__file__).resolve().parents[1] / "scenarios/programs/weld_cell.mod"
+    text = mod.read_text()
+    grip = "    MoveL pGrip, v200, fine, tGripper \\WObj:=wobjFixture;\n"
+    seam = "    MoveL pSeam10, v200, fine, tWeldGun \\WObj:=wobjFixture;\n"
+    assert grip in text and seam in text
+    text = text.replace(grip, "    SetDO doReady, 1;\n" + grip).replace(
+        seam, seam.replace("fine", "z5"))
+    prog = parse_rapid(text, "weld_ev.mod")
+    res = resolve(prog, robot, n=20)
+    line_of = {s: k + 1 for k, s in enumerate(text.splitlines())}
+    grip_move = next(m for m in res.moves if m.flyby is not None
+                     and any(p.name == "pGrip" for p in m.flyby.parts))
+    assert grip_move.flyby is not None
+    ((after, ev),) = grip_move.flyby.events
+    assert after == 0 and ev.step.source.line == line_of["    SetDO doReady, 1;"]
+    # the approach into pSeam10 (z5 now) stops: SetDO doTorchOn, then WaitTime 0.3
+    seam_in = next(m for m in res.moves if m.flyby is not None
+                   and m.flyby.parts[-1].name == "pSeam10")
+    assert seam_in.zone == pytest.approx(0.005)
+    assert seam_in.zone_stop == ZONE_STOPS["wait"]
