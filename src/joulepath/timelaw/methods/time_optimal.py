@@ -22,7 +22,8 @@ profile is checked with the exact friction law at both ends of every interval; t
 
 Boundary ``"cyclic"``: toppra cannot couple the two ends of the path, so a(0) = a(L) is
 imposed as a = 0 on the first and last interval (u bounds) and the largest common end
-speed is found by bisection on toppra's controllable sets.
+speed is the top of toppra's controllable set at the start for a free end speed, checked
+(bisection on the controllable sets where that check fails).
 
 What the two time-optimal methods share (exact interval-end torques, the friction
 envelope, active-limit reports, the infeasibility diagnosis) is in
@@ -49,7 +50,7 @@ from joulepath.timelaw.solvers._topp_common import (
     INTERIOR,
     MAX_REFINE,
     b_caps,
-    cyclic_speed,
+    cyclic_speed_from_sets,
     diagnose_infeasible,
     interior_rows,
     refine_interior,
@@ -359,33 +360,29 @@ JERK_CYCLIC_TOL = 1e-3
 
 
 def _toppra_cyclic_speed(inst: Any, problem: Problem) -> float:
-    """Largest common end speed² toppra can connect (bisection on its controllable sets).
+    """Largest common end speed² toppra can connect, from its controllable sets.
 
-    To 1e-10 relative (:func:`cyclic_speed`); with jerk limits to :data:`JERK_CYCLIC_TOL`
-    from below (a slightly slower, still feasible common speed).
+    :func:`cyclic_speed_from_sets`: the top of K_0 for any end speed bounds the common
+    speed, and is the answer where it is feasible (one backward pass and one check
+    instead of ~37 bisection steps); else the bisection to 1e-10 relative, or with jerk
+    limits to :data:`JERK_CYCLIC_TOL` from below (a slightly slower, still feasible
+    common speed).
     """
     caps = b_caps(problem)
     top = float(min(caps[0], caps[1], caps[-2], caps[-1], 1e12))
 
+    def sets(lo: float, hi: float) -> np.ndarray:
+        return np.asarray(inst.compute_controllable_sets(float(np.sqrt(lo)),
+                                                         float(np.sqrt(hi))))
+
+    def start_top(lo: float, hi: float) -> float | None:
+        k = sets(lo, hi)
+        return float(k[0, 1]) if np.all(np.isfinite(k)) else None
+
     def ok(x: float) -> bool:
-        sd = float(np.sqrt(x))
-        k = inst.compute_controllable_sets(sd, sd)
+        k = sets(x, x)
         return bool(np.all(np.isfinite(k)) and k[0, 0] <= x * (1 + 1e-12)
                     and x <= k[0, 1] * (1 + 1e-12))
 
-    if problem.jerk_max is None:
-        return cyclic_speed(ok, top)
-    if top <= 0 or ok(top):
-        return max(top, 0.0)
-    hi, lo = top, 0.0
-    x = top
-    for _ in range(12):
-        x *= 0.1
-        if ok(x):
-            lo = x
-            break
-        hi = x
-    while lo > 0.0 and hi - lo > JERK_CYCLIC_TOL * hi:
-        x = 0.5 * (lo + hi)
-        lo, hi = (x, hi) if ok(x) else (lo, x)
-    return lo
+    tol = 1e-10 if problem.jerk_max is None else JERK_CYCLIC_TOL
+    return cyclic_speed_from_sets(start_top, ok, top, tol)

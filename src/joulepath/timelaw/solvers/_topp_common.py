@@ -6,8 +6,8 @@ every interval (:func:`interior_rows`), take the envelope of friction where it j
 inside an interval (:func:`friction_envelope`), check exact interval-end torques
 (:func:`torque_excess`), report the active limits (:func:`active_constraints`), explain
 an infeasible problem (:func:`diagnose_infeasible`) and find the largest cyclic end
-speed by bisection (:func:`cyclic_speed`). Both import this module; neither imports the
-other.
+speed (:func:`cyclic_speed_from_sets`, bisection in :func:`cyclic_speed` as a fallback).
+Both import this module; neither imports the other.
 """
 
 from __future__ import annotations
@@ -421,10 +421,12 @@ def _rest_end_speed_jump(problem: Problem) -> str:
     return ""
 
 
-def cyclic_speed(feasible: Callable[[float], bool], b_top: float) -> float:
+def cyclic_speed(feasible: Callable[[float], bool], b_top: float,
+                 tol: float = 1e-10) -> float:
     """Largest common end speed² x in (0, b_top] with ``feasible(x)``, by bisection.
 
-    Returns b_top when it is feasible, 0 when no x down to 1e-12 b_top is.
+    Returns b_top when it is feasible, 0 when no x down to 1e-12 b_top is; else x to
+    ``tol`` relative, from below.
     """
     if b_top <= 0:
         return 0.0
@@ -440,10 +442,57 @@ def cyclic_speed(feasible: Callable[[float], bool], b_top: float) -> float:
         hi = x
     if lo == 0.0:
         return 0.0
-    while hi - lo > 1e-10 * hi:
+    while hi - lo > tol * hi:
         x = 0.5 * (lo + hi)
         if feasible(x):
             lo = x
         else:
             hi = x
     return lo
+
+
+#: Fixed-point steps of :func:`cyclic_speed_from_sets` before it falls back to bisection.
+FIXED_POINT_STEPS = 6
+
+
+def cyclic_speed_from_sets(start_top: Callable[[float, float], float | None],
+                           feasible: Callable[[float], bool], b_top: float,
+                           tol: float = 1e-10) -> float:
+    """Largest common end speed² x in (0, b_top] with ``feasible(x)``, from one set each way.
+
+    ``start_top(lo, hi)`` is the top of the controllable set at the first node, K_0, for
+    the end speed² anywhere in [lo, hi] (None when K_0 is empty). A cyclic law with
+    b_0 = b_N = x has x ∈ K_0({x}) ⊆ K_0([0, b_top]), so x₁ = min(b_top, top of
+    K_0([0, b_top])) bounds every common speed from above: one backward pass. If x₁ is
+    feasible it is the answer (exactly, no bisection tolerance). Otherwise
+    x_{k+1} = top of K_0({x_k}) (a decreasing sequence of upper bounds: with a lower end
+    speed the start can be no faster, the sets' lattice property) for
+    :data:`FIXED_POINT_STEPS` steps, then the bisection of :func:`cyclic_speed` on
+    (0, x_k]. On a path longer than the braking distance K_0 does not depend on the end
+    speed at all, and one backward pass plus one check replaces the ~37 of the
+    bisection (6-DOF thesis circle, N = 1000).
+
+    Args:
+        start_top: top of K_0 [m²/s²] for end speeds² in [lo, hi].
+        feasible: whether the common speed² x is feasible (controllable and the forward
+            pass gets through).
+        b_top: the largest speed² the end nodes allow [m²/s²].
+        tol: relative precision of the bisection fallback.
+
+    Returns:
+        The speed² [m²/s²]; 0 when none is feasible.
+    """
+    if b_top <= 0:
+        return 0.0
+    top = start_top(0.0, b_top)
+    if top is None or top <= 0:
+        return 0.0
+    x = min(b_top, top)
+    for _ in range(FIXED_POINT_STEPS):
+        if feasible(x):
+            return x
+        nxt = start_top(x, x)
+        if nxt is None or nxt >= x * (1.0 - tol):
+            break
+        x = nxt
+    return cyclic_speed(feasible, x, tol)
