@@ -98,6 +98,32 @@ def test_interpolation_between_nodes_is_accurate(irb3: Robot, thesis_circle: Cir
         np.testing.assert_allclose(v, thesis_circle.d1(s[k])[0], atol=1e-6)
 
 
+def test_inside_matches_finite_differences_of_the_interpolant(irb3: Robot,
+                                                               thesis_circle: Circle) -> None:
+    """The shared-fraction fast path of ``inside``: q', q'' of the interpolant at s_k + σΔs_k.
+
+    Oracle: central differences of the interpolated q (an independent route through
+    ``interpolate``), accurate to O(h²) with h = 1e-5 Δs.
+    """
+    jp = JointPath.from_cartesian(irb3, thesis_circle, n=60)
+    sigma = np.array([0.0, 0.125, 0.5, 0.9])
+    dq, ddq = jp.inside(sigma)
+    ds = np.diff(jp.s)
+    at = (jp.s[:-1, None] + sigma * ds[:, None]).ravel()
+    h = 1e-5 * float(ds.min())
+    qp, qm = jp.interpolate(np.clip(at + h, 0, jp.length))[0], jp.interpolate(
+        np.clip(at - h, 0, jp.length))[0]
+    q0 = jp.interpolate(at)[0]
+    inner = (at - h >= 0) & (at + h <= jp.length)
+    fd1 = ((qp - qm) / (2 * h))[inner]
+    fd2 = ((qp - 2 * q0 + qm) / h**2)[inner]
+    np.testing.assert_allclose(dq.reshape(-1, 3)[inner], fd1, atol=1e-6)
+    np.testing.assert_allclose(ddq.reshape(-1, 3)[inner], fd2, atol=2e-2 * np.abs(fd2).max())
+    # σ = 0 are the exact nodes
+    np.testing.assert_allclose(dq[:, 0], jp.dq[:-1], atol=1e-12)
+    np.testing.assert_allclose(ddq[:, 0], jp.ddq[:-1], atol=1e-7 * np.abs(jp.ddq).max())
+
+
 def test_from_waypoints_derivatives() -> None:
     w = np.array([[0.0, 0.0, 0.0], [0.5, -0.3, 0.2], [1.0, 0.1, -0.4], [1.2, 0.6, 0.0]])
     jp = JointPath.from_waypoints(w, n=101)

@@ -49,3 +49,35 @@ def quintic_hermite(
         w = _powers(t, order) @ _BASIS.T  # (M, 6) basis values
         out.append(np.einsum("mb,mbd->md", w, coeff) / h**order)
     return out[0], out[1], out[2]
+
+
+def quintic_hermite_inside(x: np.ndarray, y: np.ndarray, dy: np.ndarray, ddy: np.ndarray,
+                           sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """First and second derivatives of the interpolant at the same fractions of every interval.
+
+    The interpolant of :func:`quintic_hermite` at x_k + σ_m h_k for every interval k:
+    with σ shared by all intervals the basis values are one (M, 6) table, and the
+    evaluation is one matrix product over all intervals and dimensions (the general
+    routine builds an (M·(N − 1), 6, d) stack per derivative).
+
+    Args:
+        x: strictly increasing nodes, (N,).
+        y: values at the nodes, (N, d) (unused: only the derivatives are returned).
+        dy: first derivatives at the nodes, (N, d).
+        ddy: second derivatives at the nodes, (N, d).
+        sigma: fractions of the interval in [0, 1], (M,).
+
+    Returns:
+        First and second derivatives, each (N − 1, M, d).
+    """
+    h = np.diff(x)[:, None]  # (N-1, 1)
+    coeff = np.stack([y[:-1], h * dy[:-1], h**2 * ddy[:-1], h**2 * ddy[1:], h * dy[1:],
+                      y[1:]], axis=0)  # (6, N-1, d)
+    flat = coeff.reshape(6, -1)
+    t = np.asarray(sigma, dtype=float)
+    out = []
+    for order in (1, 2):
+        w = _powers(t, order) @ _BASIS.T  # (M, 6)
+        val = (w @ flat).reshape(t.shape[0], h.shape[0], -1)  # (M, N-1, d)
+        out.append(np.transpose(val, (1, 0, 2)) / h[:, :, None] ** order)
+    return out[0], out[1]

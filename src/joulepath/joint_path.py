@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from joulepath._hermite import quintic_hermite
+from joulepath._hermite import quintic_hermite, quintic_hermite_inside
 from joulepath._validation import check_array
 from joulepath.errors import (
     InvalidInput,
@@ -165,6 +165,10 @@ class JointPath:
             q', q'', each (N − 1, M, dof).
         """
         ds = np.diff(self.s)
+        sig = np.asarray(sigma, dtype=float)
+        if sig.ndim == 1 and np.all((sig >= 0.0) & (sig < 1.0)):
+            # the same fractions everywhere: one basis table for all intervals
+            return quintic_hermite_inside(self.s, self.q, self.dq, self.ddq, sig)
         sg = np.broadcast_to(sigma, (ds.shape[0], np.shape(sigma)[-1]))
         _, dq, ddq = self.interpolate((self.s[:-1, None] + sg * ds[:, None]).ravel())
         shape = (*sg.shape, self.dof)

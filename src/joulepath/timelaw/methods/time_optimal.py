@@ -289,7 +289,7 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
             # toppra's forward pass (which lowers ṡ² by 1e-8 per step) may not get through,
             # so back off a little until it does.
             x_top = _toppra_cyclic_speed(inst, problem)
-            for back in (0.0, 1e-6, 1e-5, 1e-4, 1e-3):
+            for back in (0.0, 1e-9, 1e-6, 1e-5, 1e-4, 1e-3):
                 x = x_top * (1.0 - back)
                 sd = inst.compute_parameterization(np.sqrt(x), np.sqrt(x))[1] if x > 0 else None
                 if sd is not None and np.all(np.isfinite(sd)):

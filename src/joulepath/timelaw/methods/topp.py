@@ -38,8 +38,9 @@ the settled linearisation, which agrees with the exact friction to first order a
 profile.
 
 Boundary ``"cyclic"``: a = 0 on the first and last interval (so that a(0) = a(L)), and
-the common end speed is the largest for which the start is controllable, by bisection on
-backward passes with the rows of the pass.
+the common end speed is the largest for which the start is controllable: the top of the
+start's controllable set for a free end speed, checked (bisection on backward passes
+with the rows of the pass only where that check fails).
 
 Public API: :func:`topp` (the pass pair between given end speeds) and :func:`solve` (the
 time-law method ``"topp_own"``, with the problem's boundary and cycle time).
@@ -64,7 +65,7 @@ from joulepath.timelaw.solvers._topp_common import (
     INTERIOR,
     MAX_REFINE,
     b_caps,
-    cyclic_speed,
+    cyclic_speed_from_sets,
     diagnose_infeasible,
     interior_rows,
     refine_interior,
@@ -120,7 +121,7 @@ def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
     """Backward and forward pass for fixed rows (``inner``: stage rows, see :func:`_stages`).
 
     With ``cyclic`` the common end speed² is the largest for which the start is
-    controllable (bisection on backward passes; b_start and b_end are ignored).
+    controllable (:func:`cyclic_speed_from_sets`; b_start and b_end are ignored).
     """
     s = problem.s
     if cyclic:
@@ -146,7 +147,11 @@ def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
                 return False
             return forward(st, k_lo, k_hi, min(max(x, k_lo[0]), k_hi[0]))[1] < 0
 
-        b_start = b_end = cyclic_speed(ok, b_start)
+        def start_top(lo: float, hi: float) -> float | None:
+            k_lo, k_hi, empty = backward(st, hi, lo)
+            return None if empty >= 0 else float(k_hi[0])
+
+        b_start = b_end = cyclic_speed_from_sets(start_top, ok, b_start)
         if b_start <= 0:
             return None, "no common end speed allows a cyclic motion"
     k_lo, k_hi, empty = backward(st, b_end)
@@ -233,10 +238,11 @@ def solve(problem: Problem) -> Solution:
     """Time-optimal time law by our own TOPP-RA pass (method ``"topp_own"``).
 
     Boundary ``"rest"``: b = 0 at both ends. Boundary ``"cyclic"``: the largest common
-    end speed (bisection) with a = 0 on the first and last interval, so that b(0) = b(L)
-    and a(0) = a(L) hold exactly. Cycle time: ``free`` returns the time-optimal profile
-    (status optimal); ``max`` returns it too when T_min ≤ the bound; ``fixed`` slows it
-    uniformly to T (status feasible); a required T below T_min is infeasible.
+    end speed (one backward pass, bisection as a fallback) with a = 0 on the first and
+    last interval, so that b(0) = b(L) and a(0) = a(L) hold exactly. Cycle time:
+    ``free`` returns the time-optimal profile (status optimal); ``max`` returns it too
+    when T_min ≤ the bound; ``fixed`` slows it uniformly to T (status feasible); a
+    required T below T_min is infeasible.
 
     Args:
         problem: the time-law problem.

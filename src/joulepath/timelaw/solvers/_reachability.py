@@ -237,8 +237,12 @@ def stages(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, lo: np.ndarra
     return Stages(r, x_lo, x_hi, y_lo, y_hi, coupling, forward, bad_stage)
 
 
-def backward(st: Stages, b_end: float) -> tuple[np.ndarray, np.ndarray, int]:
-    """Controllable sets K_k = [lo_k, hi_k], (N,) each, and the first empty stage or −1."""
+def backward(st: Stages, b_end: float, b_end_lo: float | None = None
+             ) -> tuple[np.ndarray, np.ndarray, int]:
+    """Controllable sets K_k = [lo_k, hi_k], (N,) each, and the first empty stage or −1.
+
+    The end set is {b_end}, or [b_end_lo, b_end] when ``b_end_lo`` is given [m²/s²].
+    """
     s = st.x_lo.shape[0]
     k_lo = np.full(s + 1, np.nan)
     k_hi = np.full(s + 1, np.nan)
@@ -249,6 +253,8 @@ def backward(st: Stages, b_end: float) -> tuple[np.ndarray, np.ndarray, int]:
     v = np.ones(3)
     lows, highs = [0.0] * (s + 1), [0.0] * (s + 1)
     lows[s] = highs[s] = hi = lo = b_end
+    if b_end_lo is not None:
+        lows[s] = lo = b_end_lo
     scale = b_end
     for k in range(s - 1, -1, -1):
         yh = hi if hi < y_hi[k] else y_hi[k]
