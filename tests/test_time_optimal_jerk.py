@@ -185,3 +185,53 @@ def test_band_ramp_with_jerk_is_the_industrial_s_curve_not_the_conservative_leng
     assert ind.verification.path["band_holds"] == 1.0
     ind_bare = industrial.solve(bare, speed=speed)
     assert ind.cycle_time == pytest.approx(ind_bare.cycle_time, rel=1e-9)
+
+
+def test_interior_rows_written_from_the_start_give_the_same_optimum(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """TOPP-RA's interior rows preset (one solve) vs the solver's own add-and-resolve loop.
+
+    The same NLP either way: T equal to the solver's tolerance, both verified, both by
+    the banded solver (at N = 60 it converges in every round; measured 18/15/14
+    iterations per round with the preset, 33/29/26 without).
+    """
+    from joulepath.timelaw.solvers import banded_ipm
+
+    robot = irb1600(simplified=True)
+    c = Circle(center=(0.60, 0.0, 0.13), radius=0.15, start=(0.75, 0.0, 0.13))
+    circle = Problem.from_path(robot, JointPath.from_cartesian(robot, c, n=60),
+                               boundary="cyclic", min_speed=0.01,
+                               jerk_max=robot.limits.jerk, cycle_time=CycleTime.free())
+
+    preset_cols: list[int] = []
+    raw = banded_ipm._solve_rows
+
+    def spy(*args: object, **kwargs: object) -> banded_ipm.Result:
+        inner = kwargs.get("interior")
+        if inner is not None:
+            preset_cols.append(len(inner[1]))  # type: ignore[index]
+        return raw(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(banded_ipm, "_solve_rows", spy)
+    fast = time_optimal.solve(circle)
+    assert preset_cols and preset_cols[0] > 0  # the preset was used
+    monkeypatch.setattr(_time_ipm, "INTERIOR_PRESET", None)
+    loop = time_optimal.solve(circle)
+    assert fast.ok and loop.ok
+    assert "jerk_fast_failed" not in fast.info and "jerk_fast_failed" not in loop.info
+    assert fast.profile is not None and loop.profile is not None
+    assert verify(circle, fast.profile).passed and verify(circle, loop.profile).passed
+    assert fast.cycle_time == pytest.approx(loop.cycle_time, rel=1e-6)
+
+
+def test_slow_down_bracket_finds_the_doubling_answer(circle: Problem,
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    """The bracket by the rows' c²…c³ scaling vs doubling T from TOPP-RA's, same bisection."""
+    plain = time_optimal.solve(circle.with_(jerk_max=None))
+    assert plain.profile is not None
+    fast = _time_ipm.slowed_to_rows(circle, plain.profile)
+    monkeypatch.setattr(_time_ipm, "SLOW_BRACKET", False)
+    ref = _time_ipm.slowed_to_rows(circle, plain.profile)
+    assert fast is not None and ref is not None
+    assert float(jerk_utilisation(circle, np.sqrt(fast.b)).max()) <= 0.99 + 1e-12
+    assert fast.cycle_time == pytest.approx(ref.cycle_time, rel=2 * _time_ipm.SLOW_TOL)

@@ -282,6 +282,7 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
                 _interior_constraint(problem, sigma),
                 _torque_constraint(torque_rows(problem, fric, mu_hi, mu_lo), disc)]
         inst = talgo.TOPPRA(cons, path, gridpoints=grid, solver_wrapper="seidel")
+        _memoise_sets(inst)
         sd = None
         x = 0.0
         if cyclic:
@@ -357,6 +358,25 @@ def _acceleration_excess(problem: Problem, profile: Profile) -> np.ndarray:
 #: free (33 bisection steps to 1e-10 took 1.5 s of the 1.6 s toppra pass on the 6-DOF
 #: circle, N = 1000; 10 steps to 1e-3 suffice for a start).
 JERK_CYCLIC_TOL = 1e-3
+
+
+def _memoise_sets(inst: Any) -> None:
+    """Keep toppra's controllable sets per end-speed interval on the instance.
+
+    The cyclic search's last check computes the sets for the end speed it returns, and
+    ``compute_parameterization`` computes them again before its forward pass: one
+    backward pass of N one-step LPs (~1/3 of a raw toppra solve) saved.
+    """
+    raw = inst.compute_controllable_sets
+    memo: dict[tuple[float, float], np.ndarray] = {}
+
+    def sets(sdmin: float, sdmax: float) -> np.ndarray:
+        key = (float(sdmin), float(sdmax))
+        if key not in memo:
+            memo[key] = np.array(raw(sdmin, sdmax), dtype=float)
+        return memo[key].copy()
+
+    inst.compute_controllable_sets = sets
 
 
 def _toppra_cyclic_speed(inst: Any, problem: Problem) -> float:

@@ -22,6 +22,7 @@ uniform slow-down that meets the tightened rows.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -63,6 +64,56 @@ TIGHTEN_SPREAD = 0
 SMOOTHED_START = True
 
 
+#: Write the acceleration rows inside the intervals from the first solve for the joints
+#: whose rows TOPP-RA's profile uses beyond this fraction (None: the banded solver adds
+#: them after a nodes-only solve, and solves again from its answer). TOPP-RA meets the
+#: same rows, so where it rides them the jerk-limited optimum nearby does too. 6-DOF
+#: circle N = 1000: joints 1 and 3 at 100 %, 36 → 24 iterations, T equal to 1e-10.
+INTERIOR_PRESET: float | None = 0.9
+
+#: Barrier update exponent of the jerk-limited minimum-time solves (μ ← μ^p, the
+#: banded solver's default 1.5 otherwise; None: the solver's own). 6-DOF circle
+#: N = 1000: 1.5 → 1.8 saved 6 of 36 iterations at equal T (to 3e-11).
+MU_POWER: float | None = None
+
+
+def _solve(free: Problem, st: banded_ipm.Structure, v0: np.ndarray, lo: np.ndarray,
+           hi: np.ndarray, options: banded_ipm.Options | None, preset: np.ndarray | None
+           ) -> banded_ipm.Result:
+    """One banded solve, the interior rows of the joints TOPP-RA rides written from the start.
+
+    ``preset``: TOPP-RA's b (N,) [m²/s²], or None for :func:`banded_ipm.solve` as it is.
+    Uses the banded solver's interior-row block (``_interior_rows``, ``_solve_rows``);
+    where the answer comes near a row left out, the solver's own loop takes over from
+    that answer (the interior rows it adds are then those of every joint it needs).
+    """
+    if MU_POWER is not None:
+        options = replace(options or banded_ipm.Options(), mu_power=MU_POWER)
+    if preset is None or INTERIOR_PRESET is None:
+        return banded_ipm.solve(free, st, v0, lo, hi, smoothing=0.0, options=options)
+    inner = banded_ipm._interior_rows(free, st)
+    if not inner.joints.size:
+        return banded_ipm.solve(free, st, v0, lo, hi, smoothing=0.0, options=options)
+    cols = np.flatnonzero(inner.utilisation(preset) > INTERIOR_PRESET)
+    if st.limit_rows is not None:
+        # only joints whose node rows are written (the solver's own rule)
+        cols = cols[np.isin(inner.joints[cols], st.row_acc_joints)]
+    if not cols.size:
+        return banded_ipm.solve(free, st, v0, lo, hi, smoothing=0.0, options=options)
+    res = banded_ipm._solve_rows(free, st, v0, lo, hi, smoothing=0.0, options=options,
+                                 interior=(inner, cols))
+    if res.success:
+        util = inner.utilisation(np.maximum(res.v, 0.0) ** 2)
+        util[cols] = 0.0
+        if not np.any(util > banded_ipm.INTERIOR_NEAR):
+            return res
+    # another joint's interior rows came close (or the solve failed): the solver's loop
+    again = banded_ipm.solve(free, st, res.v if res.success else v0, lo, hi,
+                             smoothing=0.0, options=options)
+    again.iterations += res.iterations
+    return again
+
+
 class CycleTimeObjective(EnergyModel):
     """1 W of constant power: its energy over a time law is the cycle time T [J = s].
 
@@ -93,31 +144,53 @@ class CycleTimeObjective(EnergyModel):
                               groups=())
 
 
-def slowed_to_rows(problem: Problem, profile: Profile, scale: np.ndarray | None = None
-                   ) -> Profile | None:
+#: Relative precision of the uniform slow-down's cycle time in :func:`slowed_to_rows`.
+SLOW_TOL = 1e-4
+#: Bracket the slow-down by the scaling law of the jerk rows (see :func:`slowed_to_rows`)
+#: instead of doubling T from TOPP-RA's (False: the first version).
+SLOW_BRACKET = True
+
+
+def slowed_to_rows(problem: Problem, profile: Profile, scale: np.ndarray | None = None,
+                   tol: float | None = None) -> Profile | None:
     """The profile slowed uniformly until every jerk row holds (bisection on T), or None.
+
+    Slowing to T = T₀/c scales the rate terms of the jerk rows by c³ and the jumps by c²
+    (the window factors stay near theirs while the intervals outlast a controller
+    period), so the utilisation u(T) ≈ u₀ c² … u₀ c³ and the slow-down lies near
+    T₀ (u₀/0.99)^(1/3) … T₀ (u₀/0.99)^(1/2): that bracket is checked and bisected
+    (:data:`SLOW_BRACKET`), else T is doubled from T₀ until the rows hold.
 
     Args:
         problem: the problem with ``jerk_max``.
         profile: a profile that meets the other limits.
         scale: the jerk rows' per-node scales (N, dof) (:func:`joulepath.timelaw.jerk.
             tighten`); default ones.
+        tol: relative precision of T; default :data:`SLOW_TOL`.
     """
     def util(t: float) -> float:
         return float(jerk.jerk_utilisation(problem, np.sqrt(profile.scaled_to(t).b),
                                            scale=scale).max())
 
+    rel = SLOW_TOL if tol is None else tol
     t_fast = profile.cycle_time
     # a margin below the limit: the interior-point start must be strictly inside
     target = 0.99
-    if util(t_fast) <= target:
+    u0 = util(t_fast)
+    if u0 <= target:
         return profile
     lo, hi = t_fast, 2.0 * t_fast
-    while util(hi) > target:
-        lo, hi = hi, 2.0 * hi
-        if hi > 1e3 * t_fast:
-            return None
-    while hi - lo > 1e-4 * hi:
+    guess = (t_fast * (u0 / target) ** (1 / 3) * (1 - rel),
+             t_fast * (u0 / target) ** 0.5 * (1 + rel))
+    if SLOW_BRACKET and np.isfinite(u0) and util(guess[1]) <= target:
+        hi = guess[1]
+        lo = guess[0] if util(guess[0]) > target else t_fast
+    else:
+        while util(hi) > target:
+            lo, hi = hi, 2.0 * hi
+            if hi > 1e3 * t_fast:
+                return None
+    while hi - lo > rel * hi:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if util(mid) > target else (lo, mid)
     return profile.scaled_to(hi)
@@ -130,6 +203,10 @@ def slowed_to_rows(problem: Problem, profile: Profile, scale: np.ndarray | None 
 START_WINDOWS = (0.0, 1 / 64, 1 / 32, 1 / 16, 1 / 8)
 #: Passes of the moving average in :func:`smoothed_start`.
 START_PASSES = 3
+#: Relative precision of the candidates' slow-downs in :func:`smoothed_start`; the
+#: chosen one is then slowed to :data:`SLOW_TOL` (6-DOF circle N = 1000: 5 candidates,
+#: ~80 → ~45 jerk-row evaluations).
+START_TOL = 1e-2
 
 
 def _running(fn: Any, x: np.ndarray, left: int, right: int, wrap: bool) -> np.ndarray:
@@ -197,6 +274,9 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
     cyclic = problem.boundary == "cyclic"
     best: Profile | None = None
     best_w = 0.0
+    coarse: list[tuple[Profile, float, np.ndarray]] = []
+    fine_best: Profile | None = None
+    fine_w = 0.0
     for frac in START_WINDOWS:
         w = int(round(frac * (n - 1)))
         if frac > 0 and (w < 2 or 2 * w + 1 >= n):
@@ -220,11 +300,25 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
             inner = cand if cyclic else cand[1:-1]
             if np.any(inner <= 0.0):
                 continue
-        slowed = slowed_to_rows(problem, Profile(profile.s, cand))
+        slowed = slowed_to_rows(problem, Profile(profile.s, cand), tol=START_TOL)
         if slowed is None or not _inside(problem, st, slowed.b, strict=bool(w)):
             continue
-        if best is None or slowed.cycle_time < best.cycle_time:
-            best, best_w = slowed, frac
+        coarse.append((slowed, frac, cand))
+    if coarse:
+        best, best_w, _ = min(coarse, key=lambda c: c[0].cycle_time)
+    if coarse and START_TOL > SLOW_TOL:
+        # Every candidate whose slow-down could beat the best at full precision
+        # (within START_TOL of it: the coarse T lies at most that much above the fine).
+        t_best = best.cycle_time if best is not None else np.inf
+        for slowed, frac, cand in coarse:
+            if slowed.cycle_time > t_best * (1.0 + START_TOL):
+                continue
+            fine = slowed_to_rows(problem, Profile(profile.s, cand))
+            if fine is None or not _inside(problem, st, fine.b, strict=bool(frac)):
+                fine = slowed
+            if fine_best is None or fine.cycle_time < fine_best.cycle_time:
+                fine_best, fine_w = fine, frac
+        best, best_w = fine_best, fine_w
     if problem.path_box is not None and np.any(problem.path_box.b_lo > 0):
         # A process band's floor: a uniform slow-down leaves the band, and the start
         # clipped back into it has a corner at every node it touches. The industrial
@@ -338,8 +432,8 @@ def jerk_time_optimal(problem: Problem, profile: Profile
         v0 = np.clip(np.sqrt(start.b), lo, hi)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             try:
-                res = banded_ipm.solve(free, st, v0, lo, hi, smoothing=0.0,
-                                       options=None if rounds == 1 else RESTART_OPTIONS)
+                res = _solve(free, st, v0, lo, hi,
+                             None if rounds == 1 else RESTART_OPTIONS, profile.b)
             except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
                 info["jerk"] = f"banded solver: numerical failure ({type(e).__name__})"
                 return None, info
