@@ -8,9 +8,11 @@ medians over ``--repeats``:
 * ``toppra raw`` and ``time_optimal`` without jerk (the start every variant shares);
 * the banded jerk-limited minimum time (``timelaw/solvers/_time_ipm.py``) as it was (TOPP-RA
   slowed uniformly as the start of every round, all torque/acceleration rows, cyclic
-  speed to 1e-10) and with each change of this branch switched on in turn: the smoothed
-  start, restarts from the last answer, row screening (= the default), and, for the
-  record, spreading each tightening over ±5 nodes (one round less, T higher);
+  speed to 1e-10) and with each change switched on in turn: the smoothed start, restarts
+  from the last answer, row screening (main before the toppspeed branch), the cyclic
+  end speed from the controllable sets, the interior rows preset from TOPP-RA, the
+  bracketed coarse start search (= the default), and, for the record, spreading each
+  tightening over ±5 nodes (one round less, T higher);
 * ``--slp``: the sequential-LP candidate (``timelaw/solvers/_jerk_slp.py``, HiGHS through
   scipy) from the same TOPP-RA profile, at ``--slp-n`` grid points (slow);
 * ``--reference``: the IPOPT post-pass (``_topp_finish.JERK_FAST = False``);
@@ -21,6 +23,7 @@ Prints a table, writes bench/results/bench_topp3.json.
 
 Run: PYTHONPATH=src .venv/bin/python bench/bench_topp3.py [--n 1000] [--repeats 3]
      [--slp] [--slp-n 250] [--reference] [--growth 250,500,1000,2000,4000,8000]
+     [--pairs 5 [--no-old]]
 """
 
 from __future__ import annotations
@@ -42,35 +45,50 @@ from bench_solver import median_time, toppra_raw  # noqa: E402
 
 from joulepath.timelaw import CycleTime, Problem  # noqa: E402
 from joulepath.timelaw.methods import _topp_finish, time_optimal  # noqa: E402
-from joulepath.timelaw.solvers import _time_ipm  # noqa: E402
+from joulepath.timelaw.solvers import _time_ipm, _topp_common  # noqa: E402
 from joulepath.timelaw.verify import verify  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "bench" / "results"
 
 #: (name, settings of _time_ipm and time_optimal) — cumulative, the last but one is the
 #: default.
+#: The switches of the toppspeed branch off: main as it was before it.
+BEFORE_TOPPSPEED: dict[str, Any] = {"CYCLIC_FROM_SETS": False, "INTERIOR_PRESET": None,
+                                    "SLOW_BRACKET": False, "START_TOL": 1e-4}
+
 VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("IPM as before (TOPP-RA slowed, all rows)",
      {"SMOOTHED_START": False, "RESTART_FROM_ANSWER": False, "ROW_SCREEN": None,
-      "TIGHTEN_SPREAD": 0, "JERK_CYCLIC_TOL": 1e-10}),
+      "TIGHTEN_SPREAD": 0, "JERK_CYCLIC_TOL": 1e-10, **BEFORE_TOPPSPEED}),
     ("+ smoothed start", {"SMOOTHED_START": True}),
     ("+ restart from the last answer", {"RESTART_FROM_ANSWER": True}),
     ("+ coarse cyclic speed (1e-3)", {"JERK_CYCLIC_TOL": 1e-3}),
-    ("+ row screening (default)", {"ROW_SCREEN": 0.5}),
+    ("+ row screening (main before toppspeed)", {"ROW_SCREEN": 0.5}),
+    ("+ cyclic speed from the sets", {"CYCLIC_FROM_SETS": True}),
+    ("+ interior rows preset", {"INTERIOR_PRESET": 0.9}),
+    ("+ bracketed, coarse start search (default)", {"SLOW_BRACKET": True,
+                                                   "START_TOL": 1e-2}),
     ("default + tightening spread ±5 nodes", {"TIGHTEN_SPREAD": 5}),
 ]
 
 
+def _module(key: str) -> Any:
+    if key == "JERK_CYCLIC_TOL":
+        return time_optimal
+    if key == "CYCLIC_FROM_SETS":
+        return _topp_common
+    return _time_ipm
+
+
 def _set(settings: dict[str, Any]) -> None:
     for key, value in settings.items():
-        setattr(time_optimal if key == "JERK_CYCLIC_TOL" else _time_ipm, key, value)
+        setattr(_module(key), key, value)
 
 
 def _defaults() -> dict[str, Any]:
-    keys = ("SMOOTHED_START", "RESTART_FROM_ANSWER", "ROW_SCREEN", "TIGHTEN_SPREAD")
-    out = {k: getattr(_time_ipm, k) for k in keys}
-    out["JERK_CYCLIC_TOL"] = time_optimal.JERK_CYCLIC_TOL
-    return out
+    keys = ("SMOOTHED_START", "RESTART_FROM_ANSWER", "ROW_SCREEN", "TIGHTEN_SPREAD",
+            "JERK_CYCLIC_TOL", *BEFORE_TOPPSPEED)
+    return {k: getattr(_module(k), k) for k in keys}
 
 
 def _problems(n: int) -> tuple[Problem, Problem]:
@@ -100,8 +118,11 @@ def main() -> None:
     ap.add_argument("--reference", action="store_true", help="also the IPOPT post-pass")
     ap.add_argument("--growth", default="")
     ap.add_argument("--pairs", type=int, default=0,
-                    help="only old vs default, alternated this many times with toppra raw "
+                    help="only main before toppspeed, the default and the first version, "
+                    "alternated this many times with toppra raw, with and without jerk "
                     "(bench/results/bench_topp3_pairs.json): fair under a drifting load")
+    ap.add_argument("--no-old", action="store_true",
+                    help="--pairs without the first version (slow)")
     ap.add_argument("--growth-only", action="store_true",
                     help="only the growth study (bench/results/bench_topp3_growth.json)")
     args = ap.parse_args()
@@ -121,31 +142,52 @@ def main() -> None:
 
 
 def pairs(args: argparse.Namespace, default: dict[str, Any]) -> None:
-    """Old path and default alternated, each pair next to a toppra raw call."""
+    """main before toppspeed, the default and the first version alternated.
+
+    Each round: toppra raw, then without jerk (before, default), then with jerk (before,
+    default, and the first version unless ``--no-old``); wall and CPU time.
+    """
     base, limited = _problems(args.n)
+    free = base.with_(cycle_time=CycleTime.free())
     toppra_raw(base)
-    old = VARIANTS[0][1]
-    times: dict[str, list[float]] = {"toppra_raw": [], "old": [], "default": []}
+    before = {**default, **BEFORE_TOPPSPEED}
+    cases: list[tuple[str, Problem, dict[str, Any]]] = [
+        ("no_jerk_before", free, before), ("no_jerk_default", free, default),
+        ("before", limited, before), ("default", limited, default)]
+    if not args.no_old:
+        cases.append(("old", limited, {**default, **VARIANTS[0][1]}))
+    times: dict[str, list[float]] = {"toppra_raw": [], **{c[0]: [] for c in cases}}
+    cpu: dict[str, list[float]] = {k: [] for k in times}
     t_sol: dict[str, float] = {}
+    for _name, p, settings in cases:  # warm up every path once
+        _set(settings)
+        time_optimal.solve(p)
     for _ in range(args.pairs):
-        for name, settings in (("old", old), ("default", default)):
-            t0 = time.perf_counter()
-            toppra_raw(base)
-            times["toppra_raw"].append(time.perf_counter() - t0)
+        t0, c0 = time.perf_counter(), time.process_time()
+        toppra_raw(base)
+        times["toppra_raw"].append(time.perf_counter() - t0)
+        cpu["toppra_raw"].append(time.process_time() - c0)
+        for name, p, settings in cases:
             _set(settings)
-            t0 = time.perf_counter()
-            sol = time_optimal.solve(limited)
+            t0, c0 = time.perf_counter(), time.process_time()
+            sol = time_optimal.solve(p)
             times[name].append(time.perf_counter() - t0)
-            assert sol.ok and sol.profile is not None and verify(limited, sol.profile).passed
+            cpu[name].append(time.process_time() - c0)
+            assert sol.ok and sol.profile is not None and verify(p, sol.profile).passed
             t_sol[name] = sol.cycle_time
     _set(default)
     med = {k: statistics.median(v) for k, v in times.items()}
+    med_cpu = {k: statistics.median(v) for k, v in cpu.items()}
     out = {"bench": "topp3_pairs", "n": args.n, "pairs": args.pairs, "times_s": times,
-           "median_s": med, "T_s": t_sol,
-           "ratio_toppra": {k: med[k] / med["toppra_raw"] for k in ("old", "default")},
-           "speedup": med["old"] / med["default"]}
-    print(json.dumps({k: out[k] for k in ("median_s", "T_s", "ratio_toppra", "speedup")},
-                     indent=1))
+           "cpu_s": cpu, "median_s": med, "median_cpu_s": med_cpu, "T_s": t_sol,
+           "ratio_toppra": {k: med[k] / med["toppra_raw"] for k in med if k != "toppra_raw"},
+           "ratio_toppra_cpu": {k: med_cpu[k] / med_cpu["toppra_raw"] for k in med_cpu
+                                if k != "toppra_raw"},
+           "speedup_jerk": med["before"] / med["default"],
+           "speedup_no_jerk": med["no_jerk_before"] / med["no_jerk_default"]}
+    print(json.dumps({k: out[k] for k in ("median_s", "median_cpu_s", "T_s", "ratio_toppra",
+                                          "ratio_toppra_cpu", "speedup_jerk",
+                                          "speedup_no_jerk")}, indent=1))
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "bench_topp3_pairs.json").write_text(json.dumps(out, indent=2))
     print(f"wrote {OUT / 'bench_topp3_pairs.json'}")

@@ -453,6 +453,9 @@ def cyclic_speed(feasible: Callable[[float], bool], b_top: float,
 
 #: Fixed-point steps of :func:`cyclic_speed_from_sets` before it falls back to bisection.
 FIXED_POINT_STEPS = 6
+#: Search the cyclic end speed from the controllable sets (True) or by bisection on the
+#: end nodes' cap alone (False: the first version, for comparison in bench/).
+CYCLIC_FROM_SETS = True
 
 
 def cyclic_speed_from_sets(start_top: Callable[[float, float], float | None],
@@ -482,6 +485,8 @@ def cyclic_speed_from_sets(start_top: Callable[[float, float], float | None],
     Returns:
         The speed² [m²/s²]; 0 when none is feasible.
     """
+    if not CYCLIC_FROM_SETS:
+        return cyclic_speed(feasible, b_top, tol)
     if b_top <= 0:
         return 0.0
     top = start_top(0.0, b_top)
