@@ -144,6 +144,8 @@ class CycleTimeObjective(EnergyModel):
                               groups=())
 
 
+#: Jerk-row utilisation the uniform slow-down of :func:`slowed_to_rows` stops at.
+SLOW_TARGET = 0.99
 #: Relative precision of the uniform slow-down's cycle time in :func:`slowed_to_rows`.
 SLOW_TOL = 1e-4
 #: Bracket the slow-down by the scaling law of the jerk rows (see :func:`slowed_to_rows`)
@@ -175,7 +177,7 @@ def slowed_to_rows(problem: Problem, profile: Profile, scale: np.ndarray | None 
     rel = SLOW_TOL if tol is None else tol
     t_fast = profile.cycle_time
     # a margin below the limit: the interior-point start must be strictly inside
-    target = 0.99
+    target = SLOW_TARGET
     u0 = util(t_fast)
     if u0 <= target:
         return profile
