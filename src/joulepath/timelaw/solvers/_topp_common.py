@@ -467,7 +467,10 @@ def cyclic_speed_from_sets(start_top: Callable[[float, float], float | None],
     the end speed² anywhere in [lo, hi] (None when K_0 is empty). A cyclic law with
     b_0 = b_N = x has x ∈ K_0({x}) ⊆ K_0([0, b_top]), so x₁ = min(b_top, top of
     K_0([0, b_top])) bounds every common speed from above: one backward pass. If x₁ is
-    feasible it is the answer (exactly, no bisection tolerance). Otherwise
+    feasible it is the answer (exactly, no bisection tolerance); where the sets pinch at
+    it and rounding fails the exact value, x₁ (1 − tol), x₁ (1 − 10 tol) or
+    x₁ (1 − 100 tol) is (toppra at N = 4000: its controllable sets from exactly x₁
+    cannot be computed, the bisection's answer was x₁ (1 − 5e-11)). Otherwise
     x_{k+1} = top of K_0({x_k}) (a decreasing sequence of upper bounds: with a lower end
     speed the start can be no faster, the sets' lattice property) for
     :data:`FIXED_POINT_STEPS` steps, then the bisection of :func:`cyclic_speed` on
@@ -496,8 +499,15 @@ def cyclic_speed_from_sets(start_top: Callable[[float, float], float | None],
     for _ in range(FIXED_POINT_STEPS):
         if feasible(x):
             return x
+        # the sets pinch at x, where rounding can fail the exact value: just below it
+        if feasible(x * (1.0 - tol)):
+            return x * (1.0 - tol)
         nxt = start_top(x, x)
         if nxt is None or nxt >= x * (1.0 - tol):
+            # x is the top (or the sets cannot be computed from exactly there)
+            for back in (10.0 * tol, 100.0 * tol):
+                if feasible(x * (1.0 - back)):
+                    return x * (1.0 - back)
             break
         x = nxt
     return cyclic_speed(feasible, x, tol)
