@@ -65,3 +65,15 @@ def test_cyclic_time_optimal_equals_the_bisection(
     # speed where its forward pass cannot pass the pinch at the exact largest speed
     assert fast.cycle_time <= slow.cycle_time * (1 + 1e-9)
     np.testing.assert_allclose(fast.profile.b[[0, -1]], slow.profile.b[[0, -1]], rtol=1e-8)
+
+
+def test_a_pinch_that_fails_at_its_exact_top_backs_off_by_the_tolerance() -> None:
+    """toppra at N = 4000: the sets from exactly the top cannot be computed (None)."""
+    def start_top(lo: float, hi: float) -> float | None:
+        return 0.7 if lo == 0.0 else None
+
+    def ok(x: float) -> bool:
+        return x < 0.7  # the exact top fails by rounding
+
+    x = cyclic_speed_from_sets(start_top, ok, 3.0, tol=1e-10)
+    assert 0.7 * (1 - 1e-10) * (1 - 1e-15) <= x < 0.7
