@@ -77,3 +77,30 @@ def test_a_pinch_that_fails_at_its_exact_top_backs_off_by_the_tolerance() -> Non
 
     x = cyclic_speed_from_sets(start_top, ok, 3.0, tol=1e-10)
     assert 0.7 * (1 - 1e-10) * (1 - 1e-15) <= x < 0.7
+
+
+def test_spliced_backward_pass_gives_the_full_passes_profile(
+        irb3: Robot, thesis_joint_path: Callable[[int], JointPath],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A later backward pass copied from the first where they meet: the same law.
+
+    Oracle: every pass run to the start (toppra's own ``compute_controllable_sets``).
+    """
+    jp = thesis_joint_path(120)
+    p = Problem.from_path(irb3, jp, boundary="cyclic", min_speed=0.01,
+                          cycle_time=CycleTime.free())
+    calls: list[int] = []
+    raw = time_optimal._spliced_sets
+
+    def spy(*args: object) -> np.ndarray:
+        calls.append(1)
+        return raw(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(time_optimal, "_spliced_sets", spy)
+    spliced = time_optimal.solve(p)
+    assert calls  # the check's pass was spliced
+    monkeypatch.setattr(time_optimal, "SPLICE_SETS", False)
+    full = time_optimal.solve(p)
+    assert spliced.ok and full.ok
+    assert spliced.profile is not None and full.profile is not None
+    np.testing.assert_allclose(spliced.profile.b, full.profile.b, rtol=1e-12, atol=1e-15)

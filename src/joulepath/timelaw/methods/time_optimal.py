@@ -360,23 +360,62 @@ def _acceleration_excess(problem: Problem, profile: Profile) -> np.ndarray:
 JERK_CYCLIC_TOL = 1e-3
 
 
+#: Splice a backward pass into the first one of the same instance where the two meet
+#: (:func:`_memoise_sets`; False: every pass runs to the start).
+SPLICE_SETS = True
+
+
 def _memoise_sets(inst: Any) -> None:
     """Keep toppra's controllable sets per end-speed interval on the instance.
 
     The cyclic search's last check computes the sets for the end speed it returns, and
     ``compute_parameterization`` computes them again before its forward pass: one
-    backward pass of N one-step LPs (~1/3 of a raw toppra solve) saved.
+    backward pass of N one-step LPs (~1/3 of a raw toppra solve) saved. And a later
+    pass (another end interval) stops where its set equals the first pass's at the same
+    node (:data:`SPLICE_SETS`): K_k is a function of K_{k+1} alone, so from there on
+    both passes are the same; the rest is copied. Away from the end the sets forget the
+    end speed, so the check's pass after the free-end pass covers only the braking
+    distance at the end.
     """
     raw = inst.compute_controllable_sets
     memo: dict[tuple[float, float], np.ndarray] = {}
+    first: list[np.ndarray] = []
 
     def sets(sdmin: float, sdmax: float) -> np.ndarray:
         key = (float(sdmin), float(sdmax))
         if key not in memo:
-            memo[key] = np.array(raw(sdmin, sdmax), dtype=float)
+            if SPLICE_SETS and first:
+                memo[key] = _spliced_sets(inst, sdmin, sdmax, first[0])
+            else:
+                memo[key] = np.array(raw(sdmin, sdmax), dtype=float)
+                if np.all(np.isfinite(memo[key])):
+                    first.append(memo[key])
         return memo[key].copy()
 
     inst.compute_controllable_sets = sets
+
+
+def _spliced_sets(inst: Any, sdmin: float, sdmax: float, ref: np.ndarray) -> np.ndarray:
+    """The backward pass of toppra (``compute_controllable_sets``) until it meets ref, (N+1, 2).
+
+    The same steps as toppra's own loop (its ``_one_step`` per stage, sets clipped at 0,
+    NaN ends the pass); where K_k equals ref_k exactly, K_0 … K_{k−1} are ref's.
+    """
+    n = int(inst._N)
+    k_sets = np.zeros((n + 1, 2))
+    k_sets[n] = [sdmin**2, sdmax**2]
+    inst.solver_wrapper.setup_solver()
+    for i in range(n - 1, -1, -1):
+        k_sets[i] = inst._one_step(i, k_sets[i + 1])
+        if k_sets[i, 0] < 0:
+            k_sets[i, 0] = 0.0
+        if np.isnan(k_sets[i]).any():
+            return k_sets
+        if k_sets[i, 0] == ref[i, 0] and k_sets[i, 1] == ref[i, 1]:
+            k_sets[:i] = ref[:i]
+            break
+    inst.solver_wrapper.close_solver()
+    return k_sets
 
 
 def _toppra_cyclic_speed(inst: Any, problem: Problem) -> float:
