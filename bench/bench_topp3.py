@@ -54,7 +54,8 @@ OUT = Path(__file__).resolve().parents[1] / "bench" / "results"
 #: default.
 #: The switches of the toppspeed branch off: main as it was before it.
 BEFORE_TOPPSPEED: dict[str, Any] = {"CYCLIC_FROM_SETS": False, "INTERIOR_PRESET": None,
-                                    "SLOW_BRACKET": False, "START_TOL": 1e-4}
+                                    "SLOW_BRACKET": False, "START_TOL": 1e-4,
+                                    "SPLICE_SETS": False}
 
 VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("IPM as before (TOPP-RA slowed, all rows)",
@@ -66,14 +67,14 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("+ row screening (main before toppspeed)", {"ROW_SCREEN": 0.5}),
     ("+ cyclic speed from the sets", {"CYCLIC_FROM_SETS": True}),
     ("+ interior rows preset", {"INTERIOR_PRESET": 0.9}),
-    ("+ bracketed, coarse start search (default)", {"SLOW_BRACKET": True,
-                                                   "START_TOL": 1e-2}),
+    ("+ bracketed, coarse start search", {"SLOW_BRACKET": True, "START_TOL": 1e-2}),
+    ("+ spliced backward passes (default)", {"SPLICE_SETS": True}),
     ("default + tightening spread ±5 nodes", {"TIGHTEN_SPREAD": 5}),
 ]
 
 
 def _module(key: str) -> Any:
-    if key == "JERK_CYCLIC_TOL":
+    if key in ("JERK_CYCLIC_TOL", "SPLICE_SETS"):
         return time_optimal
     if key == "CYCLIC_FROM_SETS":
         return _topp_common
