@@ -104,3 +104,32 @@ def test_spliced_backward_pass_gives_the_full_passes_profile(
     assert spliced.ok and full.ok
     assert spliced.profile is not None and full.profile is not None
     np.testing.assert_allclose(spliced.profile.b, full.profile.b, rtol=1e-12, atol=1e-15)
+
+
+def test_our_own_pass_splices_into_the_free_end_pass(
+        irb3: Robot, thesis_joint_path: Callable[[int], JointPath],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Our own TOPP-RA pass: the spliced backward passes give the full passes' law."""
+    from joulepath.timelaw.solvers import _reachability
+
+    jp = thesis_joint_path(120)
+    p = Problem.from_path(irb3, jp, boundary="cyclic", min_speed=0.01,
+                          cycle_time=CycleTime.free())
+    spliced_at: list[int] = []
+    raw = _reachability.backward
+
+    def spy(st: object, b_end: float, b_end_lo: float | None = None,
+            ref: tuple[np.ndarray, np.ndarray] | None = None
+            ) -> tuple[np.ndarray, np.ndarray, int]:
+        if ref is not None:
+            spliced_at.append(1)
+        return raw(st, b_end, b_end_lo, ref)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(topp, "backward", spy)
+    spliced = topp.solve(p)
+    assert spliced_at
+    monkeypatch.setattr(topp, "SPLICE_SETS", False)
+    full = topp.solve(p)
+    assert spliced.ok and full.ok
+    assert spliced.profile is not None and full.profile is not None
+    np.testing.assert_allclose(spliced.profile.b, full.profile.b, rtol=1e-12, atol=1e-15)

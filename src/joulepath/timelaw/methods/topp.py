@@ -115,6 +115,12 @@ def _node_caps(problem: Problem, b_start: float, b_end: float,
     return floor, caps
 
 
+#: A later backward pass of the cyclic search stops where it meets the free-end pass's
+#: sets and copies the rest (:func:`joulepath.timelaw.solvers._reachability.backward`'s
+#: ``ref``; False: every pass to the start).
+SPLICE_SETS = True
+
+
 def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
               flat_ends: bool, cyclic: bool = False,
               inner: tuple[np.ndarray, ...] | None = None) -> tuple[np.ndarray | None, str]:
@@ -138,23 +144,33 @@ def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
         tol = TOL * (x + 1e-2 * float(np.max(k_hi))) + 1e-300
         return bool(k_lo[0] - tol <= x <= k_hi[0] + tol)
 
+    # the passes of the cyclic search, kept: the last feasible one is the answer's
+    passes: dict[float, tuple[np.ndarray, np.ndarray, int]] = {}
+    ref: list[tuple[np.ndarray, np.ndarray]] = []
     if cyclic:
+        def sets(x: float) -> tuple[np.ndarray, np.ndarray, int]:
+            if x not in passes:
+                passes[x] = backward(st, x, ref=ref[0] if ref and SPLICE_SETS else None)
+            return passes[x]
+
         def ok(x: float) -> bool:
             # The forward pass too: where the sets pinch to a point at the largest speed,
             # rounding in the (many, nearly parallel) interior rows can stop it there.
-            k_lo, k_hi, empty = backward(st, x)
+            k_lo, k_hi, empty = sets(x)
             if empty >= 0 or not start_ok(x, k_lo, k_hi):
                 return False
             return forward(st, k_lo, k_hi, min(max(x, k_lo[0]), k_hi[0]))[1] < 0
 
         def start_top(lo: float, hi: float) -> float | None:
             k_lo, k_hi, empty = backward(st, hi, lo)
+            if empty < 0 and not ref:
+                ref.append((k_lo, k_hi))  # the free-end pass: later ones splice into it
             return None if empty >= 0 else float(k_hi[0])
 
         b_start = b_end = cyclic_speed_from_sets(start_top, ok, b_start)
         if b_start <= 0:
             return None, "no common end speed allows a cyclic motion"
-    k_lo, k_hi, empty = backward(st, b_end)
+    k_lo, k_hi, empty = passes[b_end] if b_end in passes else backward(st, b_end)
     if empty >= 0:
         return None, f"no controllable path speed at s = {s[empty]:.6g} m (backward pass)"
     if not start_ok(b_start, k_lo, k_hi):

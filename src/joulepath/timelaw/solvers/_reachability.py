@@ -237,11 +237,15 @@ def stages(alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, lo: np.ndarra
     return Stages(r, x_lo, x_hi, y_lo, y_hi, coupling, forward, bad_stage)
 
 
-def backward(st: Stages, b_end: float, b_end_lo: float | None = None
+def backward(st: Stages, b_end: float, b_end_lo: float | None = None,
+             ref: tuple[np.ndarray, np.ndarray] | None = None
              ) -> tuple[np.ndarray, np.ndarray, int]:
     """Controllable sets K_k = [lo_k, hi_k], (N,) each, and the first empty stage or −1.
 
     The end set is {b_end}, or [b_end_lo, b_end] when ``b_end_lo`` is given [m²/s²].
+    ``ref``: the sets (lo, hi) of an earlier pass over the same stages without an empty
+    stage; where this pass's set equals ref's at a node, K_k depends on K_{k+1} alone,
+    so the rest is ref's (copied, not computed).
     """
     s = st.x_lo.shape[0]
     k_lo = np.full(s + 1, np.nan)
@@ -255,6 +259,7 @@ def backward(st: Stages, b_end: float, b_end_lo: float | None = None
     lows[s] = highs[s] = hi = lo = b_end
     if b_end_lo is not None:
         lows[s] = lo = b_end_lo
+    ref_lo, ref_hi = (ref[0].tolist(), ref[1].tolist()) if ref is not None else ([], [])
     scale = b_end
     for k in range(s - 1, -1, -1):
         yh = hi if hi < y_hi[k] else y_hi[k]
@@ -280,6 +285,10 @@ def backward(st: Stages, b_end: float, b_end_lo: float | None = None
         lows[k], highs[k] = lo, hi
         if hi > scale:
             scale = hi
+        if ref is not None and lo == ref_lo[k] and hi == ref_hi[k]:
+            out_lo, out_hi = np.array(lows), np.array(highs)
+            out_lo[:k], out_hi[:k] = ref[0][:k], ref[1][:k]
+            return out_lo, out_hi, -1
     return np.array(lows), np.array(highs), -1
 
 
