@@ -146,6 +146,7 @@ def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
 
     # the passes of the cyclic search, kept: the last feasible one is the answer's
     passes: dict[float, tuple[np.ndarray, np.ndarray, int]] = {}
+    ahead: dict[float, tuple[np.ndarray, int]] = {}
     ref: list[tuple[np.ndarray, np.ndarray]] = []
     if cyclic:
         def sets(x: float) -> tuple[np.ndarray, np.ndarray, int]:
@@ -159,7 +160,8 @@ def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
             k_lo, k_hi, empty = sets(x)
             if empty >= 0 or not start_ok(x, k_lo, k_hi):
                 return False
-            return forward(st, k_lo, k_hi, min(max(x, k_lo[0]), k_hi[0]))[1] < 0
+            ahead[x] = forward(st, k_lo, k_hi, min(max(x, k_lo[0]), k_hi[0]))
+            return ahead[x][1] < 0
 
         def start_top(lo: float, hi: float) -> float | None:
             k_lo, k_hi, empty = backward(st, hi, lo)
@@ -176,7 +178,8 @@ def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
     if not start_ok(b_start, k_lo, k_hi):
         return None, (f"start speed² {b_start:.6g} m²/s² is outside the controllable set "
                       f"[{k_lo[0]:.6g}, {k_hi[0]:.6g}] m²/s²")
-    b, stuck = forward(st, k_lo, k_hi, min(max(b_start, k_lo[0]), k_hi[0]))
+    b, stuck = ahead[b_start] if b_start == b_end and b_start in ahead else forward(
+        st, k_lo, k_hi, min(max(b_start, k_lo[0]), k_hi[0]))
     if stuck >= 0:
         return None, f"forward pass lost controllability at s = {s[stuck]:.6g} m"
     b[-1] = b_end
