@@ -363,6 +363,23 @@ def _accept_jerk(problem: Problem, st: banded_ipm.Structure, res: banded_ipm.Res
                    f"{dual:.1e}, primal {primal:.0e}, complementarity {comp:.0e})")
 
 
+def _floor_exit(problem: Problem, st: banded_ipm.Structure,
+                options: banded_ipm.Options | None) -> banded_ipm.Options | None:
+    """The first solve's options with the floor exit on where jerk rows are written.
+
+    An answer at its error floor is accepted there (:func:`_accept_jerk`), so the solver
+    may stop as soon as it is at one (:attr:`banded_ipm.Options.floor_exit`) rather than
+    after ``stall_window`` flat iterations. ``None`` stays the solver's default
+    (:data:`banded_ipm.FIRST_OPTIONS` for a fixed cycle time) plus the exit.
+    """
+    if not (JERK_ACCEPTABLE and st.jerk is not None and st.jerk.r):
+        return options
+    if options is None:
+        fixed = problem.cycle_time.kind == "fixed" and problem.cycle_time.value is not None
+        options = banded_ipm.FIRST_OPTIONS if fixed else banded_ipm.Options()
+    return dataclasses.replace(options, floor_exit=JERK_FLOOR_ERROR)
+
+
 def _tighten_jerk(problem: Problem, att: _Attempt, v0: np.ndarray, lo: np.ndarray,
                   hi: np.ndarray, smoothing: float) -> None:
     """Tighten the jerk rows where the sampled jerk exceeds a limit, and solve again.
@@ -410,9 +427,9 @@ def _tighten_jerk(problem: Problem, att: _Attempt, v0: np.ndarray, lo: np.ndarra
             st = banded_ipm.Structure(problem, rows | {("jerk", j) for j in need})
         st = st.with_jerk_scale(problem, scale)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            res2, att.senses = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
-                                                         smoothing=smoothing,
-                                                         options=options)
+            res2, att.senses = banded_ipm.solve_time_law(
+                problem, st, v0, lo, hi, smoothing=smoothing,
+                options=_floor_exit(problem, st, options))
         _accept_jerk(problem, st, res2)
         att.iterations += res2.iterations
         att.ipm_time += res2.solve_time
@@ -479,9 +496,9 @@ def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
             out.rounds += 1
             res: banded_ipm.Result | None
             try:
-                res, out.senses = banded_ipm.solve_time_law(problem, st, v0, lo, hi,
-                                                            smoothing=smoothing,
-                                                            warm=warm_state, options=options)
+                res, out.senses = banded_ipm.solve_time_law(
+                    problem, st, v0, lo, hi, smoothing=smoothing, warm=warm_state,
+                    options=_floor_exit(problem, st, options))
                 _accept_jerk(problem, st, res)
                 out.iterations += res.iterations
                 out.ipm_time += res.solve_time

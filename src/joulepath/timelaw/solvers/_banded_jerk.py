@@ -110,9 +110,7 @@ class JerkBlock:
         # per interval k: coefficients of (b_k, b_{k+1}) in q̈⁺_k, q̈⁻_{k+1}; 1/Δt_k in √b
         cols_l: list[np.ndarray] = []
         cols_p: list[np.ndarray] = []
-        cols_s: list[np.ndarray] = []
         cols_p2: list[np.ndarray] = []
-        cols_s2: list[np.ndarray] = []
         bounds: list[np.ndarray] = []
         self.kinds: list[tuple[str, int]] = []
         s_k = np.zeros((3, m))
@@ -149,9 +147,7 @@ class JerkBlock:
                     continue
                 cols_l.append(jump)
                 cols_p.append(rate_k if kind == "window_low" else rate_k * pad)
-                cols_s.append(s_k)
                 cols_p2.append(0.5 * dt_c * (acc_l1 - acc_r1) * pad)
-                cols_s2.append(s_k1)
                 bounds.append(np.where(pad, pair, lim[:-1] if kind == "window_low" else big))
                 self.kinds.append((kind, j))
                 codes.append(code)
@@ -168,9 +164,7 @@ class JerkBlock:
                     ends[:, 0] = acc_r[:, 0]
                 cols_l.append(ends)
                 cols_p.append(zero)
-                cols_s.append(zero)
                 cols_p2.append(zero)
-                cols_s2.append(zero)
                 bounds.append(b_rest)
                 self.kinds.append(("rest", j))
                 codes.append(0)
@@ -179,19 +173,24 @@ class JerkBlock:
                 real.append(ends_at)
         r = len(bounds)
         self.r = r
+        # The inverse interval times S, S_2 are the same for every column (a row of a
+        # family without a rate term has P = P_2 = 0, so its S does not matter), so they
+        # are kept as (3, M, 1) and every S·w is an (M, 1) vector: bench/SOLVER_NOTES.md
+        # (ipmspeed) — the jerk rows were a third of an iteration's work at N = 1000.
+        self.sc = s_k[..., None]
+        self.sc2 = s_k1[..., None]
         if r:
             bnd = np.stack(bounds, axis=1)  # (M, R)
             self.lc = np.stack(cols_l, axis=2) / bnd  # (3, M, R)
             self.pc = np.stack(cols_p, axis=2) / bnd
-            self.sc = np.stack(cols_s, axis=2)
             self.pc2 = np.stack(cols_p2, axis=2) / bnd
-            self.sc2 = np.stack(cols_s2, axis=2)
             self.has_l = bool(np.any(self.lc != 0))
         else:
-            self.lc = self.pc = self.sc = self.pc2 = self.sc2 = np.zeros((3, m, 0))
+            self.lc = self.pc = self.pc2 = np.zeros((3, m, 0))
             self.has_l = False
         # the jump count's argument x = Δt_c σ_x, σ_x = the mean of 1/Δt_k and 1/Δt_{k+1}
-        # where a second interval exists (the window rows), else 1/Δt_k
+        # where a second interval exists (the window rows), else 1/Δt_k; the same for
+        # every column whose jump count depends on it (codes 1, 2), (3, M, 1)
         two = np.any(self.sc2 != 0, axis=0, keepdims=True)
         self.sx = np.where(two, 0.5 * (self.sc + self.sc2), self.sc)
         self.dt_c = dt_c
@@ -208,6 +207,10 @@ class JerkBlock:
             regular = step > 0 and np.array_equal(cols, np.arange(cols[0], cols[-1] + 1, step))
             self._by_code.append((code, slice(int(cols[0]), int(cols[-1]) + 1, step)
                                   if regular else cols))
+        # which of the three nodes each coefficient block involves at all (P has no
+        # b_{k+2} term, P_2 no b_k term): the products with zero blocks are skipped
+        self._nz = {name: tuple(i for i in range(3) if np.any(getattr(self, name)[i] != 0))
+                    for name in ("pc", "pc2", "lc", "sc", "sc2", "sx")}
         #: which (anchor, column) entries are rows of :func:`jerk_rows` (others pad), (M, R)
         self.real = (np.stack(real, axis=1) if real else np.zeros((m, 0), dtype=bool))
 
@@ -220,27 +223,44 @@ class JerkBlock:
         u = np.maximum(u, 0.0)
         return u, np.sqrt(u)
 
-    def _count(self, sw: np.ndarray, derivatives: bool
+    def _count(self, sw: np.ndarray, r: int, derivatives: bool
                ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-        """Jump counts G(x), x = Δt_c S·w, and dG/d(S·w), d²G/d(S·w)², each (M, R)."""
-        g = np.ones_like(sw)
-        gp = np.zeros_like(sw) if derivatives else None
-        gpp = np.zeros_like(sw) if derivatives else None
+        """Jump counts G(x), x = Δt_c σ_x, and dG/dσ_x, d²G/dσ_x², each (M, R).
+
+        ``sw`` = σ_x (M, 1), the same for every column; each code's count is computed
+        once on it and broadcast into that code's columns.
+        """
+        m = sw.shape[0]
+        g = np.ones((m, r))
+        gp = np.zeros((m, r)) if derivatives else None
+        gpp = np.zeros((m, r)) if derivatives else None
         for code, cols in self._by_code:
-            c, c1, c2 = _counts(code, self.dt_c * sw[:, cols])
+            c, c1, c2 = _counts(code, self.dt_c * sw)
             g[:, cols] = c
             if gp is not None and gpp is not None:
                 gp[:, cols] = self.dt_c * c1
                 gpp[:, cols] = self.dt_c**2 * c2
         return g, gp, gpp
 
+    def _dot(self, name: str, u: np.ndarray) -> np.ndarray:
+        """Σ_i c[i] u[i] over the nonzero node blocks i of coefficient ``name``."""
+        c = getattr(self, name)
+        nz = self._nz[name]
+        if not nz:
+            return np.zeros((c.shape[1], c.shape[2]))
+        out = c[nz[0]] * u[nz[0]]
+        for i in nz[1:]:
+            out = out + c[i] * u[i]
+        return np.asarray(out)
+
     def values(self, b: np.ndarray) -> np.ndarray:
         """The rows' values r at b (N,), (M, R)."""
         u, w = self._nodes(b)
-        out = _dot(self.pc, u) * _dot(self.sc, w) + _dot(self.pc2, u) * _dot(self.sc2, w)
+        out = self._dot("pc", u) * self._dot("sc", w) + \
+            self._dot("pc2", u) * self._dot("sc2", w)
         if self.has_l:
-            cnt, _, _ = self._count(_dot(self.sx, w), False)
-            out = out + _dot(self.lc, u) * cnt
+            cnt, _, _ = self._count(self._dot("sx", w), self.r, False)
+            out = out + self._dot("lc", u) * cnt
         return np.asarray(out)
 
     def evaluate(self, b: np.ndarray) -> JerkValues:
@@ -251,6 +271,8 @@ class JerkBlock:
         ∂f/∂u_i = Σ_t [P_ti σ_t + (P_t·u) ∂σ_ti] + L_i G + (L·u) G′ ∂σ_xi and
         ∂²f/∂u_i∂u_j = Σ_t [P_ti ∂σ_tj + P_tj ∂σ_ti + δ_ij (P_t·u) ∂²σ_ti]
         + G′ (L_i ∂σ_xj + L_j ∂σ_xi) + (L·u) (G″ ∂σ_xi ∂σ_xj + δ_ij G′ ∂²σ_xi).
+        Zero blocks of the coefficients (:attr:`_nz`) are skipped; the S factors are
+        (M, 1) columns shared by every row.
         """
         u, w = self._nodes(b)
         with np.errstate(divide="ignore"):
@@ -258,38 +280,58 @@ class JerkBlock:
         half = [0.5 * iw[i] for i in range(3)]
         quart = [-0.25 * iw[i] ** 3 for i in range(3)]
         pairs = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
-        f = np.zeros(self.pc.shape[1:])
-        g = [np.zeros_like(f) for _ in range(3)]
-        h = [np.zeros_like(f) for _ in pairs]
-        for pc, sc in ((self.pc, self.sc), (self.pc2, self.sc2)):
-            pu, sw = _dot(pc, u), _dot(sc, w)
+        shape = self.pc.shape[1:]
+        f: np.ndarray = np.zeros(shape)
+        g: list[np.ndarray | float] = [0.0, 0.0, 0.0]
+        h: list[np.ndarray | float] = [0.0] * len(pairs)
+
+        def add(acc: list[np.ndarray | float], q: int, term: np.ndarray) -> None:
+            acc[q] = term if isinstance(acc[q], float) else acc[q] + term
+
+        for pn, sn in (("pc", "sc"), ("pc2", "sc2")):
+            pc, sc = getattr(self, pn), getattr(self, sn)
+            pnz, snz = self._nz[pn], self._nz[sn]
+            if not pnz:
+                continue
+            pu, sw = self._dot(pn, u), self._dot(sn, w)
             f = f + pu * sw
-            dsw = [sc[i] * half[i] for i in range(3)]
+            dsw = {i: sc[i] * half[i] for i in snz}  # (M, 1) each
             for i in range(3):
-                g[i] = g[i] + pc[i] * sw + pu * dsw[i]
+                if i in pnz:
+                    add(g, i, pc[i] * sw)
+                if i in snz:
+                    add(g, i, pu * dsw[i])
             for q, (i, jj) in enumerate(pairs):
-                h[q] = h[q] + pc[i] * dsw[jj] + pc[jj] * dsw[i]
-                if i == jj:
-                    h[q] = h[q] + pu * sc[i] * quart[i]
+                if i in pnz and jj in snz:
+                    add(h, q, pc[i] * dsw[jj])
+                if jj in pnz and i in snz:
+                    add(h, q, pc[jj] * dsw[i])
+                if i == jj and i in snz:
+                    add(h, q, pu * (sc[i] * quart[i]))
         if self.has_l:
             lc, sx = self.lc, self.sx
-            cnt, gp, gpp = self._count(_dot(sx, w), True)
+            lnz, xnz = self._nz["lc"], self._nz["sx"]
+            cnt, gp, gpp = self._count(self._dot("sx", w), self.r, True)
             assert gp is not None and gpp is not None
-            lu = _dot(lc, u)
+            lu = self._dot("lc", u)
             f = f + lu * cnt
-            dsx = [sx[i] * half[i] for i in range(3)]
+            dsx = {i: sx[i] * half[i] for i in xnz}  # (M, 1) each
             lg = lu * gp
             for i in range(3):
-                g[i] = g[i] + lc[i] * cnt + lg * dsx[i]
+                if i in lnz:
+                    add(g, i, lc[i] * cnt)
+                if i in xnz:
+                    add(g, i, lg * dsx[i])
             curv = lu * gpp
             for q, (i, jj) in enumerate(pairs):
-                h[q] = h[q] + gp * (lc[i] * dsx[jj] + lc[jj] * dsx[i]) \
-                    + curv * dsx[i] * dsx[jj]
-                if i == jj:
-                    h[q] = h[q] + lg * sx[i] * quart[i]
-        return JerkValues(f, (g[0], g[1], g[2]), tuple(h))
-
-
-def _dot(c: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Σ_i c[i] u[i] over the three nodes of each anchor: (3, M, R) · (3, M, 1) -> (M, R)."""
-    return c[0] * u[0] + c[1] * u[1] + c[2] * u[2]
+                if i in lnz and jj in xnz:
+                    add(h, q, gp * (lc[i] * dsx[jj]))
+                if jj in lnz and i in xnz:
+                    add(h, q, gp * (lc[jj] * dsx[i]))
+                if i in xnz and jj in xnz:
+                    add(h, q, curv * (dsx[i] * dsx[jj]))
+                if i == jj and i in xnz:
+                    add(h, q, lg * (sx[i] * quart[i]))
+        full = [np.broadcast_to(x, shape) if isinstance(x, np.ndarray) else np.zeros(shape)
+                for x in (*g, *h)]
+        return JerkValues(f, (full[0], full[1], full[2]), tuple(full[3:]))

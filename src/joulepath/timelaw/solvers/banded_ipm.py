@@ -147,6 +147,20 @@ class Options:
     # 8000 absolute 15/11/10/13/13/10 → 15/12/9/9/9/9, no_regen 8/11/15/15/9/9 →
     # 8/11/10/14/16/9 (bench/SOLVER_NOTES.md, round 5).
     corrector: bool | None = None
+    # Stop at the last barrier level, unsuccessful ("stagnated (error floor ...)"), once
+    # primal infeasibility and complementarity meet tol, the stationarity error is at
+    # most floor_exit and the error has made no new low (by 1/progress_factor) over the
+    # last FLOOR_EXIT_WINDOW iterations: a caller that accepts such a floor (energy-
+    # optimal with jerk rows, energy_optimal.JERK_FLOOR_ERROR) is told at once instead
+    # of after stall_window flat iterations. None: off.
+    floor_exit: float | None = None
+
+
+#: Iterations without a new low of the error before :attr:`Options.floor_exit` stops.
+#: Thesis circle 6-DOF, jerk rows, N = 1000 at 1.25 T_min: the error reaches its floor
+#: (4-7e-6, |P| kinks) and then wanders there; the stall rule (8 flat iterations) spent
+#: 8 of 36 iterations on it, this rule 3 (bench/SOLVER_NOTES.md, ipmspeed).
+FLOOR_EXIT_WINDOW = 3
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
@@ -181,6 +195,17 @@ EQUALITY_OPTIONS = Options(max_iter=400, mu_budget=300, stall_window=40, mu_powe
 #: step could take it from 9e-7 to 1e-17 (no_regen, thesis circle 6-DOF N = 1000 at
 #: μ = 1e-11), where it read 2.2e-16, its dual jumped to 5e4 and the solve stalled.
 TIME_SLACK_TAU = 0.99
+
+
+#: Where the exact restoration of the cycle-time row (the trial point scaled uniformly
+#: onto T's linearisation) pushes a few limit rows past their trial slacks, keep the
+#: restoration and reset those rows' slacks only (to the merit function's minimiser
+#: max(c, μ/ν); their miss is charged as ℓ1 infeasibility) instead of dropping the
+#: restoration. Dropped, the trial point violated the curved row T ≤ T_fix (merit
+#: +inf) and the step was halved: near T_min the step to the fraction to the boundary,
+#: which takes one slack to ~1e-8, failed so in 30 of 46 iterations (thesis circle
+#: 6-DOF, jerk rows, N = 1000, 1.25 T_min; bench/SOLVER_NOTES.md, ipmspeed).
+RESTORE_RESET = True
 
 
 #: Settings of the first solve of a fixed cycle time (the row T ≤ T_fix): it stops at
@@ -725,12 +750,17 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         dl_ = vv[free] - lo[free]
         du_ = hi[has_hi] - vv[has_hi]
         if np.any(dl_ <= 0) or np.any(du_ <= 0) or np.any(ss <= 0):
+            if _TRACE:
+                print(f"      merit inf: lo {np.sum(dl_ <= 0)} hi {np.sum(du_ <= 0)} "
+                      f"slacks {np.sum(ss <= 0)} {np.argwhere(ss <= 0)[:3].tolist()}")
             return np.inf, np.inf
         bar = e.f - mu * (np.sum(np.log(dl_)) + np.sum(np.log(du_)) + np.sum(np.log(ss)))
         cc = np.stack([1.0 - e.row_f, 1.0 + e.row_f])
         inf = float(np.sum(np.abs(cc - ss)) + np.sum(np.abs(e.e)))
         if e.c_t is not None:
             if e.c_t <= 0:
+                if _TRACE:
+                    print(f"      merit inf: c_t {e.c_t:.3e}")
                 return np.inf, np.inf
             bar -= mu * np.log(e.c_t)
         return float(bar), inf
@@ -782,6 +812,14 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             continue
         history.append(err)
         f_history.append(ev.f)
+        if (opt.floor_exit is not None and at_min and len(history) > FLOOR_EXIT_WINDOW
+                and max(last_parts[1], last_parts[2]) <= opt.tol
+                and last_parts[0] <= opt.floor_exit
+                and min(history[-FLOOR_EXIT_WINDOW:])
+                > opt.progress_factor * min(history[:-FLOOR_EXIT_WINDOW])):
+            message = (f"stagnated (error floor {err:.1e}: no new low over "
+                       f"{FLOOR_EXIT_WINDOW} iterations at mu {mu:.1e})")
+            break
         window = history[-opt.stall_window - 1:]
         # The error floor a few barrier levels above μ_min (see energy_optimal's
         # FLOOR_MU_MIN): err ≤ κμ cannot be reached, so μ no longer falls, while the
@@ -1049,6 +1087,14 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 er = evaluate(vr, None, True)
                 # move the slacks with the rows so the restoration adds no infeasibility
                 sr = st_ + np.stack([et.row_f - er.row_f, er.row_f - et.row_f])
+                if _TRACE:
+                    print(f"      restore: c_t {et.c_t:.3e} -> {er.c_t:.3e} target {stt:.3e} "
+                          f"slacks <= 0 {np.sum(sr <= 0)} min st_ {np.min(st_):.2e}")
+                if RESTORE_RESET and not np.all(sr > 0) and er.c_t is not None \
+                        and er.c_t > 0:
+                    # the few rows the scaling pushed past their slack: reset those slacks
+                    # (see RESTORE_RESET); the merit function charges what they miss
+                    sr = np.where(sr > 0, sr, _slack_reset(er, mu, nu))
                 if np.all(sr > 0):
                     vt, st_, et = vr, sr, er
             bt, it = merit_parts(et, vt, st_, stt)
@@ -1059,6 +1105,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 br, ir = merit_parts(et, vt, sr_, stt)
                 if br + nu * ir < bt + nu * it:
                     st_, bt, it = sr_, br, ir
+            if _TRACE:
+                print(f"      trial alpha {alpha:.3e} dbar {bt - bar0:.3e} dinf {it - inf0:.3e} "
+                      f"armijo {armijo:.3e} df {et.f - ev.f:.3e} restore {restore}")
             if bt + nu * it <= phi0 + armijo + 1e-12 * abs(phi0):
                 accepted = True
                 break
