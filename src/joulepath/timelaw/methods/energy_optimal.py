@@ -363,21 +363,48 @@ def _accept_jerk(problem: Problem, st: banded_ipm.Structure, res: banded_ipm.Res
                    f"{dual:.1e}, primal {primal:.0e}, complementarity {comp:.0e})")
 
 
-def _floor_exit(problem: Problem, st: banded_ipm.Structure,
-                options: banded_ipm.Options | None) -> banded_ipm.Options | None:
-    """The first solve's options with the floor exit on where jerk rows are written.
+#: With jerk rows, the first solve's stall window (iterations of a flat error before
+#: it gives up; the solver's default is 8). At N = 4000 (thesis circle 6-DOF, 1.25 T_min)
+#: the error sat at 9.3e-2 for 5-8 iterations at the last barrier level and then fell
+#: to its floor in three; with 8 the solve was declared stalled, the patient retry and
+#: the time-optimal start failed as well and the call fell back to IPOPT.
+JERK_STALL_WINDOW = 20
+
+#: With jerk rows, the last barrier level in absolute terms: JERK_MU_MIN on grids of up
+#: to JERK_MU_GRID intervals, growing in proportion to N − 1 beyond (the solver's
+#: μ_min is per interval of a 1000-interval grid, so it fell as 1/N on finer grids).
+#: The error floor of the |P| kinks rises as μ falls and as the grid is refined (see
+#: :data:`FLOOR_MU_MIN`); thesis circle 6-DOF at 1.25 T_min, stationarity at μ = 1e-11:
+#: 4e-6 / 2.5e-5 / 7.5e-5 / 1.5e-4 at N = 1000 / 2000 / 4000 / 8000, the last above
+#: :data:`JERK_FLOOR_ERROR`; at 4e-11, N = 8000: 2.7e-5. The scaled μ_min (2.5e-12) left
+#: N = 4000 at 2-4e-4 (bench/SOLVER_NOTES.md, ipmspeed). Grids up to 1001 points are
+#: unchanged.
+JERK_MU_MIN = 1e-11
+JERK_MU_GRID = 2000
+
+
+def _jerk_options(problem: Problem, st: banded_ipm.Structure,
+                  options: banded_ipm.Options | None) -> banded_ipm.Options | None:
+    """The first solve's options where jerk rows are written; else ``options``.
 
     An answer at its error floor is accepted there (:func:`_accept_jerk`), so the solver
     may stop as soon as it is at one (:attr:`banded_ipm.Options.floor_exit`) rather than
-    after ``stall_window`` flat iterations. ``None`` stays the solver's default
-    (:data:`banded_ipm.FIRST_OPTIONS` for a fixed cycle time) plus the exit.
+    after ``stall_window`` flat iterations; the stall window is
+    :data:`JERK_STALL_WINDOW` at least and the last barrier level at least
+    :data:`JERK_MU_MIN` in absolute terms. ``None`` stands for the solver's default
+    (:data:`banded_ipm.FIRST_OPTIONS` for a fixed cycle time).
     """
     if not (JERK_ACCEPTABLE and st.jerk is not None and st.jerk.r):
         return options
     if options is None:
         fixed = problem.cycle_time.kind == "fixed" and problem.cycle_time.value is not None
         options = banded_ipm.FIRST_OPTIONS if fixed else banded_ipm.Options()
-    return dataclasses.replace(options, floor_exit=JERK_FLOOR_ERROR)
+    intervals = max(problem.path.n - 1, 1)
+    mu_unit = min(1.0, options.mu_intervals / intervals)
+    floor = JERK_MU_MIN * max(1.0, intervals / JERK_MU_GRID)  # absolute
+    return dataclasses.replace(options, floor_exit=JERK_FLOOR_ERROR,
+                               stall_window=max(options.stall_window, JERK_STALL_WINDOW),
+                               mu_min=max(options.mu_min, floor / mu_unit))
 
 
 def _tighten_jerk(problem: Problem, att: _Attempt, v0: np.ndarray, lo: np.ndarray,
@@ -429,7 +456,7 @@ def _tighten_jerk(problem: Problem, att: _Attempt, v0: np.ndarray, lo: np.ndarra
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             res2, att.senses = banded_ipm.solve_time_law(
                 problem, st, v0, lo, hi, smoothing=smoothing,
-                options=_floor_exit(problem, st, options))
+                options=_jerk_options(problem, st, options))
         _accept_jerk(problem, st, res2)
         att.iterations += res2.iterations
         att.ipm_time += res2.solve_time
@@ -498,7 +525,7 @@ def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
             try:
                 res, out.senses = banded_ipm.solve_time_law(
                     problem, st, v0, lo, hi, smoothing=smoothing, warm=warm_state,
-                    options=_floor_exit(problem, st, options))
+                    options=_jerk_options(problem, st, options))
                 _accept_jerk(problem, st, res)
                 out.iterations += res.iterations
                 out.ipm_time += res.solve_time

@@ -207,6 +207,12 @@ TIME_SLACK_TAU = 0.99
 #: 6-DOF, jerk rows, N = 1000, 1.25 T_min; bench/SOLVER_NOTES.md, ipmspeed).
 RESTORE_RESET = True
 
+#: A trial point of the line search that the restoration scales onto the cycle-time
+#: row's linearisation is not evaluated itself: its cycle time decides, and its limit
+#: rows' values (to move the slacks along) are all of it that is used (as the equality
+#: solve already did). One values-only evaluation fewer per trial where T binds.
+LAZY_TRIAL = True
+
 
 #: Settings of the first solve of a fixed cycle time (the row T ≤ T_fix): it stops at
 #: the first iterate near a barrier optimum (error ≤ 0.1) where T is more than 1 %
@@ -694,6 +700,16 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             e.e_hess = [*e.e_hess, ("time", 1.0 / t_fix)]
         return e
 
+    def trial_rows(b: np.ndarray) -> np.ndarray:
+        """The limit rows' values at b (2, M, R), as evaluate() appends them."""
+        f_t = st.row_values(b)
+        if extra is not None:
+            f_t = np.concatenate([f_t, extra[0] * b[:-1, None] + extra[1] * b[1:, None]],
+                                 axis=1)
+        if jerk_block is not None:
+            f_t = np.concatenate([f_t, jerk_block.values(b)], axis=1)
+        return f_t
+
     ev = _Eval(st, problem, v, 1e-12, 1.0, 0.0, t_ref, None, sense or 1.0)
     fscale = max(abs(ev.f), 1e-8)
     if warm is not None:
@@ -802,7 +818,14 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 and ev.c_t > opt.time_exit and err <= opt.time_exit_error:
             message = "the cycle-time row does not bind"
             break
-        if err <= opt.kappa * mu and not at_min:
+        # With the floor exit on, a level whose error is acceptable but has made no new
+        # low for FLOOR_EXIT_WINDOW iterations ends as well: its error floor lies above
+        # κμ (N = 8000, jerk rows: 1.7e-7 at μ = 4e-9, the level's budget spent there).
+        floor_level = (opt.floor_exit is not None and not at_min and err <= opt.acceptable_tol
+                       and len(history) > FLOOR_EXIT_WINDOW
+                       and min(history[-FLOOR_EXIT_WINDOW:])
+                       > opt.progress_factor * min(history[:-FLOOR_EXIT_WINDOW]))
+        if (err <= opt.kappa * mu or floor_level) and not at_min:
             history, f_history = [], []
             mu_ref = mu / mu_unit
             mu = max(mu_min, mu_unit * min(opt.mu_linear * mu_ref, mu_ref**opt.mu_power))
@@ -1058,6 +1081,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             vt = v + alpha * dv
             st_ = s + alpha * ds_
             stt = s_t + alpha * dst
+            et_: _Eval | None = None
             if equality:
                 # T = T_fix: the trial point is always restored (below), so only its
                 # cycle time and row values are needed, not a whole evaluation.
@@ -1066,29 +1090,31 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 if abs(t_trial / t_fix - 1.0) > 1e-15:
                     vr = _restore_time(st, vt, 0.0, t_fix, lo, hi, free, 1.0)
                     er = evaluate(vr, None, True)
-                    f_t = st.row_values(vt)
-                    if extra is not None:
-                        f_t = np.concatenate(
-                            [f_t, extra[0] * vt[:-1, None] + extra[1] * vt[1:, None]], axis=1)
-                    if jerk_block is not None:
-                        f_t = np.concatenate([f_t, jerk_block.values(vt)], axis=1)
+                    f_t = trial_rows(vt)
                     sr = st_ + np.stack([f_t - er.row_f, er.row_f - f_t])
                     if np.all(sr > 0):
                         vt, st_, restored = vr, sr, er
                 et = restored if restored is not None else evaluate(vt, None, True)
                 restore = False
             else:
-                et = evaluate(vt, None, True)
-                restore = ev.c_t is not None and et.c_t is not None and et.c_t < stt
+                if LAZY_TRIAL and ev.c_t is not None:
+                    # only the trial's cycle time decides whether it is restored, and a
+                    # restored trial needs only its row values (below)
+                    t_trial = st.cycle_time(np.sqrt(np.maximum(vt, 0.0)))
+                    restore = sense * (1.0 - t_trial / float(ct.value)) < stt  # type: ignore[arg-type]
+                else:
+                    et_ = evaluate(vt, None, True)
+                    restore = ev.c_t is not None and et_.c_t is not None and et_.c_t < stt
             if restore:
                 # the exact correction of the curved row: T back on its linearisation
                 vr = _restore_time(st, vt, stt, float(ct.value), lo, hi,  # type: ignore[arg-type]
                                    free, sense)
                 er = evaluate(vr, None, True)
+                f_t = trial_rows(vt) if et_ is None else et_.row_f
                 # move the slacks with the rows so the restoration adds no infeasibility
-                sr = st_ + np.stack([et.row_f - er.row_f, er.row_f - et.row_f])
+                sr = st_ + np.stack([f_t - er.row_f, er.row_f - f_t])
                 if _TRACE:
-                    print(f"      restore: c_t {et.c_t:.3e} -> {er.c_t:.3e} target {stt:.3e} "
+                    print(f"      restore: c_t -> {er.c_t:.3e} target {stt:.3e} "
                           f"slacks <= 0 {np.sum(sr <= 0)} min st_ {np.min(st_):.2e}")
                 if RESTORE_RESET and not np.all(sr > 0) and er.c_t is not None \
                         and er.c_t > 0:
@@ -1096,7 +1122,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                     # (see RESTORE_RESET); the merit function charges what they miss
                     sr = np.where(sr > 0, sr, _slack_reset(er, mu, nu))
                 if np.all(sr > 0):
-                    vt, st_, et = vr, sr, er
+                    vt, st_, et_ = vr, sr, er
+            if not equality:
+                et = et_ if et_ is not None else evaluate(vt, None, True)
             bt, it = merit_parts(et, vt, st_, stt)
             if bt + nu * it > phi0 + armijo + 1e-12 * abs(phi0):
                 # The rows' curvature made the step infeasible: try the slacks that
