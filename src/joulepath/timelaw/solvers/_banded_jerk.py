@@ -302,10 +302,14 @@ class JerkBlock:
                 if i in snz:
                     add(g, i, pu * dsw[i])
             for q, (i, jj) in enumerate(pairs):
-                if i in pnz and jj in snz:
-                    add(h, q, pc[i] * dsw[jj])
-                if jj in pnz and i in snz:
-                    add(h, q, pc[jj] * dsw[i])
+                if i == jj:
+                    if i in pnz and i in snz:
+                        add(h, q, pc[i] * (2.0 * dsw[i]))
+                else:
+                    if i in pnz and jj in snz:
+                        add(h, q, pc[i] * dsw[jj])
+                    if jj in pnz and i in snz:
+                        add(h, q, pc[jj] * dsw[i])
                 if i == jj and i in snz:
                     add(h, q, pu * (sc[i] * quart[i]))
         if self.has_l:
@@ -323,11 +327,16 @@ class JerkBlock:
                 if i in xnz:
                     add(g, i, lg * dsx[i])
             curv = lu * gpp
+            gl = {i: gp * lc[i] for i in lnz}  # G′ L_i, (M, R)
             for q, (i, jj) in enumerate(pairs):
-                if i in lnz and jj in xnz:
-                    add(h, q, gp * (lc[i] * dsx[jj]))
-                if jj in lnz and i in xnz:
-                    add(h, q, gp * (lc[jj] * dsx[i]))
+                if i == jj:
+                    if i in lnz and i in xnz:
+                        add(h, q, gl[i] * (2.0 * dsx[i]))
+                else:
+                    if i in lnz and jj in xnz:
+                        add(h, q, gl[i] * dsx[jj])
+                    if jj in lnz and i in xnz:
+                        add(h, q, gl[jj] * dsx[i])
                 if i in xnz and jj in xnz:
                     add(h, q, curv * (dsx[i] * dsx[jj]))
                 if i == jj and i in xnz:

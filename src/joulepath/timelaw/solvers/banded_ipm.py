@@ -759,6 +759,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
 
     corrector = (opt.corrector if opt.corrector is not None else ct.kind != "fixed") \
         and not equality
+    # (μ, barrier objective, ℓ1 infeasibility) of the accepted trial point, which is
+    # the next iterate: its merit is not computed again
+    merit_here: tuple[float, float, float] | None = None
 
     def merit_parts(e: _Eval, vv: np.ndarray, ss: np.ndarray, sst: float) -> tuple[float,
                                                                                     float]:
@@ -980,6 +983,11 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         tau = max(0.99, 1.0 - mu)
 
         def max_step(x: np.ndarray, dx: np.ndarray, tau: float = tau) -> float:
+            if x.size > 64:
+                # the same quotients without the boolean gathers (x > 0 inside)
+                q = np.divide(x, dx, out=np.full(x.shape, -np.inf), where=dx < 0)
+                low = float(np.max(q, initial=-np.inf))
+                return 1.0 if low == -np.inf else float(min(1.0, -tau * low))
             neg = dx < 0
             if not np.any(neg):
                 return 1.0
@@ -1056,7 +1064,12 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                       f"ds {ds_[i]:.2e} z {z[i]:.2e} dz {dz[i]:.2e} mu/s {mu / s[i]:.2e}")
 
         # ----- line search on the ℓ1 merit function
-        bar0, inf0 = merit_parts(ev, v, s, s_t)
+        # the merit function at this point: the accepted trial's, unless μ changed since
+        if merit_here is not None and merit_here[0] == mu:
+            bar0, inf0 = merit_here[1], merit_here[2]
+        else:
+            bar0, inf0 = merit_parts(ev, v, s, s_t)
+        merit_here = None
         dbar = float((gf - np.where(free, mu / dl, 0.0) + np.where(has_hi, mu / du, 0.0)) @ dv
                      - np.sum(mu / s * ds_) - (mu / s_t * dst if ev.c_t is not None else 0.0))
         if inf0 > 1e-14:
@@ -1138,6 +1151,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                       f"armijo {armijo:.3e} df {et.f - ev.f:.3e} restore {restore}")
             if bt + nu * it <= phi0 + armijo + 1e-12 * abs(phi0):
                 accepted = True
+                merit_here = (mu, bt, it)
                 break
             if not soc_done and alpha == a_p and it > inf0 and border:
                 # Second-order correction for the curved equalities (cycle time).
@@ -1156,6 +1170,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                         if bs + nu * is_ <= phi0 + armijo:
                             vt, st_, et = vs, ss_, es
                             accepted = True
+                            merit_here = (mu, bs, is_)
                             break
             alpha *= 0.5
         if not accepted:
