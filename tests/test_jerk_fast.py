@@ -184,6 +184,26 @@ def test_fast_jerk_solve_matches_ipopt_on_the_same_rows(seed: int, factor: float
     assert np.max(np.abs(st_.jerk.values(res.v**2))) <= 1.0 + 1e-6
 
 
+def test_fast_jerk_call_matches_ipopt_on_the_same_rows(circle: Problem) -> None:
+    # The whole fast call (its first solve stops at the |P| kinks' error floor, its
+    # barrier ends at the jerk solves' level, trial points restored onto T = T_fix)
+    # against the IPOPT reference with every jerk row written at the plain limits: the
+    # fast answer holds every limit (verify, inside solve) and is no worse than the
+    # reference's optimum of the same or a larger set of rows.
+    t_min = minimum_time_of(circle, jerk=False).t_min
+    assert t_min is not None
+    p = circle.with_(cycle_time=CycleTime.fixed(1.25 * t_min))
+    sol = energy_optimal.solve(p)
+    assert sol.ok and sol.info.get("backend") == "fast", sol.info.get("fallback_reason")
+    state = sol.info["ipm_state"]
+    rows = ((set(state["jerk_joints"].tolist()), state["jerk_scale"]) if "jerk_scale" in state
+            else (set(range(p.robot.dof)), np.ones((p.path.n, p.robot.dof))))
+    ref = energy_optimal._solve_ipopt(p, jerk_fixed=rows)
+    assert ref.ok, ref.reason
+    assert sol.energy <= ref.energy * (1.0 + 1e-6), (sol.energy, ref.energy)
+    assert abs(sol.cycle_time - p.cycle_time.value) <= 1e-6 * p.cycle_time.value  # type: ignore[operator]
+
+
 def test_fast_jerk_answer_never_below_the_dp_relaxation(circle: Problem) -> None:
     t_min = minimum_time_of(circle, jerk=False).t_min
     assert t_min is not None
