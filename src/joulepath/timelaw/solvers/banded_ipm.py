@@ -1055,7 +1055,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                      "z": max_step(z.ravel(), dz.ravel()), "zl": max_step(zl[free], dzl[free]),
                      "zu": max_step(zu[has_hi], dzu[has_hi])}
             which = min(parts, key=parts.__getitem__)
-            print(f"    limits: {which} {parts[which]:.2e} a_d {a_d:.2e}")
+            prim = min(("rows", "lo", "hi"), key=parts.__getitem__)
+            print(f"    limits: {which} {parts[which]:.2e} a_d {a_d:.2e} (primal: {prim} "
+                  f"{parts[prim]:.2e})")
             if which == "rows" and s.size:  # no rows written: nothing to point at
                 neg = ds_ < 0
                 ratio = np.where(neg, -s / np.where(neg, ds_, -1.0), np.inf)
