@@ -1129,8 +1129,8 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 # move the slacks with the rows so the restoration adds no infeasibility
                 sr = st_ + np.stack([f_t - er.row_f, er.row_f - f_t])
                 if _TRACE:
-                    print(f"      restore: c_t -> {er.c_t:.3e} target {stt:.3e} "
-                          f"slacks <= 0 {np.sum(sr <= 0)} min st_ {np.min(st_):.2e}")
+                    print(f"      restore: c_t -> {er.c_t:.3e} target {stt:.3e} slacks <= 0 "
+                          f"{np.sum(sr <= 0)} min {np.min(st_, initial=np.inf):.2e}")
                 if RESTORE_RESET and not np.all(sr > 0) and er.c_t is not None \
                         and er.c_t > 0:
                     # the few rows the scaling pushed past their slack: reset those slacks
