@@ -154,6 +154,20 @@ class Options:
     # optimal with jerk rows, energy_optimal.JERK_FLOOR_ERROR) is told at once instead
     # of after stall_window flat iterations. None: off.
     floor_exit: float | None = None
+    # Where the exact restoration of the cycle-time row (the trial point scaled
+    # uniformly onto T's linearisation) pushes a few limit rows past their trial slacks,
+    # keep the restoration and reset those rows' slacks only (to the merit function's
+    # minimiser max(c, μ/ν); their miss is charged as ℓ1 infeasibility) instead of
+    # dropping it. Dropped, the trial violated the curved row T ≤ T_fix (merit +inf) and
+    # the step was halved: with jerk rows near T_min (cubic in ṡ, moved ~1e-3 by the
+    # scaling) the step to the fraction to the boundary, which takes one slack to ~1e-8,
+    # failed so in 30 of 46 iterations (thesis circle 6-DOF, N = 1000, 1.25 T_min:
+    # 46 → 36; bench/SOLVER_NOTES.md, ipmspeed). Off by default: on the UR5-like arm of
+    # tests/test_time_optimal_friction.py at 0.999 T_min it let the fast path answer
+    # (torque at 1.000012 of its limit, within verify's tolerance) where the contract is
+    # "infeasible below T_min" (the IPOPT path's T_min check); energy_optimal turns it
+    # on where jerk rows are written.
+    restore_reset: bool = False
 
 
 #: Iterations without a new low of the error before :attr:`Options.floor_exit` stops.
@@ -196,16 +210,6 @@ EQUALITY_OPTIONS = Options(max_iter=400, mu_budget=300, stall_window=40, mu_powe
 #: μ = 1e-11), where it read 2.2e-16, its dual jumped to 5e4 and the solve stalled.
 TIME_SLACK_TAU = 0.99
 
-
-#: Where the exact restoration of the cycle-time row (the trial point scaled uniformly
-#: onto T's linearisation) pushes a few limit rows past their trial slacks, keep the
-#: restoration and reset those rows' slacks only (to the merit function's minimiser
-#: max(c, μ/ν); their miss is charged as ℓ1 infeasibility) instead of dropping the
-#: restoration. Dropped, the trial point violated the curved row T ≤ T_fix (merit
-#: +inf) and the step was halved: near T_min the step to the fraction to the boundary,
-#: which takes one slack to ~1e-8, failed so in 30 of 46 iterations (thesis circle
-#: 6-DOF, jerk rows, N = 1000, 1.25 T_min; bench/SOLVER_NOTES.md, ipmspeed).
-RESTORE_RESET = True
 
 #: A trial point of the line search that the restoration scales onto the cycle-time
 #: row's linearisation is not evaluated itself: its cycle time decides, and its limit
@@ -1131,10 +1135,10 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 if _TRACE:
                     print(f"      restore: c_t -> {er.c_t:.3e} target {stt:.3e} slacks <= 0 "
                           f"{np.sum(sr <= 0)} min {np.min(st_, initial=np.inf):.2e}")
-                if RESTORE_RESET and not np.all(sr > 0) and er.c_t is not None \
+                if opt.restore_reset and not np.all(sr > 0) and er.c_t is not None \
                         and er.c_t > 0:
                     # the few rows the scaling pushed past their slack: reset those slacks
-                    # (see RESTORE_RESET); the merit function charges what they miss
+                    # (Options.restore_reset); the merit function charges what they miss
                     sr = np.where(sr > 0, sr, _slack_reset(er, mu, nu))
                 if np.all(sr > 0):
                     vt, st_, et_ = vr, sr, er
