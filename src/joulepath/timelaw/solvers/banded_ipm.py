@@ -988,10 +988,10 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
 
         def max_step(x: np.ndarray, dx: np.ndarray, tau: float = tau) -> float:
             if x.size > 64:
-                # the same quotients without the boolean gathers (x > 0 inside)
-                q = np.divide(x, dx, out=np.full(x.shape, -np.inf), where=dx < 0)
-                low = float(np.max(q, initial=-np.inf))
-                return 1.0 if low == -np.inf else float(min(1.0, -tau * low))
+                # the same quotients, bit for bit, without the boolean gathers
+                q = np.divide(-tau * x, dx, out=np.full(x.shape, np.inf), where=dx < 0)
+                low = float(np.min(q, initial=np.inf))
+                return 1.0 if low == np.inf else float(min(1.0, low))
             neg = dx < 0
             if not np.any(neg):
                 return 1.0
