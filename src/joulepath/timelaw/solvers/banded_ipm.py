@@ -147,6 +147,34 @@ class Options:
     # 8000 absolute 15/11/10/13/13/10 → 15/12/9/9/9/9, no_regen 8/11/15/15/9/9 →
     # 8/11/10/14/16/9 (bench/SOLVER_NOTES.md, round 5).
     corrector: bool | None = None
+    # Stop at the last barrier level, unsuccessful ("stagnated (error floor ...)"), once
+    # primal infeasibility and complementarity meet tol, the stationarity error is at
+    # most floor_exit and the error has made no new low (by 1/progress_factor) over the
+    # last FLOOR_EXIT_WINDOW iterations: a caller that accepts such a floor (energy-
+    # optimal with jerk rows, energy_optimal.JERK_FLOOR_ERROR) is told at once instead
+    # of after stall_window flat iterations. None: off.
+    floor_exit: float | None = None
+    # Where the exact restoration of the cycle-time row (the trial point scaled
+    # uniformly onto T's linearisation) pushes a few limit rows past their trial slacks,
+    # keep the restoration and reset those rows' slacks only (to the merit function's
+    # minimiser max(c, μ/ν); their miss is charged as ℓ1 infeasibility) instead of
+    # dropping it. Dropped, the trial violated the curved row T ≤ T_fix (merit +inf) and
+    # the step was halved: with jerk rows near T_min (cubic in ṡ, moved ~1e-3 by the
+    # scaling) the step to the fraction to the boundary, which takes one slack to ~1e-8,
+    # failed so in 30 of 46 iterations (thesis circle 6-DOF, N = 1000, 1.25 T_min:
+    # 46 → 36; bench/SOLVER_NOTES.md, ipmspeed). Off by default: on the UR5-like arm of
+    # tests/test_time_optimal_friction.py at 0.999 T_min it let the fast path answer
+    # (torque at 1.000012 of its limit, within verify's tolerance) where the contract is
+    # "infeasible below T_min" (the IPOPT path's T_min check); energy_optimal turns it
+    # on where jerk rows are written.
+    restore_reset: bool = False
+
+
+#: Iterations without a new low of the error before :attr:`Options.floor_exit` stops.
+#: Thesis circle 6-DOF, jerk rows, N = 1000 at 1.25 T_min: the error reaches its floor
+#: (4-7e-6, |P| kinks) and then wanders there; the stall rule (8 flat iterations) spent
+#: 8 of 36 iterations on it, this rule 3 (bench/SOLVER_NOTES.md, ipmspeed).
+FLOOR_EXIT_WINDOW = 3
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
@@ -181,6 +209,13 @@ EQUALITY_OPTIONS = Options(max_iter=400, mu_budget=300, stall_window=40, mu_powe
 #: step could take it from 9e-7 to 1e-17 (no_regen, thesis circle 6-DOF N = 1000 at
 #: μ = 1e-11), where it read 2.2e-16, its dual jumped to 5e4 and the solve stalled.
 TIME_SLACK_TAU = 0.99
+
+
+#: A trial point of the line search that the restoration scales onto the cycle-time
+#: row's linearisation is not evaluated itself: its cycle time decides, and its limit
+#: rows' values (to move the slacks along) are all of it that is used (as the equality
+#: solve already did). One values-only evaluation fewer per trial where T binds.
+LAZY_TRIAL = True
 
 
 #: Settings of the first solve of a fixed cycle time (the row T ≤ T_fix): it stops at
@@ -669,6 +704,16 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             e.e_hess = [*e.e_hess, ("time", 1.0 / t_fix)]
         return e
 
+    def trial_rows(b: np.ndarray) -> np.ndarray:
+        """The limit rows' values at b (2, M, R), as evaluate() appends them."""
+        f_t = st.row_values(b)
+        if extra is not None:
+            f_t = np.concatenate([f_t, extra[0] * b[:-1, None] + extra[1] * b[1:, None]],
+                                 axis=1)
+        if jerk_block is not None:
+            f_t = np.concatenate([f_t, jerk_block.values(b)], axis=1)
+        return f_t
+
     ev = _Eval(st, problem, v, 1e-12, 1.0, 0.0, t_ref, None, sense or 1.0)
     fscale = max(abs(ev.f), 1e-8)
     if warm is not None:
@@ -718,6 +763,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
 
     corrector = (opt.corrector if opt.corrector is not None else ct.kind != "fixed") \
         and not equality
+    # (μ, barrier objective, ℓ1 infeasibility) of the accepted trial point, which is
+    # the next iterate: its merit is not computed again
+    merit_here: tuple[float, float, float] | None = None
 
     def merit_parts(e: _Eval, vv: np.ndarray, ss: np.ndarray, sst: float) -> tuple[float,
                                                                                     float]:
@@ -725,12 +773,17 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         dl_ = vv[free] - lo[free]
         du_ = hi[has_hi] - vv[has_hi]
         if np.any(dl_ <= 0) or np.any(du_ <= 0) or np.any(ss <= 0):
+            if _TRACE:
+                print(f"      merit inf: lo {np.sum(dl_ <= 0)} hi {np.sum(du_ <= 0)} "
+                      f"slacks {np.sum(ss <= 0)} {np.argwhere(ss <= 0)[:3].tolist()}")
             return np.inf, np.inf
         bar = e.f - mu * (np.sum(np.log(dl_)) + np.sum(np.log(du_)) + np.sum(np.log(ss)))
         cc = np.stack([1.0 - e.row_f, 1.0 + e.row_f])
         inf = float(np.sum(np.abs(cc - ss)) + np.sum(np.abs(e.e)))
         if e.c_t is not None:
             if e.c_t <= 0:
+                if _TRACE:
+                    print(f"      merit inf: c_t {e.c_t:.3e}")
                 return np.inf, np.inf
             bar -= mu * np.log(e.c_t)
         return float(bar), inf
@@ -772,7 +825,14 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 and ev.c_t > opt.time_exit and err <= opt.time_exit_error:
             message = "the cycle-time row does not bind"
             break
-        if err <= opt.kappa * mu and not at_min:
+        # With the floor exit on, a level whose error is acceptable but has made no new
+        # low for FLOOR_EXIT_WINDOW iterations ends as well: its error floor lies above
+        # κμ (N = 8000, jerk rows: 1.7e-7 at μ = 4e-9, the level's budget spent there).
+        floor_level = (opt.floor_exit is not None and not at_min and err <= opt.acceptable_tol
+                       and len(history) > FLOOR_EXIT_WINDOW
+                       and min(history[-FLOOR_EXIT_WINDOW:])
+                       > opt.progress_factor * min(history[:-FLOOR_EXIT_WINDOW]))
+        if (err <= opt.kappa * mu or floor_level) and not at_min:
             history, f_history = [], []
             mu_ref = mu / mu_unit
             mu = max(mu_min, mu_unit * min(opt.mu_linear * mu_ref, mu_ref**opt.mu_power))
@@ -782,6 +842,14 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             continue
         history.append(err)
         f_history.append(ev.f)
+        if (opt.floor_exit is not None and at_min and len(history) > FLOOR_EXIT_WINDOW
+                and max(last_parts[1], last_parts[2]) <= opt.tol
+                and last_parts[0] <= opt.floor_exit
+                and min(history[-FLOOR_EXIT_WINDOW:])
+                > opt.progress_factor * min(history[:-FLOOR_EXIT_WINDOW])):
+            message = (f"stagnated (error floor {err:.1e}: no new low over "
+                       f"{FLOOR_EXIT_WINDOW} iterations at mu {mu:.1e})")
+            break
         window = history[-opt.stall_window - 1:]
         # The error floor a few barrier levels above μ_min (see energy_optimal's
         # FLOOR_MU_MIN): err ≤ κμ cannot be reached, so μ no longer falls, while the
@@ -919,6 +987,11 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         tau = max(0.99, 1.0 - mu)
 
         def max_step(x: np.ndarray, dx: np.ndarray, tau: float = tau) -> float:
+            if x.size > 64:
+                # the same quotients, bit for bit, without the boolean gathers
+                q = np.divide(-tau * x, dx, out=np.full(x.shape, np.inf), where=dx < 0)
+                low = float(np.min(q, initial=np.inf))
+                return 1.0 if low == np.inf else float(min(1.0, low))
             neg = dx < 0
             if not np.any(neg):
                 return 1.0
@@ -986,7 +1059,9 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                      "z": max_step(z.ravel(), dz.ravel()), "zl": max_step(zl[free], dzl[free]),
                      "zu": max_step(zu[has_hi], dzu[has_hi])}
             which = min(parts, key=parts.__getitem__)
-            print(f"    limits: {which} {parts[which]:.2e} a_d {a_d:.2e}")
+            prim = min(("rows", "lo", "hi"), key=parts.__getitem__)
+            print(f"    limits: {which} {parts[which]:.2e} a_d {a_d:.2e} (primal: {prim} "
+                  f"{parts[prim]:.2e})")
             if which == "rows" and s.size:  # no rows written: nothing to point at
                 neg = ds_ < 0
                 ratio = np.where(neg, -s / np.where(neg, ds_, -1.0), np.inf)
@@ -995,7 +1070,12 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                       f"ds {ds_[i]:.2e} z {z[i]:.2e} dz {dz[i]:.2e} mu/s {mu / s[i]:.2e}")
 
         # ----- line search on the ℓ1 merit function
-        bar0, inf0 = merit_parts(ev, v, s, s_t)
+        # the merit function at this point: the accepted trial's, unless μ changed since
+        if merit_here is not None and merit_here[0] == mu:
+            bar0, inf0 = merit_here[1], merit_here[2]
+        else:
+            bar0, inf0 = merit_parts(ev, v, s, s_t)
+        merit_here = None
         dbar = float((gf - np.where(free, mu / dl, 0.0) + np.where(has_hi, mu / du, 0.0)) @ dv
                      - np.sum(mu / s * ds_) - (mu / s_t * dst if ev.c_t is not None else 0.0))
         if inf0 > 1e-14:
@@ -1020,6 +1100,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             vt = v + alpha * dv
             st_ = s + alpha * ds_
             stt = s_t + alpha * dst
+            et_: _Eval | None = None
             if equality:
                 # T = T_fix: the trial point is always restored (below), so only its
                 # cycle time and row values are needed, not a whole evaluation.
@@ -1028,29 +1109,41 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 if abs(t_trial / t_fix - 1.0) > 1e-15:
                     vr = _restore_time(st, vt, 0.0, t_fix, lo, hi, free, 1.0)
                     er = evaluate(vr, None, True)
-                    f_t = st.row_values(vt)
-                    if extra is not None:
-                        f_t = np.concatenate(
-                            [f_t, extra[0] * vt[:-1, None] + extra[1] * vt[1:, None]], axis=1)
-                    if jerk_block is not None:
-                        f_t = np.concatenate([f_t, jerk_block.values(vt)], axis=1)
+                    f_t = trial_rows(vt)
                     sr = st_ + np.stack([f_t - er.row_f, er.row_f - f_t])
                     if np.all(sr > 0):
                         vt, st_, restored = vr, sr, er
                 et = restored if restored is not None else evaluate(vt, None, True)
                 restore = False
             else:
-                et = evaluate(vt, None, True)
-                restore = ev.c_t is not None and et.c_t is not None and et.c_t < stt
+                if LAZY_TRIAL and ev.c_t is not None:
+                    # only the trial's cycle time decides whether it is restored, and a
+                    # restored trial needs only its row values (below)
+                    t_trial = st.cycle_time(np.sqrt(np.maximum(vt, 0.0)))
+                    restore = sense * (1.0 - t_trial / float(ct.value)) < stt  # type: ignore[arg-type]
+                else:
+                    et_ = evaluate(vt, None, True)
+                    restore = ev.c_t is not None and et_.c_t is not None and et_.c_t < stt
             if restore:
                 # the exact correction of the curved row: T back on its linearisation
                 vr = _restore_time(st, vt, stt, float(ct.value), lo, hi,  # type: ignore[arg-type]
                                    free, sense)
                 er = evaluate(vr, None, True)
+                f_t = trial_rows(vt) if et_ is None else et_.row_f
                 # move the slacks with the rows so the restoration adds no infeasibility
-                sr = st_ + np.stack([et.row_f - er.row_f, er.row_f - et.row_f])
+                sr = st_ + np.stack([f_t - er.row_f, er.row_f - f_t])
+                if _TRACE:
+                    print(f"      restore: c_t -> {er.c_t:.3e} target {stt:.3e} slacks <= 0 "
+                          f"{np.sum(sr <= 0)} min {np.min(st_, initial=np.inf):.2e}")
+                if opt.restore_reset and not np.all(sr > 0) and er.c_t is not None \
+                        and er.c_t > 0:
+                    # the few rows the scaling pushed past their slack: reset those slacks
+                    # (Options.restore_reset); the merit function charges what they miss
+                    sr = np.where(sr > 0, sr, _slack_reset(er, mu, nu))
                 if np.all(sr > 0):
-                    vt, st_, et = vr, sr, er
+                    vt, st_, et_ = vr, sr, er
+            if not equality:
+                et = et_ if et_ is not None else evaluate(vt, None, True)
             bt, it = merit_parts(et, vt, st_, stt)
             if bt + nu * it > phi0 + armijo + 1e-12 * abs(phi0):
                 # The rows' curvature made the step infeasible: try the slacks that
@@ -1059,8 +1152,12 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 br, ir = merit_parts(et, vt, sr_, stt)
                 if br + nu * ir < bt + nu * it:
                     st_, bt, it = sr_, br, ir
+            if _TRACE:
+                print(f"      trial alpha {alpha:.3e} dbar {bt - bar0:.3e} dinf {it - inf0:.3e} "
+                      f"armijo {armijo:.3e} df {et.f - ev.f:.3e} restore {restore}")
             if bt + nu * it <= phi0 + armijo + 1e-12 * abs(phi0):
                 accepted = True
+                merit_here = (mu, bt, it)
                 break
             if not soc_done and alpha == a_p and it > inf0 and border:
                 # Second-order correction for the curved equalities (cycle time).
@@ -1079,6 +1176,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                         if bs + nu * is_ <= phi0 + armijo:
                             vt, st_, et = vs, ss_, es
                             accepted = True
+                            merit_here = (mu, bs, is_)
                             break
             alpha *= 0.5
         if not accepted:
