@@ -227,3 +227,55 @@ def test_speeddata_form_of_the_controllers_own_laws_is_the_baseline(fly) -> None
     assert sp.moves[0].part_speeds == pytest.approx((1.5, 0.2), rel=1e-4)
     assert sp.moves[1].part_speeds == pytest.approx((0.3, 1.5), rel=1e-4)
     assert sp.cycle_time == pytest.approx(fly.cycle_time, rel=1e-6)
+
+
+def test_shipped_fly_bys_programmed_are_answered_by_the_fast_solver() -> None:
+    """The weld cell's fly-by moves under ``process = "programmed"`` at the front's
+    ends (1.3 and 2 T_min) and at the baseline's time where the front reaches it: the
+    fast solver answers every one itself (no IPOPT fallback), the process parts move at
+    the controller's law (the oracle: the baseline's own solution, node by node), and
+    no law costs more than the controller's at its time (that law is in the box, so the
+    optimum can only be cheaper).
+
+    A thin box around the controller's law on the process parts (the first fly-by
+    problem: 1 % of speed) sent these solves to IPOPT at most front points and the
+    shipped program to 130 s.
+    """
+    from joulepath.cli import SCENARIO_DIR
+    from joulepath.program.load import load_program
+    from joulepath.program.optimize import FRONT_START
+    from joulepath.scenario import load_scenario
+    from joulepath.scenario.load import build_robot, energy_model_of
+    from joulepath.timelaw.methods.tmin import minimum_time
+
+    path = SCENARIO_DIR / "programs" / "weld_cell_program.yaml"
+    sc = load_scenario(path)
+    prog = load_program(sc, path.parent)
+    bl = baseline(resolve(prog, build_robot(sc, path.parent), n=60), energy_model_of(sc))
+    flybys = [mb for mb in bl.moves if mb.move.flyby is not None]
+    assert len(flybys) == 3
+    for mb in flybys:
+        fb = mb.move.flyby
+        assert fb is not None
+        prob = mb.problem_for("programmed")
+        assert mb.solution.profile is not None
+        b_ctrl = np.asarray(mb.solution.profile.b)
+        process = np.zeros(prob.path.n, dtype=bool)
+        for i, part in enumerate(fb.parts):
+            if part.kind == "process":
+                process |= (fb.owner == i) & ~fb.in_blend
+        t_min = float(minimum_time(prob))
+        times = [FRONT_START * t_min, 2.0 * t_min]
+        if mb.time >= FRONT_START * t_min:
+            times.append(mb.time)
+        for t in times:
+            sol = energy_optimal.solve(prob.with_(cycle_time=CycleTime.fixed(t)),
+                                       fallback=False)
+            assert sol.ok, sol.reason
+            assert sol.info["backend"] == "fast"
+            assert sol.cycle_time == pytest.approx(t, rel=1e-6)
+            assert sol.profile is not None
+            b = np.asarray(sol.profile.b)
+            np.testing.assert_allclose(b[process], b_ctrl[process], rtol=1e-9, atol=1e-12)
+            if t == mb.time:
+                assert sol.energy <= mb.energy * (1 + 1e-6)

@@ -325,7 +325,7 @@ def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
 
 
 #: Relative margin in b of a fly-by's floors below the controller's law (2 % in b, 1 %
-#: in speed): the process parts kept at their speeddata move inside [0.98 b_ctrl, cap].
+#: in speed): a banded process part's floor is at most 0.98 b_ctrl next to its stops.
 FLYBY_FLOOR_MARGIN = 2e-2
 
 #: Least path speed inside a fly-by move whose process parts have a floor [σ units/s,
@@ -403,15 +403,21 @@ def flyby_problem(move: ResolvedMove, model: EnergyModel, b_ctrl: np.ndarray,
     Its path box on the process parts' nodes (the air parts and blends are free): a
     banded part keeps its band (its floor relaxed to the controller's law ``b_ctrl``
     (N,) where that is slower, next to the stops); an unbanded part under
-    ``"programmed"`` stays within 1 % of the controller's speed (floor
-    (1 − :data:`FLYBY_FLOOR_MARGIN`) min(cap, b_ctrl), cap v_tcp), under ``"free"`` only
-    v_ori caps it.
+    ``"programmed"`` keeps the controller's law exactly (b = ``b_ctrl`` on its nodes:
+    lo = hi, fixed speeds the fast solver eliminates), under ``"free"`` only v_ori caps
+    it.
+
+    Why fixed and not a thin box: the first version kept such a part within
+    [(1 − :data:`FLYBY_FLOOR_MARGIN`) b_ctrl, v_tcp²], which let its ramps run faster than
+    the controller's (a law no speeddata expresses) and which the fast solver failed in
+    at most front points (IPOPT then: the weld cell 132 s CPU, docs/program_speed.md).
     """
     fb = move.flyby
     assert fb is not None
     tcp, omega = rates if rates is not None else _rates(move)
     n = move.path.n
     lo, hi = np.zeros(n), np.full(n, np.inf)
+    kept = np.zeros(n, dtype=bool)  # nodes of the parts that keep the controller's law
     for i, part in enumerate(fb.parts):
         on = (fb.owner == i) & ~fb.in_blend
         if part.kind == "air":
@@ -424,14 +430,14 @@ def flyby_problem(move: ResolvedMove, model: EnergyModel, b_ctrl: np.ndarray,
                              / np.maximum(tcp[on], 1e-300) ** 2, 0.0)
             lo[on] = np.minimum(floor, (1 - FLYBY_FLOOR_MARGIN) * b_ctrl[on])
         elif process == "programmed":
-            v = part.speed if part.speed is not None and math.isfinite(part.speed) else None
-            hi[on] = np.minimum(_cap(v, tcp[on]), v_ori)
-            lo[on] = (1 - FLYBY_FLOOR_MARGIN) * np.minimum(hi[on], b_ctrl[on])
+            kept |= on
         else:
             hi[on] = v_ori
-    if np.any(lo > 0):
+    if np.any(lo > 0) or np.any(kept):
         # a floor somewhere needs one everywhere inside (a law's time is ∫ ds/√b)
         lo = np.maximum(lo, FLYBY_MIN_FLOOR**2)
+    # the kept parts' law is the controller's, node by node (lo = hi: fixed speeds)
+    lo[kept] = hi[kept] = b_ctrl[kept]
     lo[[0, -1]] = 0.0
     dyn = dynamics or PathDynamics.from_joint_path(move.robot, move.path)
     delta = min_speed
