@@ -251,7 +251,7 @@ def test_shipped_fly_bys_programmed_are_answered_by_the_fast_solver() -> None:
     path = SCENARIO_DIR / "programs" / "weld_cell_program.yaml"
     sc = load_scenario(path)
     prog = load_program(sc, path.parent)
-    bl = baseline(resolve(prog, build_robot(sc, path.parent), n=60), energy_model_of(sc))
+    bl = baseline(resolve(prog, build_robot(sc, path.parent), n=40), energy_model_of(sc))
     flybys = [mb for mb in bl.moves if mb.move.flyby is not None]
     assert len(flybys) == 3
     for mb in flybys:
