@@ -132,6 +132,56 @@ def _process_factor(mp: MovePlan, k: int) -> float:
     return float(np.clip(mean, band.min, min(band.max, FLYBY_MAX_SCALE * v))) / v
 
 
+def _root(law: Callable[[float], Solution], lo: float, hi: float,
+          target: float) -> tuple[float, Solution]:
+    """The least k in [lo, hi] (to 1e-7 relative) whose law takes at most ``target`` [s].
+
+    T(k) falls with k (T(hi) ≤ target is the caller's). Bisection in log k until a
+    late law is found below the root, then regula falsi in log k with the Illinois rule
+    (the retained end's residual halved) and a bisection step wherever two steps did
+    not halve the bracket; it stops at a bracket of 1e-7 or an on-time law within 1e-8
+    of the target (the bisection's bracket of 1e-7 in k is ~1e-7 in T). Each law is a
+    planner run through the whole fly-by (the weld cell's: ~0.3 s CPU); the plain
+    bisection this replaces needed 28 of them per move, this 8-15
+    (docs/program_speed.md). Returns k (the bracket's upper end, whose law is on time,
+    as the bisection's) and its law.
+    """
+    best = law(hi)
+    x_lo, x_hi = math.log(lo), math.log(hi)
+    r_hi = float(best.cycle_time) - target  # ≤ 0: the true residual at x_hi
+    g_lo: float | None = None  # the residuals regula falsi uses (Illinois-weighted)
+    g_hi = r_hi
+    side = 0
+    width = x_hi - x_lo
+    for i in range(80):
+        span = x_hi - x_lo
+        if math.expm1(span) < 1e-7 or -r_hi <= 1e-8 * target:
+            break
+        x = math.nan
+        if g_lo is not None and g_hi != g_lo:
+            x = (x_lo * g_hi - x_hi * g_lo) / (g_hi - g_lo)
+        if i % 2 == 1:
+            if span > 0.5 * width:  # two steps that did not halve the bracket
+                x = math.nan
+            width = span
+        if math.isnan(x):
+            x = 0.5 * (x_lo + x_hi)
+        x = min(max(x, x_lo + 1e-6 * span), x_hi - 1e-6 * span)
+        cand = law(math.exp(x))
+        f = float(cand.cycle_time) - target
+        if f > 0:
+            x_lo, g_lo = x, f
+            if side == 1:
+                g_hi *= 0.5
+            side = 1
+        else:
+            x_hi, g_hi, r_hi, best = x, f, f, cand
+            if side == -1 and g_lo is not None:
+                g_lo *= 0.5
+            side = -1
+    return math.exp(x_hi), best
+
+
 def _flyby_move(mp: MovePlan, target: float) -> SpeedMove:
     """A fly-by move with one speed per part, aimed at ``target`` [s].
 
@@ -153,17 +203,7 @@ def _flyby_move(mp: MovePlan, target: float) -> SpeedMove:
         return [extra * (k if p.kind == "air" else proc[i]) for i, p in enumerate(fb.parts)]
 
     def bisect(law: Callable[[float], Solution], lo: float, hi: float) -> tuple[float, Solution]:
-        best = law(hi)
-        for _ in range(40):
-            mid = math.sqrt(lo * hi)
-            cand = law(mid)
-            if cand.cycle_time > target:
-                lo = mid
-            else:
-                hi, best = mid, cand
-            if hi / lo - 1 < 1e-7:
-                break
-        return hi, best
+        return _root(law, lo, hi, target)
 
     def air_only(k: float) -> Solution:
         return flyby_law(mp.move, control, factors(k))
