@@ -136,50 +136,48 @@ def _root(law: Callable[[float], Solution], lo: float, hi: float,
           target: float) -> tuple[float, Solution]:
     """The least k in [lo, hi] (to 1e-7 relative) whose law takes at most ``target`` [s].
 
-    T(k) falls with k (T(hi) ≤ target is the caller's). Bisection in log k until a
-    late law is found below the root, then regula falsi in log k with the Illinois rule
-    (the retained end's residual halved) and a bisection step wherever two steps did
-    not halve the bracket; it stops at a bracket of 1e-7 or an on-time law within 1e-8
-    of the target (the bisection's bracket of 1e-7 in k is ~1e-7 in T). Each law is a
-    planner run through the whole fly-by (the weld cell's: ~0.3 s CPU); the plain
-    bisection this replaces needed 28 of them per move, this 8-15
-    (docs/program_speed.md). Returns k (the bracket's upper end, whose law is on time,
-    as the bisection's) and its law.
+    T(k) falls with k (T(hi) ≤ target is the caller's). Regula falsi in u = 1/k (where
+    T is close to linear: the air parts' time ∝ 1/k, the rest fixed) with the Illinois
+    rule (the retained end's residual halved), once a late law bounds it (geometric
+    bisection of [1/hi, 1/lo] until then), and a geometric bisection step wherever
+    two steps did not halve the bracket in log k; it stops at a bracket
+    of 1e-7 in k or an on-time law within 1e-8 of the target (the bisection's bracket
+    of 1e-7 in k is ~1e-7 in T). Each law is a planner run through the whole fly-by
+    (the weld cell's: ~0.3 s CPU); the plain bisection this replaces needed 28 of them
+    per move (docs/program_speed.md). Returns k (the bracket's upper end, whose law is
+    on time, as the bisection's) and its law.
     """
     best = law(hi)
-    x_lo, x_hi = math.log(lo), math.log(hi)
-    r_hi = float(best.cycle_time) - target  # ≤ 0: the true residual at x_hi
-    g_lo: float | None = None  # the residuals regula falsi uses (Illinois-weighted)
-    g_hi = r_hi
+    u_on, u_late = 1.0 / hi, 1.0 / lo  # T(1/u_on) ≤ target < T(1/u_late)
+    r_on = float(best.cycle_time) - target  # ≤ 0: the true residual at u_on
+    g_late: float | None = None  # none yet: k = lo itself is never run
+    g_on = r_on  # the residuals regula falsi uses (Illinois-weighted)
     side = 0
-    width = x_hi - x_lo
+    width = math.log(u_late / u_on)
     for i in range(80):
-        span = x_hi - x_lo
-        if math.expm1(span) < 1e-7 or -r_hi <= 1e-8 * target:
+        span = u_late - u_on
+        if u_late / u_on - 1 < 1e-7 or -r_on <= 1e-8 * target:
             break
-        x = math.nan
-        if g_lo is not None and g_hi != g_lo:
-            x = (x_lo * g_hi - x_hi * g_lo) / (g_hi - g_lo)
+        mid = math.sqrt(u_on * u_late)  # the bisection step, geometric as before
+        u = mid if g_late is None else (u_on * g_late - u_late * g_on) / (g_late - g_on)
         if i % 2 == 1:
-            if span > 0.5 * width:  # two steps that did not halve the bracket
-                x = math.nan
-            width = span
-        if math.isnan(x):
-            x = 0.5 * (x_lo + x_hi)
-        x = min(max(x, x_lo + 1e-6 * span), x_hi - 1e-6 * span)
-        cand = law(math.exp(x))
+            if math.log(u_late / u_on) > 0.5 * width:  # two steps that did not halve it
+                u = mid
+            width = math.log(u_late / u_on)
+        u = min(max(u, u_on + 1e-9 * span), u_late - 1e-9 * span)
+        cand = law(1.0 / u)
         f = float(cand.cycle_time) - target
         if f > 0:
-            x_lo, g_lo = x, f
+            u_late, g_late = u, f
             if side == 1:
-                g_hi *= 0.5
+                g_on *= 0.5
             side = 1
         else:
-            x_hi, g_hi, r_hi, best = x, f, f, cand
-            if side == -1 and g_lo is not None:
-                g_lo *= 0.5
+            u_on, g_on, r_on, best = u, f, f, cand
+            if side == -1 and g_late is not None:
+                g_late *= 0.5
             side = -1
-    return math.exp(x_hi), best
+    return 1.0 / u_on, best
 
 
 def _flyby_move(mp: MovePlan, target: float) -> SpeedMove:
