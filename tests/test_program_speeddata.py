@@ -70,3 +70,36 @@ def test_a_move_planned_faster_than_the_controller_runs_is_paid_back_by_the_othe
     assert m_back.time == pytest.approx(times[2] - late * s_back / (s_back + s_cross),
                                         abs=1e-4)
     assert m_cross.time >= m_cross.fastest - 1e-9
+
+
+@pytest.mark.parametrize(("a", "b", "c", "target"), [
+    (0.3, 1.0, 0.0, 1.5),     # T = a + b/k: the air parts' time ∝ 1/k, the rest fixed
+    (0.1, 1.0, 0.2, 2.0),     # + c/k²: ramps
+    (0.5, 2.0, 0.0, 50.0),    # the root near the bracket's low end
+    (1.0, 0.5, 0.0, 1.2),     # ... and near its high end
+])
+def test_the_override_root_meets_the_target_from_the_on_time_side(a, b, c, target) -> None:
+    """The fly-by form's override k: the least k whose law takes at most the target.
+
+    Oracle: the closed-form root of a + b/k + c/k² = target (the positive root in
+    u = 1/k of c u² + b u + a − target = 0); the returned law is on time and within the
+    bisection's 1e-7 of the root, in fewer laws than the bisection's 28.
+    """
+    from types import SimpleNamespace
+
+    from joulepath.program.speeddata import _root
+
+    runs = []
+
+    def law(k: float):
+        runs.append(k)
+        return SimpleNamespace(cycle_time=a + b / k + c / k**2)
+
+    u = (-b + math.sqrt(b * b - 4 * c * (a - target))) / (2 * c) if c else (target - a) / b
+    exact = 1.0 / u
+    k, sol = _root(law, 1e-3, 4.0, target)
+    assert sol.cycle_time <= target
+    assert k >= exact * (1 - 1e-12)
+    assert k == pytest.approx(exact, rel=1e-7)
+    assert sol.cycle_time == pytest.approx(a + b / k + c / k**2, rel=1e-15)
+    assert len(runs) < 28
