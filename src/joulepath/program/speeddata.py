@@ -132,6 +132,54 @@ def _process_factor(mp: MovePlan, k: int) -> float:
     return float(np.clip(mean, band.min, min(band.max, FLYBY_MAX_SCALE * v))) / v
 
 
+def _root(law: Callable[[float], Solution], lo: float, hi: float,
+          target: float) -> tuple[float, Solution]:
+    """The least k in [lo, hi] (to 1e-7 relative) whose law takes at most ``target`` [s].
+
+    T(k) falls with k (T(hi) ≤ target is the caller's). Regula falsi in u = 1/k (where
+    T is close to linear: the air parts' time ∝ 1/k, the rest fixed) with the Illinois
+    rule (the retained end's residual halved), once a late law bounds it (geometric
+    bisection of [1/hi, 1/lo] until then), and a geometric bisection step wherever
+    two steps did not halve the bracket in log k; it stops at a bracket
+    of 1e-7 in k or an on-time law within 1e-8 of the target (the bisection's bracket
+    of 1e-7 in k is ~1e-7 in T). Each law is a planner run through the whole fly-by
+    (the weld cell's: ~0.3 s CPU); the plain bisection this replaces needed 28 of them
+    per move (docs/program_speed.md). Returns k (the bracket's upper end, whose law is
+    on time, as the bisection's) and its law.
+    """
+    best = law(hi)
+    u_on, u_late = 1.0 / hi, 1.0 / lo  # T(1/u_on) ≤ target < T(1/u_late)
+    r_on = float(best.cycle_time) - target  # ≤ 0: the true residual at u_on
+    g_late: float | None = None  # none yet: k = lo itself is never run
+    g_on = r_on  # the residuals regula falsi uses (Illinois-weighted)
+    side = 0
+    width = math.log(u_late / u_on)
+    for i in range(80):
+        span = u_late - u_on
+        if u_late / u_on - 1 < 1e-7 or -r_on <= 1e-8 * target:
+            break
+        mid = math.sqrt(u_on * u_late)  # the bisection step, geometric as before
+        u = mid if g_late is None else (u_on * g_late - u_late * g_on) / (g_late - g_on)
+        if i % 2 == 1:
+            if math.log(u_late / u_on) > 0.5 * width:  # two steps that did not halve it
+                u = mid
+            width = math.log(u_late / u_on)
+        u = min(max(u, u_on + 1e-9 * span), u_late - 1e-9 * span)
+        cand = law(1.0 / u)
+        f = float(cand.cycle_time) - target
+        if f > 0:
+            u_late, g_late = u, f
+            if side == 1:
+                g_on *= 0.5
+            side = 1
+        else:
+            u_on, g_on, r_on, best = u, f, f, cand
+            if side == -1 and g_late is not None:
+                g_late *= 0.5
+            side = -1
+    return 1.0 / u_on, best
+
+
 def _flyby_move(mp: MovePlan, target: float) -> SpeedMove:
     """A fly-by move with one speed per part, aimed at ``target`` [s].
 
@@ -153,17 +201,7 @@ def _flyby_move(mp: MovePlan, target: float) -> SpeedMove:
         return [extra * (k if p.kind == "air" else proc[i]) for i, p in enumerate(fb.parts)]
 
     def bisect(law: Callable[[float], Solution], lo: float, hi: float) -> tuple[float, Solution]:
-        best = law(hi)
-        for _ in range(40):
-            mid = math.sqrt(lo * hi)
-            cand = law(mid)
-            if cand.cycle_time > target:
-                lo = mid
-            else:
-                hi, best = mid, cand
-            if hi / lo - 1 < 1e-7:
-                break
-        return hi, best
+        return _root(law, lo, hi, target)
 
     def air_only(k: float) -> Solution:
         return flyby_law(mp.move, control, factors(k))
