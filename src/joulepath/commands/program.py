@@ -17,12 +17,15 @@ trajectory on a uniform controller-rate grid, re-checked against the limits,
 :mod:`joulepath.program.exports`) and ``report.html`` (:mod:`joulepath.report.program_html`).
 The energy of each export is in summary.json's ``program.exports`` and on the terminal.
 
-Jerk: the program planner has no jerk rows, so the cycle's sampled joint jerk is
-measured against the robot's jerk limits (:func:`joulepath.program.exports.cycle_jerk`)
-and reported — summary.json (``program.jerk``, each trajectory export's ``jerk``, each
-segment's ``jerk_max_utilisation``), the terminal and report.html say "exceeds jerk by
-X % at segment …, t = …" where it does; the files are still written (the planned law,
-marked as such).
+Jerk: on by default, as for path scenarios (:func:`joulepath.scenario.load.jerk_limits`):
+every move is planned with the robot's jerk limits (S-curve ramps in the controller-like
+baseline, the jerk rows in every energy-optimal solve, :func:`joulepath.program.baseline.
+with_jerk`); ``limits: {jerk: off}`` opts out. Either way the whole cycle's sampled joint
+jerk is measured against the robot's jerk limits (:func:`joulepath.program.exports.
+cycle_jerk`) and reported — summary.json (``program.jerk``, ``program.jerk_check``, each
+trajectory export's ``jerk``, each segment's ``jerk_max_utilisation``), the terminal and
+report.html say "within the jerk limits" or "exceeds jerk by X % at segment …, t = …";
+the files are still written (the planned law, marked as such).
 """
 
 from __future__ import annotations
@@ -37,7 +40,6 @@ import numpy as np
 
 from joulepath import __version__
 from joulepath._json import dumps as json_dumps
-from joulepath.errors import InvalidInput
 from joulepath.output import write_folder
 from joulepath.placement.keepout import Box
 from joulepath.program.baseline import Baseline, baseline
@@ -56,7 +58,13 @@ from joulepath.program.resolve import ResolvedMove, ResolvedWait, resolve
 from joulepath.program.speeddata import SpeedPlan, speeddata_plan
 from joulepath.program.standstill import Standstill
 from joulepath.program.timeline import Timeline, TimelineBuilder
-from joulepath.scenario.load import build_robot, energy_model_of, input_files, load_scenario
+from joulepath.scenario.load import (
+    build_robot,
+    energy_model_of,
+    input_files,
+    jerk_limits,
+    load_scenario,
+)
 from joulepath.trajectory import Trajectory
 
 SUMMARY = "summary.json"
@@ -101,8 +109,17 @@ def timelines(plan: ProgramPlan) -> tuple[Timeline, Timeline]:
     return base.build(), opt.build()
 
 
-def summary_section(plan: ProgramPlan, jerk: CycleJerk | None = None) -> dict[str, Any]:
-    """The ``program`` section of summary.json (``jerk``: the cycle's sampled jerk)."""
+def summary_section(plan: ProgramPlan, jerk: CycleJerk | None = None,
+                    planned: np.ndarray | None = None) -> dict[str, Any]:
+    """The ``program`` section of summary.json.
+
+    Args:
+        plan: the optimised program.
+        jerk: the optimised cycle's sampled jerk against the robot's jerk limits, or
+            ``None`` (the robot has none).
+        planned: the jerk limits the moves were planned with (dof,) [rad/s³], or
+            ``None`` (``limits: {jerk: off}``, or a robot without jerk limits).
+    """
     bl = plan.baseline
     split = plan.saving_split
     e0 = bl.energy
@@ -130,9 +147,16 @@ def summary_section(plan: ProgramPlan, jerk: CycleJerk | None = None) -> dict[st
     return {
         "name": bl.resolved.program.name,
         "energy_model": bl.model.name,
-        # Jerk is on by default for path scenarios; the program planner has no jerk rows.
-        "jerk": "not limited — programs are planned without jerk limits" + (
+        # Jerk is on by default, as for path scenarios; "within limits" means jerk too.
+        "jerk": ("limited — every move planned with the jerk limits "
+                 + ", ".join(f"{x:.4g}" for x in planned) + " rad/s³" if planned is not None
+                 else "not limited — planned without jerk limits (limits.jerk: off, or "
+                 "the robot has none)") + (
             "" if jerk is None else f"; the planned cycle's sampled jerk {jerk.verdict()}"),
+        "jerk_limited": planned is not None,
+        "jerk_check": None if jerk is None else {
+            "within_limits": jerk.within(), "max_utilisation": jerk.max_utilisation,
+            "joint": jerk.joint, "t_s": jerk.t, "segment": jerk.segment},
         "baseline_energy_J": e0,
         "energy_J": plan.energy,
         "saving_pct": 100.0 * (e0 - plan.energy) / e0 if e0 else math.nan,
@@ -155,16 +179,15 @@ def run_program(scenario: Path, *, grid: int = 100, options: Options | None = No
                 standstill: Standstill | None = None) -> tuple[Any, Baseline, ProgramPlan]:
     """Scenario, baseline and optimised plan of a program scenario."""
     sc = load_scenario(scenario)
-    if sc.limits.jerk not in (None, "off"):  # asked for, and it would be ignored
-        raise InvalidInput("limits.jerk", "off or absent for a program (the program "
-                           "planner has no jerk limits yet)", repr(sc.limits.jerk))
     base = scenario.parent
     prog = load_program(sc, base)
     robot = build_robot(sc, base)
     model = energy_model_of(sc)
     res = resolve(prog, robot, n=grid)
+    # on by default, limits.jerk: off opts out (the rule of path scenarios)
     bl = baseline(res, model, standstill=standstill,
-                  cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed)
+                  cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed,
+                  jerk=jerk_limits(sc, robot))
     opts = options or Options()
     if sc.placement is not None and sc.placement.keep_out and not opts.keep_out:
         # the scenario's keep-out boxes hold for the air moves' shapes too
@@ -173,12 +196,14 @@ def run_program(scenario: Path, *, grid: int = 100, options: Options | None = No
     return sc, bl, optimise(bl, opts)
 
 
-def jerk_entry(jerk: CycleJerk | None) -> dict[str, Any]:
-    """A trajectory export's ``jerk``: its sampled jerk against the robot's jerk limits."""
+def jerk_entry(jerk: CycleJerk | None, planned: bool = False) -> dict[str, Any]:
+    """A trajectory export's ``jerk``: its sampled jerk against the robot's jerk limits.
+
+    ``planned``: whether the moves were planned with jerk limits.
+    """
     if jerk is None:
-        return {"checked": False, "why": "no jerk limits (the robot has none, or "
-                "limits.jerk: off)"}
-    return {"checked": True, "enforced_in_planning": False,
+        return {"checked": False, "why": "no jerk limits (the robot has none)"}
+    return {"checked": True, "enforced_in_planning": planned,
             "within_limits": jerk.within(), "verdict": jerk.verdict(),
             "max_utilisation": jerk.max_utilisation, "joint": jerk.joint, "t_s": jerk.t,
             "segment": jerk.segment, "limits_rad_s3": list(jerk.limits),
@@ -189,11 +214,11 @@ def jerk_entry(jerk: CycleJerk | None) -> dict[str, Any]:
 
 
 def exports_section(plan: ProgramPlan, speed: SpeedPlan, traj: Trajectory,
-                    jerk: CycleJerk | None = None) -> dict[str, Any]:
+                    jerk: CycleJerk | None = None, planned: bool = False) -> dict[str, Any]:
     """The ``program.exports`` section: every export's form, cycle time and energy."""
     on_time = all(m.on_time for m in speed.moves)
     law = {"form": "joint trajectory (the planned law, every controller-rate sample)",
-           "jerk": jerk_entry(jerk),
+           "jerk": jerk_entry(jerk, planned),
            "cycle_time_s": float(traj.t[-1]), "energy_J": plan.energy,
            "samples": int(traj.t.shape[0]),
            "sample_time_s": float(traj.t[1] - traj.t[0]) if traj.t.shape[0] > 1 else 0.0,
@@ -280,10 +305,12 @@ def program_command(scenario: Path, out: Path, *, grid: int, options: Options,
                               idle_time=speed.idle_time if speed.idle_time >= 1e-3 else 0.0)
     lines = timelines(plan)
     robot = plan.moves[0].move.robot
-    jerk = (None if sc.limits.jerk == "off" or robot.limits.jerk is None
+    # measured against the robot's own limits even where planning opted out of them
+    jerk = (None if robot.limits.jerk is None
             else cycle_jerk(plan, traj, np.asarray(robot.limits.jerk, dtype=float)))
-    section = summary_section(plan, jerk)
-    section["exports"] = exports_section(plan, speed, traj, jerk)
+    planned = plan.moves[0].problem.jerk_max
+    section = summary_section(plan, jerk, planned)
+    section["exports"] = exports_section(plan, speed, traj, jerk, planned is not None)
     summary = {"tool": "joulepath", "version": __version__, "scenario": sc.name,
                "program": section}
     write_folder(out, lambda tmp: _write(tmp, summary, module, plan, lines, speed_module,
@@ -300,7 +327,8 @@ def program_command(scenario: Path, out: Path, *, grid: int, options: Options,
                           f"{ex[TRAJ_CSV]['energy_J']:.2f} J (the planned law)")
         out_console.print(f"jerk: {section['jerk']}" + (
             "" if jerk is None or jerk.within() else f" ({TRAJ_CSV}, {TRAJ_ROS}, "
-            f"{TRAJ_ABSJ} written all the same: the planned law, not jerk-limited)"))
+            f"{TRAJ_ABSJ} written all the same: the planned law"
+            + ("" if planned is not None else ", not jerk-limited") + ")"))
         late = [m for m in speed.moves if not m.on_time]
         if late:
             out_console.print(f"note: {len(late)} move(s) ("

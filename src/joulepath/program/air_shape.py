@@ -131,7 +131,7 @@ def optimise_air(robot: Robot, q0: np.ndarray, q1: np.ndarray, duration: float,
         prob = Problem(PathDynamics.from_joint_path(robot, jp),
                        energy_model=fixed.energy_model, cycle_time=fixed.cycle_time,
                        boundary="rest", min_speed=fixed.min_speed, limits=fixed.limits,
-                       friction_range=fixed.friction_range)
+                       friction_range=fixed.friction_range, jerk_max=fixed.jerk_max)
         sol = (pricer(prob) if pricer is not None
                else energy_optimal.solve(prob, backend=backend[0]))
         if pricer is None and not sol.ok and backend[0] == "ipopt":  # the full chain

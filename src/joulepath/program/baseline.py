@@ -40,6 +40,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from time import perf_counter
+from typing import Any
 
 import numpy as np
 
@@ -177,16 +178,32 @@ def omega_rate(move: ResolvedMove) -> np.ndarray:
     return np.asarray(np.linalg.norm(w, axis=1))
 
 
-def move_problem(move: ResolvedMove, model: EnergyModel, min_speed: float = 0.0) -> Problem:
+def with_jerk(problem: Problem, jerk: np.ndarray | None) -> Problem:
+    """``problem`` with the joint jerk limits ``jerk`` (dof,) [rad/s³] (``None``: as it is).
+
+    The one place a program's move problems get their jerk rows: every later problem of
+    the move (fronts, fixed-time solves, search grids, air shapes) derives from these.
+    """
+    return problem if jerk is None else problem.with_(jerk_max=np.asarray(jerk, dtype=float))
+
+
+def move_problem(move: ResolvedMove, model: EnergyModel, min_speed: float = 0.0,
+                 jerk: np.ndarray | None = None) -> Problem:
     """The move's rest-to-rest time-law problem (free cycle time).
 
     A process move's band and its speeddata's v_ori are its path box: v_min² ≤ b ≤ v_max²
-    and b ≤ (v_ori / |ω'(s)|)² at every node (|ω| = |ω'(s)| ṡ ≤ v_ori).
+    and b ≤ (v_ori / |ω'(s)|)² at every node (|ω| = |ω'(s)| ṡ ≤ v_ori). ``jerk``: the
+    joint jerk limits (dof,) [rad/s³] the move is planned with (:func:`with_jerk`), or
+    ``None``.
 
     Raises:
         StepInfeasible: the limits keep the TCP below the band's minimum away from the
             stops.
     """
+    return with_jerk(_move_problem(move, model, min_speed), jerk)
+
+
+def _move_problem(move: ResolvedMove, model: EnergyModel, min_speed: float) -> Problem:
     dyn = PathDynamics.from_joint_path(move.robot, move.path)
     prob = Problem(dyn, energy_model=model, boundary="rest", min_speed=min_speed)
     band = getattr(move.step, "band", None)
@@ -255,7 +272,7 @@ def tcp_speed_factor(move: ResolvedMove) -> float:
 
 def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
              standstill: Standstill | None = None, cycle_time: float | None = None,
-             min_speed: float = 0.0) -> Baseline:
+             min_speed: float = 0.0, jerk: np.ndarray | None = None) -> Baseline:
     """Time and price the program as the controller runs it.
 
     Args:
@@ -264,6 +281,10 @@ def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
         standstill: the standstill model (default :class:`Standstill`).
         cycle_time: the cell's takt [s], or ``None`` (the program's own time).
         min_speed: δ of the moves' problems [m/s].
+        jerk: joint jerk limits (dof,) [rad/s³] every move is planned with, or ``None``
+            (none). With them the controller's laws have S-curve ramps
+            (:func:`joulepath.timelaw.methods.industrial.solve`) and every problem the
+            optimisation solves carries the jerk rows.
 
     Raises:
         StepError: a move the controller's law cannot run (named by its source line).
@@ -273,9 +294,9 @@ def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
     moves: list[MoveBaseline] = []
     for mv in resolved.moves:
         if mv.flyby is not None:
-            moves.append(flyby_baseline(mv, model, min_speed))
+            moves.append(flyby_baseline(mv, model, min_speed, jerk))
             continue
-        prob = move_problem(mv, model, min_speed)
+        prob = move_problem(mv, model, min_speed, jerk)
         duration = mv.step.duration
         # \T: the controller keeps the programmed duration instead of the speed.
         timed = prob if duration is None else prob.with_(cycle_time=CycleTime.fixed(duration))
@@ -477,23 +498,73 @@ def flyby_law(move: ResolvedMove, control: Problem,
     top = float(np.sqrt(np.max(caps[np.isfinite(caps)])))
     t0 = perf_counter()
     try:
-        planner = Planner(prob, "trapezoid", None)
-        finite = fb.accel[np.isfinite(fb.accel)]
-        ramp = float(np.max(finite)) if finite.size else 1.0
-        acc = np.where(np.isfinite(fb.accel), fb.accel, 1e3 * ramp)
-        planner.up = np.minimum(planner.up, acc)
-        planner.dn = np.minimum(planner.dn, acc)
-        plan, _ = planner.settle(top, float(np.max(acc)))
+        if prob.jerk_max is not None:
+            planner, plan = _scurve_law(prob, fb.accel, top)
+        else:
+            planner = Planner(prob, "trapezoid", None)
+            finite = fb.accel[np.isfinite(fb.accel)]
+            ramp = float(np.max(finite)) if finite.size else 1.0
+            acc = np.where(np.isfinite(fb.accel), fb.accel, 1e3 * ramp)
+            planner.up = np.minimum(planner.up, acc)
+            planner.dn = np.minimum(planner.dn, acc)
+            plan, _ = planner.settle(top, float(np.max(acc)))
     except (PlanInfeasible, NotConverged) as e:
         raise StepInfeasible(move.source, "the controller-like law through the fly-by "
                              f"failed: {getattr(e, 'reason', e)}") from e
     return evaluate(prob, Profile(planner.s, plan.b), industrial.METHOD, Status.FEASIBLE,
-                    solve_time=perf_counter() - t0, speed=top, ramp="trapezoid")
+                    solve_time=perf_counter() - t0, speed=top,
+                    ramp="scurve" if planner.scurve else "trapezoid")
+
+
+#: Ramp accelerations tried for a fly-by's S-curve law, as fractions of the parts'
+#: largest controller ramp: the planner keeps the law below the caps over a window of
+#: τ = A / J around each of them, so a ramp as steep as the trapezoid's (9.8 m/s² on a
+#: process part, J ≈ 50 m/s³) slows the whole move to its slowest blend (pick_place
+#: program, first move: 4.88 s against 1.33 s without jerk); the fastest is kept.
+SCURVE_RAMP_FRACTIONS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)
+
+
+def _scurve_law(prob: Problem, accel: np.ndarray, top: float) -> tuple[Planner, Any]:
+    """The fastest jerk-limited industrial law through a fly-by over the ramps tried.
+
+    Args:
+        prob: the problem with the controller's caps and ``jerk_max``.
+        accel: each interval's controller ramp (N − 1,) [σ units/s²], inf in the blends.
+        top: the largest speed cap [σ units/s].
+
+    Raises:
+        PlanInfeasible, NotConverged: no ramp gave a law within the limits.
+    """
+    finite = accel[np.isfinite(accel)]
+    ramp = float(np.max(finite)) if finite.size else 1.0
+    best: tuple[float, Planner, Any] | None = None
+    error: Exception | None = None
+    for f in SCURVE_RAMP_FRACTIONS:
+        a = f * ramp
+        planner = Planner(prob, "scurve", None)
+        acc = np.minimum(np.where(np.isfinite(accel), accel, a), a)
+        planner.up = np.minimum(planner.up, acc)
+        planner.dn = np.minimum(planner.dn, acc)
+        try:
+            plan, _ = planner.settle(top, a)
+        except (PlanInfeasible, NotConverged) as e:
+            error = e
+            continue
+        t = Profile(planner.s, plan.b).cycle_time
+        if best is None or t < best[0]:
+            best = (t, planner, plan)
+    if best is None:
+        assert error is not None
+        raise error
+    return best[1], best[2]
 
 
 def flyby_baseline(move: ResolvedMove, model: EnergyModel,
-                   min_speed: float = 0.0) -> MoveBaseline:
+                   min_speed: float = 0.0, jerk: np.ndarray | None = None) -> MoveBaseline:
     """The controller's run through a fly-by move: one law, no stop (see the module).
+
+    ``jerk``: joint jerk limits (dof,) [rad/s³] (:func:`with_jerk`): the controller's law
+    then has S-curve ramps and the optimisation's problems the jerk rows.
 
     Raises:
         StepError: the controller-like law failed (named by the first part's line).
@@ -501,7 +572,8 @@ def flyby_baseline(move: ResolvedMove, model: EnergyModel,
     fb = move.flyby
     assert fb is not None
     dyn = PathDynamics.from_joint_path(move.robot, move.path)
-    plain = Problem(dyn, energy_model=model, boundary="rest", min_speed=min_speed)
+    plain = with_jerk(Problem(dyn, energy_model=model, boundary="rest",
+                              min_speed=min_speed), jerk)
     n = move.path.n
     rates = _rates(move)
     caps = np.minimum(flyby_caps(move, rates), plain.b_max_velocity())
@@ -512,7 +584,7 @@ def flyby_baseline(move: ResolvedMove, model: EnergyModel,
                         f"{sol.reason}")
     assert sol.profile is not None
     b = np.asarray(sol.profile.b, dtype=float)
-    prog = flyby_problem(move, model, b, min_speed, "programmed", dyn, rates)
-    free = flyby_problem(move, model, b, min_speed, "free", dyn, rates)
+    prog = with_jerk(flyby_problem(move, model, b, min_speed, "programmed", dyn, rates), jerk)
+    free = with_jerk(flyby_problem(move, model, b, min_speed, "free", dyn, rates), jerk)
     return MoveBaseline(move, prog, float(sol.info.get("speed", math.nan)), 1.0, sol,
                         control, free)

@@ -555,7 +555,7 @@ def _shape(mp: MovePlan, opt: Options) -> AirShape | None:
     prob = Problem(PathDynamics.from_joint_path(mp.move.robot, path),
                    energy_model=base.energy_model, cycle_time=CycleTime.fixed(mp.time),
                    boundary="rest", min_speed=base.min_speed, limits=base.limits,
-                   friction_range=base.friction_range)
+                   friction_range=base.friction_range, jerk_max=base.jerk_max)
     found = shape.solution.profile  # the winner's law on the search grid: the start
     sol = _solve_from(prob, carried(found, path.s, mp.time) if found is not None else None)
     return AirShape(shape.waypoints, path, prob, sol, mp.energy, shape.evaluations + 1)
