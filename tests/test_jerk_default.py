@@ -21,6 +21,7 @@ from typer.testing import CliRunner
 from helpers import arm_urdf
 from joulepath.cli import app
 from joulepath.report.recheck import findings, recheck
+from joulepath.robots.irb1600 import irb1600
 from joulepath.run import RunResult
 
 runner = CliRunner()
@@ -174,27 +175,41 @@ def test_export_recheck_finds_a_jerk_violation_only_when_jerk_is_enforced(
 
 
 PROGRAM = """\
-name: two_stations
+name: two_lines
 robot: {builtin: irb1600}
 program:
-  takt: 2.5 s
-  start: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]
+  start: [-8.130102 deg, 21.670597 deg, 28.822392 deg, 0 deg, 39.507011 deg, -8.130102 deg]
   steps:
-    - air: {to: {joints: [40 deg, 10 deg, 5 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
-    - air: {to: {joints: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
+    - move:
+        segments: [{line: {start: [0.70, -0.10, 0.40], end: [0.70, 0.10, 0.40]}}]
+        speed: 0.5 m/s
+    - wait: {duration: 0.1 s}
+    - move:
+        segments: [{line: {start: [0.70, 0.10, 0.40], end: [0.70, -0.10, 0.40]}}]
+        speed: 0.5 m/s
+    - wait: {duration: 0.1 s}
 cycle_time: {kind: industrial}
-limits: {jerk: on}
+limits: {jerk: 0.5}
 """
 
 
-def test_a_program_refuses_jerk_it_would_ignore(tmp_path: Path) -> None:
-    # The program planner has no jerk rows yet: asking for jerk is an error, not ignored.
+def test_a_program_plans_with_the_jerk_it_asks_for(tmp_path: Path) -> None:
+    # limits.jerk in a program is no longer refused: its moves are planned with it (half
+    # the IRB 1600's estimates here), and the written cycle keeps it.
     scenario = tmp_path / "cell.yaml"
     scenario.write_text(PROGRAM)
-    res = runner.invoke(app, ["program", str(scenario), "--out", str(tmp_path / "o"),
-                              "--grid", "30"])
-    assert res.exit_code == 2 and "limits.jerk" in res.output and "program" in res.output
-    assert not (tmp_path / "o").exists()
+    out = tmp_path / "o"
+    res = runner.invoke(app, ["program", str(scenario), "--out", str(out), "--grid", "100",
+                              "--points", "2", "--air-budget", "0"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "summary.json").read_text())["program"]
+    half = 0.5 * np.asarray(irb1600().limits.jerk, dtype=float)
+    assert summary["jerk_limited"]
+    assert ", ".join(f"{x:.4g}" for x in half) in summary["jerk"]
+    table = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    t, qdd = table[:, 0], table[:, 13:19]
+    util = np.abs(np.diff(qdd, axis=0)) / np.diff(t)[:, None] / half
+    assert float(np.max(util)) <= 1.0 + 1e-3  # numpy on the written samples: the oracle
 
 
 def test_the_shipped_weld_seam_plans_within_its_band_with_jerk_on(tmp_path: Path) -> None:

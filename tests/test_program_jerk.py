@@ -1,8 +1,10 @@
-"""A whole program's sampled jerk is reported honestly in summary.json (docs/programs.md).
+"""A whole program's sampled jerk: planned within the limits, reported honestly (docs/programs.md).
 
-The program planner has no jerk rows: the cycle's jerk is measured and reported, never
-called within limits when it is not. Oracle: the jerk recomputed here with numpy from the
-written trajectory.csv (t and q̈ columns), against the limits of the robot.
+Jerk is on by default for programs as for paths: every move is planned with the robot's
+jerk limits; ``limits: {jerk: off}`` opts out and the cycle's jerk is still measured
+against the robot's limits, never called within them when it is not. Oracle: the jerk
+recomputed here with numpy from the written trajectory.csv (t and q̈ columns), against
+the limits of the robot.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from typer.testing import CliRunner
 
 import joulepath.commands.program as program_cmd
 from joulepath.cli import app
+from joulepath.robots.irb1600 import irb1600
 from joulepath.scenario.load import build_robot
 
 runner = CliRunner()
@@ -34,8 +37,8 @@ cycle_time: {kind: industrial}
 """
 
 
-def _run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-         jerk: np.ndarray) -> tuple[dict[str, Any], np.ndarray, str]:
+def _run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, jerk: np.ndarray,
+         program: str = PROGRAM) -> tuple[dict[str, Any], np.ndarray, str]:
     """Run ``joulepath program`` on a robot whose jerk limits are ``jerk`` (6,) [rad/s³]."""
     def robot_with_jerk(sc: Any, base: Path) -> Any:
         robot = build_robot(sc, base)
@@ -43,7 +46,7 @@ def _run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
 
     monkeypatch.setattr(program_cmd, "build_robot", robot_with_jerk)
     scenario = tmp_path / "cell.yaml"
-    scenario.write_text(PROGRAM)
+    scenario.write_text(program)
     out = tmp_path / "o"
     res = runner.invoke(app, ["program", str(scenario), "--out", str(out), "--grid", "20",
                               "--points", "3", "--air-budget", "0"])
@@ -58,8 +61,8 @@ def _run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
 
 def test_a_cycle_above_tiny_jerk_limits_is_reported_as_exceeding(tmp_path: Path,
                                                                  monkeypatch) -> None:
-    jerk = np.full(6, 1.0)  # 1 rad/s³: any real move breaks it
-    summary, util, text = _run(tmp_path, monkeypatch, jerk)
+    jerk = np.full(6, 1.0)  # 1 rad/s³: any real move breaks it, planned without it
+    summary, util, text = _run(tmp_path, monkeypatch, jerk, PROGRAM + "limits: {jerk: off}\n")
     entry = summary["exports"]["trajectory.csv"]["jerk"]
     worst = float(np.max(util))
     assert worst > 1.5  # the oracle: the written samples break the limit
@@ -70,6 +73,8 @@ def test_a_cycle_above_tiny_jerk_limits_is_reported_as_exceeding(tmp_path: Path,
                                                                rel=1e-6, abs=1e-9)
     pct = f"exceeds jerk by {100 * (worst - 1):.0f} %"
     assert pct in summary["jerk"] and pct in entry["verdict"] and "within" not in summary["jerk"]
+    assert not summary["jerk_limited"] and not entry["enforced_in_planning"]
+    assert summary["jerk"].startswith("not limited")
     assert "at segment" in entry["verdict"] and "t = " in entry["verdict"]
     assert pct in text and "within the jerk limits" not in text
     seg = [s["jerk_max_utilisation"] for s in summary["segments"]]
@@ -78,10 +83,68 @@ def test_a_cycle_above_tiny_jerk_limits_is_reported_as_exceeding(tmp_path: Path,
 
 def test_a_cycle_within_generous_jerk_limits_is_reported_within(tmp_path: Path,
                                                                 monkeypatch) -> None:
-    jerk = np.full(6, 1e7)
-    summary, util, text = _run(tmp_path, monkeypatch, jerk)
+    jerk = np.full(6, 1e7)  # planned without them (a coarse grid's S-curve is slow)
+    summary, util, text = _run(tmp_path, monkeypatch, jerk, PROGRAM + "limits: {jerk: off}\n")
     entry = summary["exports"]["trajectory_ros.yaml"]["jerk"]
     worst = float(np.max(util))
     assert 0 < worst < 1
     assert entry["within_limits"] and entry["max_utilisation"] == pytest.approx(worst, rel=1e-6)
     assert "within the jerk limits" in summary["jerk"] and "exceeds" not in text
+
+
+#: Two process lines at 0.5 m/s (out and back, 200 mm each) with a wait after each, on
+#: the IRB 1600 with its own jerk limits: the process moves keep the controller's law
+#: (no energy-optimal solve), so the run is fast.
+LINES = """\
+name: two_lines
+robot: {builtin: irb1600}
+program:
+  start: [-8.130102 deg, 21.670597 deg, 28.822392 deg, 0 deg, 39.507011 deg, -8.130102 deg]
+  steps:
+    - move:
+        segments: [{line: {start: [0.70, -0.10, 0.40], end: [0.70, 0.10, 0.40]}}]
+        speed: 0.5 m/s
+    - wait: {duration: 0.1 s}
+    - move:
+        segments: [{line: {start: [0.70, 0.10, 0.40], end: [0.70, -0.10, 0.40]}}]
+        speed: 0.5 m/s
+    - wait: {duration: 0.1 s}
+energy_model: electrical
+cycle_time: {kind: industrial}
+"""
+
+
+def _irb_run(tmp_path: Path, scenario_text: str, name: str
+             ) -> tuple[dict[str, Any], np.ndarray]:
+    """``joulepath program`` on the built-in IRB 1600: summary and the csv's jerk / limit."""
+    scenario = tmp_path / f"{name}.yaml"
+    scenario.write_text(scenario_text)
+    out = tmp_path / name
+    res = runner.invoke(app, ["program", str(scenario), "--out", str(out), "--grid", "100",
+                              "--points", "3", "--air-budget", "0"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "summary.json").read_text())["program"]
+    table = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    t, qdd = table[:, 0], table[:, 13:19]
+    lim = np.asarray(summary["exports"]["trajectory.csv"]["jerk"]["limits_rad_s3"])
+    return summary, np.abs(np.diff(qdd, axis=0)) / np.diff(t)[:, None] / lim
+
+
+def test_jerk_on_by_default_keeps_the_written_cycle_within_the_robots_jerk_limits(
+        tmp_path: Path) -> None:
+    on, util_on = _irb_run(tmp_path, LINES, "on")
+    off, util_off = _irb_run(tmp_path, LINES + "limits: {jerk: off}\n", "off")
+    # the limits the csv is held against are the robot's own estimates
+    own = np.asarray(irb1600().limits.jerk, dtype=float)
+    assert on["exports"]["trajectory.csv"]["jerk"]["limits_rad_s3"] == pytest.approx(own)
+    # oracle: numpy finite differences of the written samples; 1e-3 for the csv's digits
+    assert float(np.max(util_on)) <= 1.0 + 1e-3
+    assert on["jerk_limited"] and on["jerk_check"]["within_limits"]
+    assert "within the jerk limits" in on["jerk"]
+    # the same program planned without them breaks them (the trapezoid ramps' steps)
+    assert float(np.max(util_off)) > 1.5
+    assert not off["jerk_limited"] and not off["jerk_check"]["within_limits"]
+    # baseline and optimised at one cycle time, each run; jerk costs time
+    for s in (on, off):
+        assert s["cycle_time_s"] == pytest.approx(s["baseline_cycle_time_s"], rel=1e-9)
+    assert on["baseline_cycle_time_s"] > off["baseline_cycle_time_s"]

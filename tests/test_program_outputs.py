@@ -43,7 +43,10 @@ program:
 energy_model: electrical
 electrical: {{regeneration: regen}}
 cycle_time: {{kind: industrial}}
+limits: {{jerk: off}}
 """
+# jerk off: these tests are about the outputs; a 30-point grid's S-curves are slow
+# (tests/test_program_jerk.py plans with jerk)
 FAST = ["--grid", "30", "--points", "3", "--air-budget", "0"]
 
 
@@ -249,6 +252,7 @@ robot: {builtin: irb1600}
 program: {rapid: bad.mod, takt: 20 s}
 energy_model: electrical
 cycle_time: {kind: industrial}
+limits: {jerk: off}
 """
 
 

@@ -400,6 +400,7 @@ program:
 energy_model: electrical
 electrical: {regeneration: regen}
 cycle_time: {kind: industrial}
+limits: {jerk: off}  # a 30-point grid's S-curves are slow (test_program_jerk.py)
 """
 
 

@@ -334,9 +334,15 @@ def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
     if cycle_time is not None:
         if cycle_time < own * (1 - 1e-9):
             src = resolved.program.steps[0].source
+            slow = ""
+            if jerk is not None:  # say which moves the jerk limits lengthen most
+                worst = sorted(moves, key=lambda m: -m.time)[:3]
+                slow = (" with every move jerk-limited (S-curve ramps; the longest: "
+                        + ", ".join(f"{m.move.name} {m.time:.3f} s" for m in worst)
+                        + "; 'limits: {jerk: off}' plans without the jerk limits)")
             raise StepInfeasible(src, f"the cycle time {cycle_time:.6g} s is shorter than the "
-                                 f"program as the controller runs it ({own:.6g} s); give at "
-                                 "least that, or 'cycle_time: {kind: industrial}'")
+                                 f"program as the controller runs it ({own:.6g} s{slow}); "
+                                 "give at least that, or 'cycle_time: {kind: industrial}'")
         idle_time = max(cycle_time - own, 0.0)
     idle_step = Wait(idle_time, Source(resolved.program.name, 0, 1, "end-of-cycle idle"))
     idle_wait = ResolvedWait(idle_step, len(resolved.program.steps), resolved.end, last)
