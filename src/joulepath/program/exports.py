@@ -8,9 +8,12 @@ joint path's quintic Hermite interpolant, τ from RNEA plus friction), a standst
 its joint angles at rest with τ = RNEA(q, 0, 0) + friction at rest. Each piece is
 re-checked against the limits of the robot that runs it (the payload changes at
 ``GripLoad``) by :func:`joulepath.report.recheck.require_within_limits` before anything
-is written — positions, speeds, accelerations and torques; not jerk: the program planner
-has no jerk rows, so :func:`cycle_jerk` measures the cycle's sampled jerk against the
-robot's jerk limits for the report instead of refusing it.
+is written — positions, speeds, accelerations and torques; not jerk: the moves are
+planned with the jerk limits by default (each law re-checked on its own samples), but the
+cycle's samples across a stop between two moves can hold two steps from rest and a
+move's samples on the cycle's clock another phase (docs/programs.md, "Jerk in
+programs"), so :func:`cycle_jerk` measures the cycle's sampled jerk against the robot's
+jerk limits for the report instead of refusing it.
 
 Files: :func:`write_cycle_absj` (RAPID, one ``MoveAbsJ`` with ``\T`` per sample, re-read
 by the project's RAPID reader to the same joints), :func:`write_cycle_csv` (the columns
