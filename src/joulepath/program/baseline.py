@@ -19,7 +19,7 @@ r"""The baseline: what the controller does with the program as written.
   the programmed TCP speed). The duration is the trapezoid's, L/V + V/A (or 2√(L/A) when
   the move is too short to reach V); the industrial planner builds exactly that law on
   the grid (and slows it where a torque limit would be broken).
-* **Fly-by** moves (:mod:`.flyby`: moves joined at their zones next to an air move): one
+* **Fly-by** moves (:mod:`.flyby`: moves joined at their zones): one
   industrial law through the chain (:func:`flyby_baseline`): the planner's ramp
   acceleration is 1 in the chain's coordinate σ (each part's own controller ramp), and
   its speed caps per node are each part's (:func:`flyby_caps`): v_tcp (and v_ori) on a
@@ -36,6 +36,7 @@ pose.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -401,7 +402,8 @@ def flyby_caps(move: ResolvedMove,
     A process part: v_tcp, its band's maximum and v_ori (TCP speed |J_p q'| σ̇ and
     angular speed |J_ω q'| σ̇ at each node); an air part: the synchronised joint move's
     path speed V of the part alone (:func:`joint_move_caps`, scaled: σ̇ = ṡ / c); the
-    blends: √cap linear in σ between their ends.
+    blends: √cap linear in σ between their ends, and a blend between two process parts
+    also keeps the TCP speed at or below v_tcp linear in σ between the parts' v_tcp.
     """
     fb = move.flyby
     assert fb is not None
@@ -418,7 +420,38 @@ def flyby_caps(move: ResolvedMove,
         if band is not None and v_tcp is not None:
             v_tcp = min(v_tcp, float(band.max))
         cap[on] = np.minimum(_cap(v_tcp, tcp[on]), _cap(orientation_speed(part), omega[on]))
-    return _blend_through(cap, move)
+    return _process_corners(_blend_through(cap, move), move, tcp)
+
+
+def _part_v_tcp(part: ResolvedMove) -> float | None:
+    """A process part's programmed TCP speed [m/s] (its band's maximum if lower)."""
+    band = getattr(part.step, "band", None)
+    v = part.speed if part.speed is not None and math.isfinite(part.speed) else None
+    if band is not None and v is not None:
+        v = min(v, float(band.max))
+    return v
+
+
+def _process_corners(cap: np.ndarray, move: ResolvedMove, tcp: np.ndarray) -> np.ndarray:
+    """Caps of the blends between two process parts: the TCP speed at most v_tcp.
+
+    The controller keeps the TCP speed, not σ̇, through a corner path: v linear in σ
+    from one part's v_tcp to the next's, |J_p q'| σ̇ ≤ v at every inner node (the
+    joint-space blend's |J_p q'| is not 1). ``tcp``: |J_p q'| per node, (N,).
+    """
+    fb = move.flyby
+    assert fb is not None
+    s = np.asarray(move.path.s)
+    out = cap.copy()
+    for k, (a, b) in enumerate(fb.blends):
+        v_a, v_b = (_part_v_tcp(p) if p.kind == "process" else None
+                    for p in fb.parts[k:k + 2])
+        if v_a is None or v_b is None:
+            continue
+        inner = (s > a) & (s < b)
+        v = v_a + (s[inner] - a) / max(b - a, 1e-300) * (v_b - v_a)
+        out[inner] = np.minimum(out[inner], _cap(1.0, tcp[inner] / v))
+    return out
 
 
 def flyby_problem(move: ResolvedMove, model: EnergyModel, b_ctrl: np.ndarray,
@@ -524,8 +557,8 @@ def flyby_law(move: ResolvedMove, control: Problem,
 
 #: Ramp accelerations tried for a fly-by's S-curve law, as fractions of the parts'
 #: largest controller ramp: the planner keeps the law below the caps over a window of
-#: τ = A / J around each of them, so a ramp as steep as the trapezoid's (9.8 m/s² on a
-#: process part, J ≈ 50 m/s³) slows the whole move to its slowest blend (pick_place
+#: τ = A / J around each of them, so a ramp as steep as the trapezoid's (9.8 m/s² on an
+#: air part, J ≈ 50 m/s³) slows the whole move to its slowest blend (pick_place
 #: program, first move: 4.88 s against 1.33 s without jerk); the fastest is kept.
 SCURVE_RAMP_FRACTIONS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)
 
@@ -590,7 +623,14 @@ def flyby_baseline(move: ResolvedMove, model: EnergyModel,
                         f"{sol.reason}")
     assert sol.profile is not None
     b = np.asarray(sol.profile.b, dtype=float)
-    prog = with_jerk(flyby_problem(move, model, b, min_speed, "programmed", dyn, rates), jerk)
+    prog = flyby_problem(move, model, b, min_speed, "programmed", dyn, rates)
     free = with_jerk(flyby_problem(move, model, b, min_speed, "free", dyn, rates), jerk)
+    # under "programmed" a corner between two process parts keeps v_tcp as the
+    # controller's corner path does (the process parts' own caps stop at the blends)
+    corner = _process_corners(np.full(n, np.inf), move, rates[0])
+    if prog.path_box is not None and np.any(np.isfinite(corner)):
+        prog = prog.with_(path_box=dataclasses.replace(
+            prog.path_box, b_hi=np.minimum(prog.path_box.b_hi, corner)))
+    prog = with_jerk(prog, jerk)
     return MoveBaseline(move, prog, float(sol.info.get("speed", math.nan)), 1.0, sol,
                         control, free)

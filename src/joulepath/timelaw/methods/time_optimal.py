@@ -22,7 +22,8 @@ profile is checked with the exact friction law at both ends of every interval; t
 
 Boundary ``"cyclic"``: toppra cannot couple the two ends of the path, so a(0) = a(L) is
 imposed as a = 0 on the first and last interval (u bounds) and the largest common end
-speed is found by bisection on toppra's controllable sets.
+speed is the top of toppra's controllable set at the start for a free end speed, checked
+(bisection on the controllable sets where that check fails).
 
 What the two time-optimal methods share (exact interval-end torques, the friction
 envelope, active-limit reports, the infeasibility diagnosis) is in
@@ -49,7 +50,7 @@ from joulepath.timelaw.solvers._topp_common import (
     INTERIOR,
     MAX_REFINE,
     b_caps,
-    cyclic_speed,
+    cyclic_speed_from_sets,
     diagnose_infeasible,
     interior_rows,
     refine_interior,
@@ -281,6 +282,7 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
                 _interior_constraint(problem, sigma),
                 _torque_constraint(torque_rows(problem, fric, mu_hi, mu_lo), disc)]
         inst = talgo.TOPPRA(cons, path, gridpoints=grid, solver_wrapper="seidel")
+        _memoise_sets(inst)
         sd = None
         x = 0.0
         if cyclic:
@@ -288,7 +290,7 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
             # toppra's forward pass (which lowers ṡ² by 1e-8 per step) may not get through,
             # so back off a little until it does.
             x_top = _toppra_cyclic_speed(inst, problem)
-            for back in (0.0, 1e-6, 1e-5, 1e-4, 1e-3):
+            for back in (0.0, 1e-9, 1e-6, 1e-5, 1e-4, 1e-3):
                 x = x_top * (1.0 - back)
                 sd = inst.compute_parameterization(np.sqrt(x), np.sqrt(x))[1] if x > 0 else None
                 if sd is not None and np.all(np.isfinite(sd)):
@@ -358,34 +360,88 @@ def _acceleration_excess(problem: Problem, profile: Profile) -> np.ndarray:
 JERK_CYCLIC_TOL = 1e-3
 
 
-def _toppra_cyclic_speed(inst: Any, problem: Problem) -> float:
-    """Largest common end speed² toppra can connect (bisection on its controllable sets).
+#: Splice a backward pass into the first one of the same instance where the two meet
+#: (:func:`_memoise_sets`; False: every pass runs to the start).
+SPLICE_SETS = True
 
-    To 1e-10 relative (:func:`cyclic_speed`); with jerk limits to :data:`JERK_CYCLIC_TOL`
-    from below (a slightly slower, still feasible common speed).
+
+def _memoise_sets(inst: Any) -> None:
+    """Keep toppra's controllable sets per end-speed interval on the instance.
+
+    The cyclic search's last check computes the sets for the end speed it returns, and
+    ``compute_parameterization`` computes them again before its forward pass: one
+    backward pass of N one-step LPs (~1/3 of a raw toppra solve) saved. And a later
+    pass (another end interval) stops where its set equals the first pass's at the same
+    node (:data:`SPLICE_SETS`): K_k is a function of K_{k+1} alone, so from there on
+    both passes are the same; the rest is copied. Away from the end the sets forget the
+    end speed, so the check's pass after the free-end pass covers only the braking
+    distance at the end.
+    """
+    raw = inst.compute_controllable_sets
+    memo: dict[tuple[float, float], np.ndarray] = {}
+    first: list[np.ndarray] = []
+
+    def sets(sdmin: float, sdmax: float) -> np.ndarray:
+        key = (float(sdmin), float(sdmax))
+        if key not in memo:
+            if SPLICE_SETS and first:
+                memo[key] = _spliced_sets(inst, sdmin, sdmax, first[0])
+            else:
+                memo[key] = np.array(raw(sdmin, sdmax), dtype=float)
+                if np.all(np.isfinite(memo[key])):
+                    first.append(memo[key])
+        return memo[key].copy()
+
+    inst.compute_controllable_sets = sets
+
+
+def _spliced_sets(inst: Any, sdmin: float, sdmax: float, ref: np.ndarray) -> np.ndarray:
+    """The backward pass of toppra (``compute_controllable_sets``) until it meets ref, (N+1, 2).
+
+    The same steps as toppra's own loop (its ``_one_step`` per stage, sets clipped at 0,
+    NaN ends the pass); where K_k equals ref_k exactly, K_0 … K_{k−1} are ref's.
+    """
+    n = int(inst._N)
+    k_sets = np.zeros((n + 1, 2))
+    k_sets[n] = [sdmin**2, sdmax**2]
+    inst.solver_wrapper.setup_solver()
+    for i in range(n - 1, -1, -1):
+        k_sets[i] = inst._one_step(i, k_sets[i + 1])
+        if k_sets[i, 0] < 0:
+            k_sets[i, 0] = 0.0
+        if np.isnan(k_sets[i]).any():
+            return k_sets
+        if k_sets[i, 0] == ref[i, 0] and k_sets[i, 1] == ref[i, 1]:
+            k_sets[:i] = ref[:i]
+            break
+    inst.solver_wrapper.close_solver()
+    return k_sets
+
+
+def _toppra_cyclic_speed(inst: Any, problem: Problem) -> float:
+    """Largest common end speed² toppra can connect, from its controllable sets.
+
+    :func:`cyclic_speed_from_sets`: the top of K_0 for any end speed bounds the common
+    speed, and is the answer where it is feasible (one backward pass and one check
+    instead of ~37 bisection steps); else the bisection to 1e-10 relative, or with jerk
+    limits to :data:`JERK_CYCLIC_TOL` from below (a slightly slower, still feasible
+    common speed).
     """
     caps = b_caps(problem)
     top = float(min(caps[0], caps[1], caps[-2], caps[-1], 1e12))
 
+    def sets(lo: float, hi: float) -> np.ndarray:
+        return np.asarray(inst.compute_controllable_sets(float(np.sqrt(lo)),
+                                                         float(np.sqrt(hi))))
+
+    def start_top(lo: float, hi: float) -> float | None:
+        k = sets(lo, hi)
+        return float(k[0, 1]) if np.all(np.isfinite(k)) else None
+
     def ok(x: float) -> bool:
-        sd = float(np.sqrt(x))
-        k = inst.compute_controllable_sets(sd, sd)
+        k = sets(x, x)
         return bool(np.all(np.isfinite(k)) and k[0, 0] <= x * (1 + 1e-12)
                     and x <= k[0, 1] * (1 + 1e-12))
 
-    if problem.jerk_max is None:
-        return cyclic_speed(ok, top)
-    if top <= 0 or ok(top):
-        return max(top, 0.0)
-    hi, lo = top, 0.0
-    x = top
-    for _ in range(12):
-        x *= 0.1
-        if ok(x):
-            lo = x
-            break
-        hi = x
-    while lo > 0.0 and hi - lo > JERK_CYCLIC_TOL * hi:
-        x = 0.5 * (lo + hi)
-        lo, hi = (x, hi) if ok(x) else (lo, x)
-    return lo
+    tol = 1e-10 if problem.jerk_max is None else JERK_CYCLIC_TOL
+    return cyclic_speed_from_sets(start_top, ok, top, tol)

@@ -38,8 +38,9 @@ the settled linearisation, which agrees with the exact friction to first order a
 profile.
 
 Boundary ``"cyclic"``: a = 0 on the first and last interval (so that a(0) = a(L)), and
-the common end speed is the largest for which the start is controllable, by bisection on
-backward passes with the rows of the pass.
+the common end speed is the largest for which the start is controllable: the top of the
+start's controllable set for a free end speed, checked (bisection on backward passes
+with the rows of the pass only where that check fails).
 
 Public API: :func:`topp` (the pass pair between given end speeds) and :func:`solve` (the
 time-law method ``"topp_own"``, with the problem's boundary and cycle time).
@@ -64,7 +65,7 @@ from joulepath.timelaw.solvers._topp_common import (
     INTERIOR,
     MAX_REFINE,
     b_caps,
-    cyclic_speed,
+    cyclic_speed_from_sets,
     diagnose_infeasible,
     interior_rows,
     refine_interior,
@@ -114,13 +115,19 @@ def _node_caps(problem: Problem, b_start: float, b_end: float,
     return floor, caps
 
 
+#: A later backward pass of the cyclic search stops where it meets the free-end pass's
+#: sets and copies the rest (:func:`joulepath.timelaw.solvers._reachability.backward`'s
+#: ``ref``; False: every pass to the start).
+SPLICE_SETS = True
+
+
 def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
               flat_ends: bool, cyclic: bool = False,
               inner: tuple[np.ndarray, ...] | None = None) -> tuple[np.ndarray | None, str]:
     """Backward and forward pass for fixed rows (``inner``: stage rows, see :func:`_stages`).
 
     With ``cyclic`` the common end speed² is the largest for which the start is
-    controllable (bisection on backward passes; b_start and b_end are ignored).
+    controllable (:func:`cyclic_speed_from_sets`; b_start and b_end are ignored).
     """
     s = problem.s
     if cyclic:
@@ -137,25 +144,42 @@ def _one_pass(problem: Problem, rows: Rows, b_start: float, b_end: float,
         tol = TOL * (x + 1e-2 * float(np.max(k_hi))) + 1e-300
         return bool(k_lo[0] - tol <= x <= k_hi[0] + tol)
 
+    # the passes of the cyclic search, kept: the last feasible one is the answer's
+    passes: dict[float, tuple[np.ndarray, np.ndarray, int]] = {}
+    ahead: dict[float, tuple[np.ndarray, int]] = {}
+    ref: list[tuple[np.ndarray, np.ndarray]] = []
     if cyclic:
+        def sets(x: float) -> tuple[np.ndarray, np.ndarray, int]:
+            if x not in passes:
+                passes[x] = backward(st, x, ref=ref[0] if ref and SPLICE_SETS else None)
+            return passes[x]
+
         def ok(x: float) -> bool:
             # The forward pass too: where the sets pinch to a point at the largest speed,
             # rounding in the (many, nearly parallel) interior rows can stop it there.
-            k_lo, k_hi, empty = backward(st, x)
+            k_lo, k_hi, empty = sets(x)
             if empty >= 0 or not start_ok(x, k_lo, k_hi):
                 return False
-            return forward(st, k_lo, k_hi, min(max(x, k_lo[0]), k_hi[0]))[1] < 0
+            ahead[x] = forward(st, k_lo, k_hi, min(max(x, k_lo[0]), k_hi[0]))
+            return ahead[x][1] < 0
 
-        b_start = b_end = cyclic_speed(ok, b_start)
+        def start_top(lo: float, hi: float) -> float | None:
+            k_lo, k_hi, empty = backward(st, hi, lo)
+            if empty < 0 and not ref:
+                ref.append((k_lo, k_hi))  # the free-end pass: later ones splice into it
+            return None if empty >= 0 else float(k_hi[0])
+
+        b_start = b_end = cyclic_speed_from_sets(start_top, ok, b_start)
         if b_start <= 0:
             return None, "no common end speed allows a cyclic motion"
-    k_lo, k_hi, empty = backward(st, b_end)
+    k_lo, k_hi, empty = passes[b_end] if b_end in passes else backward(st, b_end)
     if empty >= 0:
         return None, f"no controllable path speed at s = {s[empty]:.6g} m (backward pass)"
     if not start_ok(b_start, k_lo, k_hi):
         return None, (f"start speed² {b_start:.6g} m²/s² is outside the controllable set "
                       f"[{k_lo[0]:.6g}, {k_hi[0]:.6g}] m²/s²")
-    b, stuck = forward(st, k_lo, k_hi, min(max(b_start, k_lo[0]), k_hi[0]))
+    b, stuck = ahead[b_start] if b_start == b_end and b_start in ahead else forward(
+        st, k_lo, k_hi, min(max(b_start, k_lo[0]), k_hi[0]))
     if stuck >= 0:
         return None, f"forward pass lost controllability at s = {s[stuck]:.6g} m"
     b[-1] = b_end
@@ -233,10 +257,11 @@ def solve(problem: Problem) -> Solution:
     """Time-optimal time law by our own TOPP-RA pass (method ``"topp_own"``).
 
     Boundary ``"rest"``: b = 0 at both ends. Boundary ``"cyclic"``: the largest common
-    end speed (bisection) with a = 0 on the first and last interval, so that b(0) = b(L)
-    and a(0) = a(L) hold exactly. Cycle time: ``free`` returns the time-optimal profile
-    (status optimal); ``max`` returns it too when T_min ≤ the bound; ``fixed`` slows it
-    uniformly to T (status feasible); a required T below T_min is infeasible.
+    end speed (one backward pass, bisection as a fallback) with a = 0 on the first and
+    last interval, so that b(0) = b(L) and a(0) = a(L) hold exactly. Cycle time:
+    ``free`` returns the time-optimal profile (status optimal); ``max`` returns it too
+    when T_min ≤ the bound; ``fixed`` slows it uniformly to T (status feasible); a
+    required T below T_min is infeasible.
 
     Args:
         problem: the time-law problem.
