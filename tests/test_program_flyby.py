@@ -230,7 +230,7 @@ def test_speeddata_form_of_the_controllers_own_laws_is_the_baseline(fly) -> None
 
 
 def test_shipped_fly_bys_programmed_are_answered_by_the_fast_solver() -> None:
-    """The weld cell's fly-by moves under ``process = "programmed"`` at the front's
+    """The weld cell's fly-by moves with an air part under ``process = "programmed"`` at the front's
     ends (1.3 and 2 T_min) and at the baseline's time where the front reaches it: the
     fast solver answers every one itself (no IPOPT fallback), the process parts move at
     the controller's law (the oracle: the baseline's own solution, node by node), and
@@ -239,7 +239,8 @@ def test_shipped_fly_bys_programmed_are_answered_by_the_fast_solver() -> None:
 
     A thin box around the controller's law on the process parts (the first fly-by
     problem: 1 % of speed) sent these solves to IPOPT at most front points and the
-    shipped program to 130 s.
+    shipped program to 130 s; at the CLI's grid (100) this test fails on it (at 1.3
+    T_min of the first and third fly-by; at grid 60 it would not: hence the grid).
     """
     from joulepath.cli import SCENARIO_DIR
     from joulepath.program.load import load_program
@@ -251,8 +252,10 @@ def test_shipped_fly_bys_programmed_are_answered_by_the_fast_solver() -> None:
     path = SCENARIO_DIR / "programs" / "weld_cell_program.yaml"
     sc = load_scenario(path)
     prog = load_program(sc, path.parent)
-    bl = baseline(resolve(prog, build_robot(sc, path.parent), n=40), energy_model_of(sc))
-    flybys = [mb for mb in bl.moves if mb.move.flyby is not None]
+    bl = baseline(resolve(prog, build_robot(sc, path.parent), n=100), energy_model_of(sc))
+    # the fly-bys with an air part (a chain of process parts alone is all but fixed)
+    flybys = [mb for mb in bl.moves if mb.move.flyby is not None
+              and any(p.kind == "air" for p in mb.move.flyby.parts)]
     assert len(flybys) == 3
     for mb in flybys:
         fb = mb.move.flyby
