@@ -207,7 +207,7 @@ def test_check_ok_and_json_summary(tmp_path: Path) -> None:
     code, output = _run(["check", str(scenario)])
     assert code == 0 and "time-optimal" in output
     code, output = _run(["--quiet", "optimize", str(scenario), "--out", str(tmp_path / "o"),
-                         "--json"])
+                         "--json", "--no-report"])
     assert code == 0, output
     summary = json.loads(output)
     assert set(summary["methods"]) == {"industrial", "energy_optimal"}
@@ -218,6 +218,9 @@ def test_check_ok_and_json_summary(tmp_path: Path) -> None:
     assert json.loads((tmp_path / "o" / "summary.json").read_text()) == summary
     csv = (tmp_path / "o" / "trajectories" / "energy_optimal.csv").read_text().splitlines()
     assert csv[0].startswith("t,q1,q2,q3,qd1")
+    # --no-report: the summary and the trajectories, no report.html, no plots/
+    assert not (tmp_path / "o" / "report.html").exists()
+    assert not (tmp_path / "o" / "plots").exists()
 
 
 def test_schema_and_robots() -> None:
@@ -344,7 +347,8 @@ def test_programmed_speed_cut_by_the_limits_is_said(tmp_path: Path, loud: None) 
     """v = 100 m/s is kept as asked, the law runs at what the limits allow, and says so."""
     text = _replace(THESIS, "methods: [industrial, energy_optimal]", "methods: [industrial]")
     s = _write(tmp_path, text + "industrial: {speed: 100 m/s}\n")
-    res = CliRunner().invoke(app, ["optimize", str(s), "--out", str(tmp_path / "o")])
+    res = CliRunner().invoke(app, ["optimize", str(s), "--out", str(tmp_path / "o"),
+                                   "--no-report"])
     assert res.exit_code == 0, res.output
     err = " ".join(res.output.split())
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
@@ -432,7 +436,7 @@ def test_default_methods_on_the_default_rest_boundary_all_plan(tmp_path: Path) -
     simulation: {enabled: false}
     """)
     out = tmp_path / "out"
-    code, output = _run(["optimize", str(scenario), "--out", str(out)])
+    code, output = _run(["optimize", str(scenario), "--out", str(out), "--no-report"])
     assert code == 0, output
     assert "warning" not in output, output
     methods = json.loads((out / "summary.json").read_text())["methods"]
@@ -524,7 +528,8 @@ def test_one_off_overrides_without_editing_the_file(tmp_path: Path) -> None:
     before = scenario.read_text()
     out = tmp_path / "out"
     code, output = _run(["optimize", str(scenario), "--out", str(out), "--set", "grid=40",
-                         "--cycle-time", "5 s", "--set", "industrial.ramp=scurve"])
+                         "--cycle-time", "5 s", "--set", "industrial.ramp=scurve",
+                         "--no-report"])
     assert code == 0, output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["grid_points"] == 40
@@ -594,7 +599,7 @@ def test_simulate_takes_the_gains_tune_writes(tmp_path: Path) -> None:
     written = yaml.safe_load(gains.read_text())["simulation"]
     out = tmp_path / "out"
     code, output = _run(["--quiet", "simulate", str(scenario), "--out", str(out), "--gains",
-                         str(gains)])
+                         str(gains), "--no-report"])
     assert code == 0, output
     used = json.loads((out / "summary.json").read_text())["scenario"]["simulation"]
     for k in ("kp", "kd", "ki"):

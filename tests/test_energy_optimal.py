@@ -85,13 +85,14 @@ def test_cyclic_optimum_beats_the_thesis_fourier(circle_problem: Problem) -> Non
     problem = circle_problem.with_(boundary="cyclic")
     best = energy_optimal.solve(problem)
     assert best.status is Status.OPTIMAL, best.reason
+    e = []
     for order in (3, 5, 7):
         f = fourier.solve(problem, order=order)
         assert f.status is Status.OPTIMAL, f.reason
         assert best.energy <= f.energy * (1 + 1e-9)
         assert f.cycle_time == pytest.approx(10.0, rel=1e-8)
+        e.append(f.energy)
     # Richer series cannot be worse (the orders are nested).
-    e = [fourier.solve(problem, order=k).energy for k in (3, 5, 7)]
     assert e[0] >= e[1] * (1 - 1e-7) >= e[2] * (1 - 1e-7)
 
 

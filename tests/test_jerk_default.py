@@ -208,7 +208,7 @@ def test_the_shipped_weld_seam_plans_within_its_band_with_jerk_on(tmp_path: Path
     out = tmp_path / "out"
     res = runner.invoke(app, ["--quiet", "optimize", str(SCENARIO_DIR / "weld_seam.yaml"),
                               "--out", str(out), "--set", "certificate.enabled=false",
-                              "--set", "pareto.enabled=false"])
+                              "--set", "pareto.enabled=false", "--no-report"])
     assert res.exit_code == 0, res.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["limits"]["jerk"]["setting"] == "on"

@@ -147,9 +147,12 @@ def test_seven_dof_arm_plans_with_every_method_verified(tmp_path: Path, kind: st
                                        "start: [0.35, 0.0, 0.45]}",
                                methods="[industrial, time_optimal, fourier, energy_optimal]")
     (tmp_path / "s.yaml").write_text(text)
+    # The 7-DOF report (seven joints in every plot) is written once, for the line.
     res = CliRunner().invoke(app, ["optimize", str(tmp_path / "s.yaml"), "--out",
-                                   str(tmp_path / "out")])
+                                   str(tmp_path / "out"),
+                                   *([] if kind == "line" else ["--no-report"])])
     assert res.exit_code == 0, res.output
+    assert (tmp_path / "out" / "report.html").exists() == (kind == "line")
     methods = strict_json(tmp_path / "out" / "summary.json")["methods"]
     for name, m in methods.items():
         assert m["status"] in ("optimal", "feasible"), (name, m)

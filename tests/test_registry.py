@@ -109,7 +109,8 @@ pareto: {enabled: false}
 def test_toy_model_and_method_run_through_the_cli(toys: None, tmp_path: Path) -> None:
     s = tmp_path / "s.yaml"
     s.write_text(textwrap.dedent(SCENARIO))
-    res = CliRunner().invoke(app, ["optimize", str(s), "--out", str(tmp_path / "o")])
+    res = CliRunner().invoke(app, ["optimize", str(s), "--out", str(tmp_path / "o"),
+                                   "--no-report"])
     assert res.exit_code == 0, res.output
     assert "toy_double" in res.output  # its column in the printed table
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())

@@ -17,7 +17,9 @@ SCENARIOS = sorted(SCENARIO_DIR.glob("*.yaml"))
 # `make test` runs them at N = 100 without the closed loop (the closed loop of these two
 # files is test_simulation's test_shipped_thesis_scenarios_hold_planned_cycle_time).
 DEMO = {"irb1600_circle", "irb1600_circle_6dof"}
-QUICK = ["--set", "grid=100", "--set", "simulation.enabled=false"]
+# No report either (--no-report): these two files' reports are written as shipped in
+# `make test-slow`; the other shipped scenarios write theirs here.
+QUICK = ["--set", "grid=100", "--set", "simulation.enabled=false", "--no-report"]
 # With jerk limits on by default (issue 17) the two rest-to-rest process scenarios cost
 # 35 (pick_place_arc) and 85 (glue_bead) CPU seconds as shipped, against 4 and 6 without
 # jerk (docs/jerk.md "On by default"): as shipped they are `slow` too, and `make test`
@@ -49,7 +51,10 @@ def _runs_and_ranks(scenario: Path, out: Path, extra: list[str]) -> None:
         if m["verified"]:
             assert m["cycle_time_s"] <= summary["cycle_time_s"] * (1 + 1e-6), name
             assert best["energy_J"] <= m["energy_J"] * (1 + 1e-7), name
-    assert (out / "report.html").stat().st_size > 10_000
+    if "--no-report" in extra:
+        assert not (out / "report.html").exists()
+    else:
+        assert (out / "report.html").stat().st_size > 10_000
     assert (out / "trajectories" / "energy_optimal.csv").exists()
 
 

@@ -523,7 +523,7 @@ def test_cli_simulate_switches_the_section_on_without_a_file(tmp_path: Path) -> 
         "grid: 40\nmethods: [industrial]\ncertificate: {enabled: false}\n"
         "pareto: {enabled: false}\n")
     res = CliRunner().invoke(app, ["--quiet", "simulate", str(scenario), "--out",
-                                   str(tmp_path / "o"), "--json"])
+                                   str(tmp_path / "o"), "--json", "--no-report"])
     assert res.exit_code == 0, res.output
     sim = json.loads(res.stdout[res.stdout.index("{"):])["simulation"]["industrial"]
     # The plant is the planning model: the closed loop draws the planned energy.

@@ -196,6 +196,10 @@ ForceOpt = Annotated[bool, typer.Option("--force", help="also replace a non-empt
                                         "file) joulepath did not write; never a file where a "
                                         "folder goes, '.', or a folder holding the inputs")]
 JsonOpt = Annotated[bool, typer.Option("--json", help="print the summary as JSON on stdout")]
+ReportOpt = Annotated[bool, typer.Option("--report/--no-report", help="write report.html and "
+                                         "plots/ (--no-report: summary.json and trajectories/ "
+                                         "only, e.g. for batch runs: the plots are most of "
+                                         "the writing time)")]
 
 
 SetOpt = Annotated[list[str] | None, typer.Option(
@@ -215,8 +219,8 @@ def _overrides(sets: list[str] | None, cycle_time: str | None) -> list[str]:
 
 @app.command()
 def optimize(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = False,
-             force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None
-             ) -> None:
+             force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None,
+             report: ReportOpt = True) -> None:
     """Plan every method of a scenario at equal cycle time and write the output folder.
 
     Reads SCENARIO (YAML; `joulepath schema` lists its fields, --set/--cycle-time
@@ -224,18 +228,19 @@ def optimize(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = 
     the industrial baseline, certificate).
     Writes --out (a new folder or one joulepath wrote): summary.json, report.html (open
     it in a browser), trajectories/<method>.csv at the controller rate,
-    <method>.joint_trajectory.yaml (ROS), <method>.mod (RAPID), plots/*.png.
+    <method>.joint_trajectory.yaml (ROS), <method>.mod (RAPID), plots/*.png
+    (--no-report: no report.html, no plots/).
     Exit 0 done, 2 bad input, 3 infeasible, 1 internal error.
     """
     with _errors():
-        run_file(scenario, out, json_out=json_, force=force,
+        run_file(scenario, out, json_out=json_, force=force, report=report,
                  overrides=_overrides(set_, cycle_time))
 
 
 @app.command("pareto")
 def pareto_cmd(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = False,
-               force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None
-               ) -> None:
+               force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None,
+               report: ReportOpt = True) -> None:
     """Like optimize, with the energy/cycle-time front always computed.
 
     Prints the front (T, T/T_min, E) up to the operating point; writes what optimize
@@ -244,7 +249,7 @@ def pareto_cmd(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt 
     """
     with _errors():
         run_file(scenario, out, json_out=json_, pareto=True, force=force, command="pareto",
-                 overrides=_overrides(set_, cycle_time))
+                 report=report, overrides=_overrides(set_, cycle_time))
 
 
 def _gain_overrides(path: Path) -> list[str]:
@@ -269,7 +274,7 @@ def simulate(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = 
              force: ForceOpt = False, set_: SetOpt = None, cycle_time: CycleOpt = None,
              gains: Annotated[Path | None, typer.Option(
                  "--gains", help="PD+ gains from `joulepath tune` (its YAML) instead of the "
-                 "scenario's")] = None) -> None:
+                 "scenario's")] = None, report: ReportOpt = True) -> None:
     """Like optimize, and simulate every planned law closed loop on the true robot.
 
     The true robot differs from the plan by the scenario's `simulation:` section
@@ -282,7 +287,7 @@ def simulate(scenario: ScenarioArg, out: OutOpt = Path("out"), json_: JsonOpt = 
         # Simulation switched on, the mismatch as the file states it.
         items = _overrides(set_, cycle_time) + (_gain_overrides(gains) if gains else [])
         run_file(scenario, out, json_out=json_, simulation=True, force=force,
-                 command="simulate", overrides=items)
+                 command="simulate", report=report, overrides=items)
 
 
 KINDS = ("coulomb_viscous", "stribeck", "polynomial")

@@ -99,8 +99,7 @@ def _check_data(traj: Trajectory, robot: Robot) -> None:
 
 def recomputed_torque(traj: Trajectory, robot: Robot) -> np.ndarray:
     """Joint torques RNEA(q, q̇, q̈) + friction(q̇) at every sample, (M, dof) [N·m]."""
-    tau = np.array([robot.rnea(q, v, a) for q, v, a in zip(traj.q, traj.qd, traj.qdd,
-                                                            strict=True)])
+    tau = robot.rnea_many(traj.q, traj.qd, traj.qdd)  # Pinocchio's RNEA per sample
     # A joint that does not move along the path (q̇/ṡ ≈ 0) has no friction (friction.at_rest).
     return tau + trajectory_friction(robot, traj.qd, traj.qdd, traj.sd, traj.sdd)
 

@@ -96,7 +96,20 @@ class RapidPlan:
 
 
 def _tcp_positions(robot: Robot, q: np.ndarray) -> np.ndarray:
-    return np.array([robot.fk(qi)[:3, 3] for qi in q])
+    """TCP positions (M, 3) [m] at joint angles q (M, dof) [rad].
+
+    Pinocchio's forward kinematics per sample in one loop (``Robot.fk`` checks each
+    sample's shape and finiteness, which cost more than the kinematics).
+    """
+    import pinocchio as pin
+
+    q = np.asarray(q, dtype=float).reshape(-1, robot.dof)
+    model, data, fid = robot.model, robot.model.createData(), robot.tcp_frame_id
+    out = np.empty((q.shape[0], 3))
+    for k in range(q.shape[0]):
+        pin.forwardKinematics(model, data, q[k])
+        out[k] = pin.updateFramePlacement(model, data, fid).translation
+    return out
 
 
 def _segment_errors(traj: Trajectory, robot: Robot, p: np.ndarray, i0: int, i1: int,
@@ -269,7 +282,7 @@ def _estimate(traj: Trajectory, robot: Robot, idx: np.ndarray, zone_m: float | N
     q, dq, ddq = spline(ss), spline(ss, 1), spline(ss, 2)
     qd = dq * sd[:, None]
     qdd = dq * sdd[:, None] + ddq * (sd**2)[:, None]
-    tau = np.array([robot.rnea(a, b_, c) for a, b_, c in zip(q, qd, qdd, strict=True)])
+    tau = robot.rnea_many(q, qd, qdd)
     tau += path_friction(robot, dq, ddq, sd, one_sided=False)  # as sample_trajectory
     return Trajectory(te, ss, sd, sdd, q, qd, qdd, tau, tau * qd)
 
