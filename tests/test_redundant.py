@@ -190,12 +190,15 @@ def test_a_locked_joint_makes_the_arm_six_dof(tmp_path: Path) -> None:
     full = Robot.from_urdf(tmp_path / "panda.urdf", sidecar=tmp_path / "panda.yaml")
     q7 = np.insert(built.joint_path.q[-1], 2, 0.0)  # joint 3 at its locked value
     assert np.allclose(full.fk(q7), built.robot.fk(built.joint_path.q[-1]), atol=1e-12)
-    res = CliRunner().invoke(app, ["optimize", str(tmp_path / "s.yaml")])
+    # into tmp_path (the default --out is ./out, the working directory's), summary only
+    res = CliRunner().invoke(app, ["optimize", str(tmp_path / "s.yaml"), "--out",
+                                   str(tmp_path / "out"), "--no-report"])
     assert res.exit_code == 0, res.output
     # a seed of the wrong length is a clear error
     (tmp_path / "bad.yaml").write_text(text.replace("[0.0, -0.785, -2.356, 0.0, 1.571, 0.785]",
                                                     "[0.0, 1.0]"))
-    res = CliRunner().invoke(app, ["optimize", str(tmp_path / "bad.yaml")])
+    res = CliRunner().invoke(app, ["optimize", str(tmp_path / "bad.yaml"), "--out",
+                                   str(tmp_path / "bad")])
     assert res.exit_code == 2 and "ik.seed" in res.output and "6 joint angles" in " ".join(
         res.output.split())
 
