@@ -181,7 +181,8 @@ def test_csv_requires_the_controller_rate(result: RunResult, tmp_path: Path) -> 
 def test_ros_yaml_is_a_joint_trajectory(result: RunResult, traj: Trajectory,
                                         tmp_path: Path) -> None:
     path = write_ros_yaml(traj, result.robot, tmp_path / "traj.yaml", comment="a\nb")
-    msg = yaml.safe_load(path.read_text())
+    # libyaml's safe loader where PyYAML has it (the same YAML, parsed ~10x faster)
+    msg = yaml.load(path.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     assert set(msg) == {"header", "joint_names", "points"}
     assert msg["header"]["stamp"] == {"sec": 0, "nanosec": 0}
     assert msg["joint_names"] == result.robot.joint_names
