@@ -147,9 +147,12 @@ def test_seven_dof_arm_plans_with_every_method_verified(tmp_path: Path, kind: st
                                        "start: [0.35, 0.0, 0.45]}",
                                methods="[industrial, time_optimal, fourier, energy_optimal]")
     (tmp_path / "s.yaml").write_text(text)
+    # The 7-DOF report (seven joints in every plot) is written once, for the line.
     res = CliRunner().invoke(app, ["optimize", str(tmp_path / "s.yaml"), "--out",
-                                   str(tmp_path / "out")])
+                                   str(tmp_path / "out"),
+                                   *([] if kind == "line" else ["--no-report"])])
     assert res.exit_code == 0, res.output
+    assert (tmp_path / "out" / "report.html").exists() == (kind == "line")
     methods = strict_json(tmp_path / "out" / "summary.json")["methods"]
     for name, m in methods.items():
         assert m["status"] in ("optimal", "feasible"), (name, m)
@@ -187,12 +190,15 @@ def test_a_locked_joint_makes_the_arm_six_dof(tmp_path: Path) -> None:
     full = Robot.from_urdf(tmp_path / "panda.urdf", sidecar=tmp_path / "panda.yaml")
     q7 = np.insert(built.joint_path.q[-1], 2, 0.0)  # joint 3 at its locked value
     assert np.allclose(full.fk(q7), built.robot.fk(built.joint_path.q[-1]), atol=1e-12)
-    res = CliRunner().invoke(app, ["optimize", str(tmp_path / "s.yaml")])
+    # into tmp_path (the default --out is ./out, the working directory's), summary only
+    res = CliRunner().invoke(app, ["optimize", str(tmp_path / "s.yaml"), "--out",
+                                   str(tmp_path / "out"), "--no-report"])
     assert res.exit_code == 0, res.output
     # a seed of the wrong length is a clear error
     (tmp_path / "bad.yaml").write_text(text.replace("[0.0, -0.785, -2.356, 0.0, 1.571, 0.785]",
                                                     "[0.0, 1.0]"))
-    res = CliRunner().invoke(app, ["optimize", str(tmp_path / "bad.yaml")])
+    res = CliRunner().invoke(app, ["optimize", str(tmp_path / "bad.yaml"), "--out",
+                                   str(tmp_path / "bad")])
     assert res.exit_code == 2 and "ik.seed" in res.output and "6 joint angles" in " ".join(
         res.output.split())
 
