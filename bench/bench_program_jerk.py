@@ -54,7 +54,10 @@ def variant(path: str, tmp: Path, own_time: bool, jerk_off: bool) -> Path:
     for f in src.parent.iterdir():
         if f.is_file():
             shutil.copy(f, tmp / f.name)
-    lines = src.read_text().splitlines()
+    # the shipped scenarios say `limits: {jerk: off}` (their takts do not fit the jerk
+    # estimates): dropped here, so the default run is jerk on and --jerk-off adds it back
+    lines = [ln for ln in src.read_text().splitlines()
+             if not ln.strip().startswith("limits: {jerk: off}")]
     if own_time:
         lines = [ln for ln in lines if not ln.strip().startswith("takt:")]
     if jerk_off:

@@ -10,6 +10,14 @@ tool:
   offset: [0.0, 0.0, 120 mm]
   payload_mass: 1.5 kg                 # the gripper
   payload_com: [0.0, 0.0, 50 mm]
+# Jerk: off (explicitly). With the IRB 1600's jerk estimates on (the default) this
+# program does not fit its takt: the jerk-limited controller-like run takes 20.35 s against
+# the 7 s takt, and the three moves' jerk-limited minimum times plus the waits alone
+# are 7.57 s
+# (docs/programs.md, "Jerk in programs"), so the example keeps the takt of the cell and
+# plans without jerk rows; the report and summary.json measure the cycle's sampled jerk
+# against the robot's limits and say by how much it exceeds them.
+limits: {jerk: off}
 program:
   takt: 7 s
   start: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]
