@@ -150,7 +150,10 @@ def test_search_finds_the_brute_force_optimum(tmp_path: Path) -> None:
     # Grid tolerance: how much the gravity work changes over one cell beside the minimum.
     near = grid[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2]
     tol = float(np.nanmax(near) - e_min)
-    opts = SearchOptions(counts={"dx": 3, "dz": 3}, budget=9 + 6 * 4, coarse_grid=30,
+    # Two CMA-ES generations of 6 after the 3 x 3 map: four found the same best placement
+    # (to the digit), two cost 11.5 instead of 16.7 CPU s. The coarse grid stays at 30: at
+    # 20 the search stops beside the map's best node, not below it.
+    opts = SearchOptions(counts={"dx": 3, "dz": 3}, budget=9 + 6 * 2, coarse_grid=30,
                          full_grid=30, refine=1, popsize=6)
     rows = list(search(ctx, space_of(sc.placement), opts, SerialExecutor()))
     best = next(r for r in rows if r["stage"] == "refine")
@@ -446,9 +449,14 @@ def test_a_variable_fixed_at_a_value_holds_in_the_best_placement(tmp_path: Path)
     scenario = tmp_path / "fixed.yaml"
     scenario.write_text(text)
     out = tmp_path / "study"
+    # --no-report: this test reads placement.json and the table only (best/'s report and
+    # plots were 3.5 of its 6.5 CPU s); best/ is still the optimize folder, without them.
     res = CliRunner().invoke(app, ["--quiet", "place", str(scenario), "--out", str(out),
-                                   "--workers", "0"])
+                                   "--workers", "0", "--no-report"])
     assert res.exit_code == 0, res.output
+    assert (out / "best" / "summary.json").is_file()
+    assert not (out / "best" / "report.html").exists()
+    assert not (out / "best" / "plots").exists()
     result = strict_json(out / "placement.json")
     assert result["best"]["pose"]["dz"] == pytest.approx(0.08, abs=1e-12)
     rows = read_table(out / "placements.csv")

@@ -19,7 +19,11 @@ SCENARIOS = sorted(SCENARIO_DIR.glob("*.yaml"))
 DEMO = {"irb1600_circle", "irb1600_circle_6dof"}
 # No report either (--no-report): these two files' reports are written as shipped in
 # `make test-slow`; the other shipped scenarios write theirs here.
-QUICK = ["--set", "grid=100", "--set", "simulation.enabled=false", "--no-report"]
+# No Pareto front (5 more solves, ~6 of the ~15 CPU s of each run): the contract read here
+# is the methods' table; these files' fronts are planned as shipped in `make test-slow`,
+# and the front's own oracle is test_pareto_fast.py / test_cli.py's pareto tests.
+QUICK = ["--set", "grid=100", "--set", "simulation.enabled=false", "--set",
+         "pareto.enabled=false", "--no-report"]
 # With jerk limits on by default (issue 17) the two rest-to-rest process scenarios cost
 # 35 (pick_place_arc) and 85 (glue_bead) CPU seconds as shipped, against 4 and 6 without
 # jerk (docs/jerk.md "On by default"): as shipped they are `slow` too, and `make test`

@@ -620,6 +620,7 @@ def place(
                                         "did not write, or start the study in --out over; "
                                         "never a file, '.', or a folder holding the "
                                         "inputs")] = False,
+    report: ReportOpt = True,
 ) -> None:
     r"""Where should the path sit? Map, CMA-ES and re-solve of placements on Dask.
 
@@ -627,7 +628,8 @@ def place(
     budget). Writes --out: placements.csv (one row per placement, as it arrives;
     --resume continues it), placement.json (original, best, saving and its split),
     placement_map.png and best/ (an optimize folder of the winner). A folder joulepath
-    did not write is refused, not replaced (--force replaces it). Needs the place
+    did not write is refused, not replaced (--force replaces it); --no-report: best/
+    without report.html and plots/. Needs the place
     extra (pip install 'joulepath\[place]'). Exit 0 done, 2 bad input or extra
     missing, 3 no feasible placement.
     """
@@ -640,7 +642,8 @@ def place(
             raise InvalidInput("--workers/--scheduler", "one of them", "both")
         place_command(scenario, out, budget=budget, workers=workers, scheduler=scheduler,
                       resume=resume, json_out=json_, quiet=State.quiet,
-                      out_console=out_console, err_console=err_console, force=force)
+                      out_console=out_console, err_console=err_console, force=force,
+                      report=report)
 
 
 @app.command("program-check")

@@ -690,20 +690,21 @@ def run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
               workers: int | None = None, scheduler: str | None = None, resume: bool = False,
               force: bool = False,
               on_row: Callable[[dict[str, Any], int], None] | None = None,
-              on_total: Callable[[int], None] | None = None, version: str = "") -> dict[str, Any]:
+              on_total: Callable[[int], None] | None = None, version: str = "",
+              report: bool = True) -> dict[str, Any]:
     """The whole study, holding its lock (:func:`study_lock`); see :func:`_run_place`."""
     with study_lock(out):
         return _run_place(scenario_file, out, budget=budget, workers=workers,
                           scheduler=scheduler, resume=resume, force=force, on_row=on_row,
-                          on_total=on_total, version=version)
+                          on_total=on_total, version=version, report=report)
 
 
 def _run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
                workers: int | None = None, scheduler: str | None = None,
                resume: bool = False, force: bool = False,
                on_row: Callable[[dict[str, Any], int], None] | None = None,
-               on_total: Callable[[int], None] | None = None, version: str = ""
-               ) -> dict[str, Any]:
+               on_total: Callable[[int], None] | None = None, version: str = "",
+               report: bool = True) -> dict[str, Any]:
     """The whole study: sweep (appending to the table), summary, heat map, best/ output.
 
     Args:
@@ -718,6 +719,8 @@ def _run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
         on_row: called with each new row and the number of rows so far.
         on_total: called once with the expected number of rows.
         version: joulepath version for best/summary.json.
+        report: write best/report.html and best/plots/ (False: best/ without them, as
+            ``optimize --no-report``; placement_map.png is written either way).
 
     Returns:
         The content of placement.json.
@@ -795,7 +798,7 @@ def _run_place(scenario_file: Path, out: Path, *, budget: int | None = None,
     best_summary = write_best(ctx, best_pose, out / "best", version,
                               placement={"result": result,
                                          "heatmap": None if plot is None else str(plot)},
-                              force=force, inputs=inputs)
+                              force=force, inputs=inputs, report=report)
     eo = best_summary["methods"].get("energy_optimal", {})
     result["best"]["optimize"] = {
         "energy_optimal_J": eo.get("energy_J"), "verified": eo.get("verified"),
@@ -821,7 +824,8 @@ def _expected(space: Space, opts: SearchOptions) -> int:
 
 def place_command(scenario: Path, out: Path, *, budget: int | None, workers: int | None,
                   scheduler: str | None, resume: bool, json_out: bool, quiet: bool,
-                  out_console: Any, err_console: Any, force: bool = False) -> dict[str, Any]:
+                  out_console: Any, err_console: Any, force: bool = False,
+                  report: bool = True) -> dict[str, Any]:
     """``joulepath place``: the study with a Rich progress bar and a closing table."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -854,7 +858,7 @@ def place_command(scenario: Path, out: Path, *, budget: int | None, workers: int
         with progress:
             result = run_place(scenario, out, budget=budget, workers=workers,
                                scheduler=scheduler, resume=resume, force=force, on_row=on_row,
-                               on_total=on_total, version=__version__)
+                               on_total=on_total, version=__version__, report=report)
     except KeyboardInterrupt:
         import typer
 
