@@ -189,32 +189,43 @@ def _deselect_core_install(config: pytest.Config, items: list[pytest.Item]) -> N
 # others (test_identification's, test_report's) stays out: split over two workers, both
 # would build it.
 HEAVY: dict[str, float] = {
-    "tests/test_placement.py::test_dask_local_cluster_gives_the_serial_results": 30.5,
+    "tests/test_placement.py::test_dask_local_cluster_gives_the_serial_results": 7.7,
     "tests/test_fuzz.py::test_random_scenarios_keep_the_contract": 28.0,
     "tests/test_scenarios.py::test_shipped_scenario_runs[irb1600_circle_6dof]": 25.3,
     "tests/test_scenarios.py::test_shipped_scenario_runs[irb1600_circle]": 20.5,
     "tests/test_placement.py::test_cli_place_two_processes_match_serial": 17.5,
-    "tests/test_placement.py::test_search_finds_the_brute_force_optimum": 15.3,
+    "tests/test_placement.py::test_search_finds_the_brute_force_optimum": 11.8,
     "tests/test_scenarios.py::test_demo_scenario_runs_on_a_coarser_grid[irb1600_circle_6dof]":
-        13.1,
-    "tests/test_scenarios.py::test_demo_scenario_runs_on_a_coarser_grid[irb1600_circle]": 12.3,
+        5.1,
+    "tests/test_scenarios.py::test_demo_scenario_runs_on_a_coarser_grid[irb1600_circle]": 5.5,
     "tests/test_redundant.py::test_seven_dof_arm_plans_with_every_method_verified[circle]": 10.3,
     "tests/test_scenarios.py::test_shipped_scenario_runs[irb1600_circle_placement]": 9.6,
-    "tests/test_placement.py::test_resume_after_stopping_half_way_gives_the_same_table": 8.9,
+    "tests/test_placement.py::test_resume_after_stopping_half_way_gives_the_same_table": 8.5,
     "tests/test_certificate.py::test_a_subgrid_too_coarse_for_the_nlp_is_refined_and_said": 8.6,
     "tests/test_scenarios.py::test_shipped_scenario_runs[weld_seam]": 8.5,
-    "tests/test_placement.py::test_a_variable_fixed_at_a_value_holds_in_the_best_placement": 7.1,
+    "tests/test_placement.py::test_a_variable_fixed_at_a_value_holds_in_the_best_placement": 3.0,
     "tests/test_elastic.py::test_elastic_plant_converges_to_the_rigid_one_all_the_way_up": 6.5,
     "tests/test_cli.py::test_pareto_prints_the_front_up_to_the_operating_point": 6.5,
     "tests/test_bad_inputs.py::test_tune_says_when_the_margin_was_missed": 6.2,
     "tests/test_pareto_fast.py::test_front_points_are_the_independent_optima": 6.1,
     "tests/test_placement.py::test_every_infeasible_placement_has_a_reason_and_keep_out_holds":
-        6.0,
+        9.3,
     "tests/test_scenarios.py::test_shipped_scenario_runs[glue_bead]": 85.5,  # slow: jerk on
     "tests/test_scenarios.py::test_shipped_scenario_runs[pick_place_arc]": 35.2,  # slow
-    "tests/test_scenarios.py::test_shipped_scenario_runs_without_jerk[glue_bead]": 6.0,
+    "tests/test_scenarios.py::test_shipped_scenario_runs_without_jerk[pick_place_arc]": 3.6,
     "tests/test_cli.py::test_simulate_takes_the_gains_tune_writes": 5.5,
-    "tests/test_placement.py::test_a_torn_last_row_is_recomputed_never_trusted": 4.9,
+    "tests/test_placement.py::test_a_torn_last_row_is_recomputed_never_trusted": 4.1,
+    # measured 2026-12-24 20:30-20:45 UTC (load ~6), not listed before:
+    "tests/test_cli.py::test_cycle_time_max_says_which_times_are_compared": 5.5,
+    "tests/test_elastic.py::test_stiff_springs_with_servo_converge_to_the_rigid_plant_with_servo":
+        5.2,
+    "tests/test_placement.py::test_six_dof_search_finds_the_gravity_work_optimum": 4.6,
+    "tests/test_cli.py::test_failed_pareto_front_is_a_warning": 4.2,
+    "tests/test_energy_optimal.py::test_fourier_drifts_slow_without_time_bound": 4.2,
+    "tests/test_program_outputs.py::test_speeddata_module_of_a_rapid_program_keeps_a_programmed_movel":
+        3.8,
+    "tests/test_fast_solver.py::test_interior_rows_bind_and_both_back_ends_solve_the_same_problem":
+        3.7,
     "tests/test_energy_optimal.py::test_torque_limit_too_low_is_infeasible": 4.6,
     "tests/test_fast_solver.py::test_torque_below_gravity_is_infeasible_with_the_place": 4.5,
     "tests/test_cli.py::test_report_has_the_closed_loop_section": 4.3,

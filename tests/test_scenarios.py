@@ -33,7 +33,10 @@ QUICK = ["--set", "grid=100", "--set", "simulation.enabled=false", "--set",
 # the shipped weld seam with jerk on, ~9 s, is its own test there, so its contract run
 # here, ~33 s with jerk, goes jerk-off too).
 JERK_HEAVY = {"glue_bead", "pick_place_arc", "weld_seam"}
-NO_JERK = ["--set", "limits.jerk=off"]
+# No report either (--no-report), as for the demo files at N = 100: the plots were 4.7 to
+# 6.1 of these runs' 6.1 to 9.9 CPU s; the three files' reports are written as shipped
+# (jerk on) in `make test-slow`, irb1600_circle_placement's in `make test`.
+NO_JERK = ["--set", "limits.jerk=off", "--no-report"]
 
 
 def test_the_thesis_scenario_and_four_more_ship() -> None:
