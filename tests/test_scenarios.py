@@ -19,7 +19,11 @@ SCENARIOS = sorted(SCENARIO_DIR.glob("*.yaml"))
 DEMO = {"irb1600_circle", "irb1600_circle_6dof"}
 # No report either (--no-report): these two files' reports are written as shipped in
 # `make test-slow`; the other shipped scenarios write theirs here.
-QUICK = ["--set", "grid=100", "--set", "simulation.enabled=false", "--no-report"]
+# No Pareto front (5 more solves, ~6 of the ~15 CPU s of each run): the contract read here
+# is the methods' table; these files' fronts are planned as shipped in `make test-slow`,
+# and the front's own oracle is test_pareto_fast.py / test_cli.py's pareto tests.
+QUICK = ["--set", "grid=100", "--set", "simulation.enabled=false", "--set",
+         "pareto.enabled=false", "--no-report"]
 # With jerk limits on by default (issue 17) the two rest-to-rest process scenarios cost
 # 35 (pick_place_arc) and 85 (glue_bead) CPU seconds as shipped, against 4 and 6 without
 # jerk (docs/jerk.md "On by default"): as shipped they are `slow` too, and `make test`
@@ -29,7 +33,10 @@ QUICK = ["--set", "grid=100", "--set", "simulation.enabled=false", "--no-report"
 # the shipped weld seam with jerk on, ~9 s, is its own test there, so its contract run
 # here, ~33 s with jerk, goes jerk-off too).
 JERK_HEAVY = {"glue_bead", "pick_place_arc", "weld_seam"}
-NO_JERK = ["--set", "limits.jerk=off"]
+# No report either (--no-report), as for the demo files at N = 100: the plots were 4.7 to
+# 6.1 of these runs' 6.1 to 9.9 CPU s; the three files' reports are written as shipped
+# (jerk on) in `make test-slow`, irb1600_circle_placement's in `make test`.
+NO_JERK = ["--set", "limits.jerk=off", "--no-report"]
 
 
 def test_the_thesis_scenario_and_four_more_ship() -> None:
