@@ -148,3 +148,40 @@ def test_jerk_on_by_default_keeps_the_written_cycle_within_the_robots_jerk_limit
     for s in (on, off):
         assert s["cycle_time_s"] == pytest.approx(s["baseline_cycle_time_s"], rel=1e-9)
     assert on["baseline_cycle_time_s"] > off["baseline_cycle_time_s"]
+
+
+#: Two process lines at 0.2 m/s one after the other in the same direction (100 mm each),
+#: a fine stop between them and no wait: move A ends at rest where move B starts at rest.
+#: Laid end to end, the sample across the stop held A's last deceleration and B's first
+#: acceleration: 1.94 × joint 1's limit (measured with the standstill left out).
+JOINED = """\
+name: joined_lines
+robot: {builtin: irb1600}
+program:
+  start: [-8.130102 deg, 21.670597 deg, 28.822392 deg, 0 deg, 39.507011 deg, -8.130102 deg]
+  steps:
+    - move:
+        segments: [{line: {start: [0.70, -0.10, 0.40], end: [0.70, 0.0, 0.40]}}]
+        speed: 0.2 m/s
+    - move:
+        segments: [{line: {start: [0.70, 0.0, 0.40], end: [0.70, 0.10, 0.40]}}]
+        speed: 0.2 m/s
+energy_model: electrical
+cycle_time: {kind: industrial}
+"""
+
+
+def test_a_stop_between_two_moves_keeps_the_sampled_jerk_within_the_limits(
+        tmp_path: Path) -> None:
+    summary, util = _irb_run(tmp_path, JOINED, "joined")
+    # oracle: numpy finite differences of the written samples across the whole cycle,
+    # the join included (two steps from rest in one sample were up to 2 J before the
+    # one-sample standstill); 1e-3 for the csv's digits
+    assert float(np.max(util)) <= 1.0 + 1e-3
+    assert summary["jerk_limited"] and summary["jerk_check"]["within_limits"]
+    # the standstill between the moves lasts one controller sample of the robot
+    settles = [w for w in summary["waits"] if w["settle"]]
+    dt_c = irb1600().sample_time
+    assert [w["baseline_time_s"] for w in settles] == pytest.approx([dt_c])
+    assert summary["baseline_cycle_time_s"] == pytest.approx(
+        sum(s["baseline_time_s"] for s in summary["segments"]) + dt_c, rel=1e-9)

@@ -173,7 +173,9 @@ def summary_section(plan: ProgramPlan, jerk: CycleJerk | None = None,
                       "baseline_time_s": w.duration, "time_s": wp.duration,
                       "holding_power_W": w.hold_power, "braked_power_W": w.braked_power,
                       "brakes": wp.brakes, "baseline_energy_J": w.energy,
-                      "energy_J": wp.energy})
+                      "energy_J": wp.energy,
+                      # a stop of one controller sample between two moves (program.settle)
+                      "settle": w.wait.settle})
     return {
         "name": bl.resolved.program.name,
         "energy_model": bl.model.name,

@@ -56,6 +56,7 @@ from joulepath.program.resolve import (
     StepError,
     StepInfeasible,
 )
+from joulepath.program.settle import with_settles
 from joulepath.program.standstill import Standstill
 from joulepath.timelaw.methods import industrial, topp
 from joulepath.timelaw.methods._industrial_planner import NotConverged, PlanInfeasible, Planner
@@ -292,6 +293,8 @@ def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
         StepInfeasible: a takt shorter than the program's own time.
     """
     still = standstill or Standstill()
+    if jerk is not None:  # two steps from rest in one sample at a stop: one sample apart
+        resolved = with_settles(resolved)
     moves: list[MoveBaseline] = []
     for mv in resolved.moves:
         if mv.flyby is not None:

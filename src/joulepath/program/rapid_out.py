@@ -206,7 +206,11 @@ def rapid_text(plan: ProgramPlan, *, module: str = "JoulepathProgram", title: st
         return tools[key]
 
     n_target = 0
-    by_index = {item.index: item for item in res.items}
+    by_index = {item.index: item for item in res.items
+                if not (isinstance(item, ResolvedWait) and item.settle)}
+    # the standstills of one controller sample at stops between moves (program.settle)
+    settle_at = {item.index: item for item in res.items
+                 if isinstance(item, ResolvedWait) and item.settle}
     joined = {m for item in res.items if isinstance(item, ResolvedMove)
               for m in item.members[1:]}
     # I/O events a fly-by runs through are written between its parts
@@ -222,6 +226,9 @@ def rapid_text(plan: ProgramPlan, *, module: str = "JoulepathProgram", title: st
                                         _zone(step_i.zone, zones, decls), decls))
             continue
         item = by_index[i]
+        if i in settle_at:
+            body.append(_wait_line(wait_of[id(settle_at[i])], bl.standstill.brake_delay,
+                                   "stop of one controller sample (jerk limits)"))
         if isinstance(item, ResolvedMove):
             mp = move_of[id(item)]
             tool = tool_name(item.step)

@@ -145,12 +145,18 @@ class ResolvedMove:
 
 @dataclass(frozen=True, eq=False)
 class ResolvedWait:
-    """A standstill: its written duration [s], the joints (dof,) [rad] and the robot."""
+    """A standstill: its written duration [s], the joints (dof,) [rad] and the robot.
+
+    ``settle``: not written in the program but inserted by
+    :func:`joulepath.program.settle.with_settles` (one controller sample at a stop
+    between two moves; ``index`` is then the next move's).
+    """
 
     step: Wait
     index: int
     q: np.ndarray
     robot: Robot
+    settle: bool = False
 
     @property
     def source(self) -> Source:
