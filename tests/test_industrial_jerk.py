@@ -18,7 +18,7 @@ from joulepath.robots import irb1600
 from joulepath.scenario.load import build, load_scenario
 from joulepath.timelaw import CycleTime, Problem, Status
 from joulepath.timelaw.methods import industrial
-from joulepath.timelaw.methods._industrial_grid import window_min
+from joulepath.timelaw.methods._industrial_grid import ramp_from_rest, window_min
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Joint-space line: q(s) = Q0 + s D with |D| = 1, so q'' = q''' = 0 and the joint jerk is
@@ -185,3 +185,16 @@ def test_rest_cycle_time_beyond_the_jerk_limit_names_joint_and_place() -> None:
     assert "fastest achievable cycle time" in sol.reason
     assert "jerk at constant speed limit of 'joint_" in sol.reason
     assert "at s = " in sol.reason
+
+
+def test_ramp_from_rest_survives_a_step_that_takes_longer_than_the_clock_resolves() -> None:
+    # a first interval with an acceleration cap of 1e-300 m/s²: its time (~1e150 s) is
+    # so large that t − Δt_c == t, which emptied the window of the nodes before and
+    # crashed (min() of nothing) the pick-and-place program at its own jerk-limited time
+    ds, dt_c, jerk = np.ones(3), 0.004, np.ones(4)
+    b = ramp_from_rest(ds, 1.0, np.array([1e-300, 10.0, 10.0]), jerk, dt_c)
+    assert b[0] == 0.0 and b[1] == pytest.approx(2e-300)
+    # oracle, the jerk rule itself: a_k rises by at most J Δt_c over the node before
+    a = np.diff(b[np.isfinite(b)]) / (2.0 * ds[: int(np.sum(np.isfinite(b))) - 1])
+    assert np.all(np.diff(a) <= jerk[1:a.size] * dt_c * (1 + 1e-9))
+    assert np.all(np.diff(b[np.isfinite(b)]) >= 0)
