@@ -16,6 +16,9 @@ planner before jerk rows).
 
     PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_program_jerk.py --own-time
     PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_program_jerk.py --jerk-off
+
+``--baseline-only`` samples the baseline (the controller-like laws) alone, without the
+optimisation (seconds instead of minutes).
 """
 
 from __future__ import annotations
@@ -30,8 +33,18 @@ from typing import Any
 
 import numpy as np
 
-from joulepath.commands.program import run_program
+from joulepath.commands.program import (
+    _cycle_time,
+    build_robot,
+    energy_model_of,
+    jerk_limits,
+    load_scenario,
+    run_program,
+)
+from joulepath.program.baseline import baseline
 from joulepath.program.exports import _pieces, cycle_jerk, cycle_trajectory
+from joulepath.program.load import load_program
+from joulepath.program.resolve import resolve
 
 SCENARIOS = ("scenarios/programs/pick_place_program.yaml",
              "scenarios/programs/weld_cell_program.yaml")
@@ -67,10 +80,31 @@ def variant(path: str, tmp: Path, own_time: bool, jerk_off: bool) -> Path:
     return out
 
 
-def main(paths: tuple[str, ...], own_time: bool = False, jerk_off: bool = False) -> None:
+def main(paths: tuple[str, ...], own_time: bool = False, jerk_off: bool = False,
+         baseline_only: bool = False) -> None:
     for path in paths:
         with tempfile.TemporaryDirectory() as tmp:
-            report(path, variant(path, Path(tmp), own_time, jerk_off))
+            scenario = variant(path, Path(tmp), own_time, jerk_off)
+            if baseline_only:
+                report_baseline(path, scenario)
+            else:
+                report(path, scenario)
+
+
+def report_baseline(path: str, scenario: Path) -> None:
+    """Price ``scenario``'s baseline alone (no optimisation) and print its cycle's jerk."""
+    sc = load_scenario(scenario)
+    prog = load_program(sc, scenario.parent)
+    robot = build_robot(sc, scenario.parent)
+    bl = baseline(resolve(prog, robot, n=100), energy_model_of(sc),
+                  cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed,
+                  jerk=jerk_limits(sc, robot))
+    p = baseline_plan(SimpleNamespace(baseline=bl))
+    traj = cycle_trajectory(p)
+    cj = cycle_jerk(p, traj, np.asarray(robot.limits.jerk, dtype=float))
+    print(f"{path}: baseline cycle {bl.cycle_time:.3f} s, energy {bl.energy:.2f} J, max "
+          f"jerk utilisation {cj.max_utilisation:.3f} ({cj.joint}, t = {cj.t:.3f} s, "
+          f"{cj.segment})")
 
 
 def report(path: str, scenario: Path) -> None:
@@ -109,4 +143,5 @@ def report(path: str, scenario: Path) -> None:
 if __name__ == "__main__":
     flags = {a for a in sys.argv[1:] if a.startswith("--")}
     args = tuple(a for a in sys.argv[1:] if not a.startswith("--"))
-    main(args or SCENARIOS, own_time="--own-time" in flags, jerk_off="--jerk-off" in flags)
+    main(args or SCENARIOS, own_time="--own-time" in flags, jerk_off="--jerk-off" in flags,
+         baseline_only="--baseline-only" in flags)
