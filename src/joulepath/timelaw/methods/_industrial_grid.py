@@ -124,7 +124,9 @@ def ramp_from_rest(ds: np.ndarray, target: float, acc: np.ndarray, jerk: np.ndar
     for k in range(m):
         h = float(ds[k])
         window.append((t, a_prev))
-        while window and window[0][0] <= t - dt_c:
+        # the current node always stays: at a near-zero target the node times grow so
+        # large (1e14 s) that t - dt_c == t in floating point and it would be dropped
+        while len(window) > 1 and window[0][0] <= t - dt_c:
             window.popleft()
         before = [x for _, x in window]
         a_hi = min(before) + float(steps[k])

@@ -361,7 +361,9 @@ def _industrial_start(problem: Problem) -> Profile | None:
     speed = float(np.min(box.band_max)) if np.all(np.isfinite(box.band_max)) else None
     try:
         sol = industrial.solve(problem.with_(cycle_time=CycleTime.free()), speed=speed)
-    except JoulepathError:
+    except (JoulepathError, ArithmeticError, ValueError):
+        # only a start candidate: a band whose slowest cap is ~0 (1e-16 m/s on a shipped
+        # fly-by) leaves the planner's ramps with a target of 1e-32 m²/s² and NaN speeds
         return None
     return sol.profile if sol.ok else None
 
