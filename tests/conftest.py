@@ -164,6 +164,24 @@ def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None):
                 f"{_INSIDE['write_exports']:.3f}\n")
 
 
+@pytest.hookimpl(hookwrapper=True)
+def pytest_fixture_setup(fixturedef: pytest.FixtureDef[object], request: pytest.FixtureRequest):
+    # With JOULEPATH_CPU_TIMES, module and session fixtures costing over 0.2 CPU s also go to
+    # FILE.fixtures (fixture, scope, CPU s, worker): a fixture two xdist workers both build
+    # shows up twice, once per worker.
+    if not _CPU_TIMES or fixturedef.scope == "function":
+        yield
+        return
+    start = _cpu_seconds()
+    yield
+    cpu = _cpu_seconds() - start
+    if cpu > 0.2:
+        worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+        with open(_CPU_TIMES + ".fixtures", "a", encoding="utf-8") as f:
+            f.write(f"{fixturedef.baseid}::{fixturedef.argname}\t{fixturedef.scope}\t"
+                    f"{cpu:.3f}\t{worker}\n")
+
+
 # ------------------------------------------------------------------ extras and core install
 # Tests that need an extra carry an explicit marker (needs_place, needs_tune; pyproject.toml
 # declares them); make test-lowest's core run, on an install without the extras, deselects
