@@ -668,6 +668,9 @@ def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: fl
     n = problem.path.n
     t_min = _time_optimal_minimum(problem)
     ct = problem.cycle_time
+    no_law = _no_time_law(problem) if t_min is None else None
+    if no_law is not None:
+        return failed(NAME, Status.INFEASIBLE, no_law, time.perf_counter() - t_start)
     if t_min is not None and ct.kind == "fixed" and ct.value is not None and \
             ct.value < t_min * (1 - 1e-9):
         return failed(NAME, Status.INFEASIBLE,
@@ -858,6 +861,23 @@ def _time_optimal_minimum(problem: Problem) -> float | None:
     if problem.cycle_time.kind == "free":
         return None
     return minimum_time_of(problem, jerk=False).t_min
+
+
+def _no_time_law(problem: Problem) -> str | None:
+    """Why no time law exists at any cycle time, or None where one may exist.
+
+    The second-order TOPP-RA pass (our own reachability, cached per path and limits) holds
+    every limit row of this problem but the jerk rows, the speed floor and the cycle time:
+    a relaxation, so where its controllable sets are empty the energy problem has no time
+    law either, and IPOPT need not spend seconds finding out. The reason names the limit,
+    the joint and where (:func:`~joulepath.timelaw.methods.time_optimal.diagnose_infeasible`).
+    """
+    m = minimum_time_of(problem, jerk=False)
+    if m.status is not Status.INFEASIBLE:
+        return None
+    from joulepath.timelaw.methods.time_optimal import diagnose_infeasible
+
+    return diagnose_infeasible(problem, f"the time-optimal pass found none ({m.reason})")
 
 
 #: How often :func:`certified` doubles a subgrid on which the NLP fails before it says
