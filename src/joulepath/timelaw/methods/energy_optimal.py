@@ -33,7 +33,7 @@ from joulepath.errors import InvalidInput, JoulepathError
 from joulepath.profile import Profile
 from joulepath.timelaw import jerk
 from joulepath.timelaw.methods._topp_finish import slowed_to
-from joulepath.timelaw.methods.tmin import minimum_time_of
+from joulepath.timelaw.methods.tmin import MinimumTime, known_minimum_time, minimum_time_of
 from joulepath.timelaw.problem import Problem
 from joulepath.timelaw.solution import Solution, SolutionInfo, Status, evaluate, failed
 from joulepath.timelaw.solvers import banded_ipm
@@ -222,6 +222,11 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
     too_slow = _beyond_the_band(problem)
     if too_slow:
         return failed(NAME, Status.INFEASIBLE, too_slow, 0.0)
+    # T_min where some caller already computed it (the runner, a front, a test): below it,
+    # or with no time law at all, the answer is known before any solve.
+    refused = _refusal(problem, known_minimum_time(problem, jerk=False))
+    if refused is not None:
+        return failed(NAME, Status.INFEASIBLE, refused, 0.0)
     if backend == "ipopt":
         sol = _solve_ipopt(problem, warm_start=warm_start, tol=tol, max_iter=max_iter,
                            smoothing=smoothing, reuse=reuse)
@@ -668,19 +673,9 @@ def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: fl
     n = problem.path.n
     t_min = _time_optimal_minimum(problem)
     ct = problem.cycle_time
-    no_law = _no_time_law(problem) if t_min is None else None
-    if no_law is not None:
-        return failed(NAME, Status.INFEASIBLE, no_law, time.perf_counter() - t_start)
-    if t_min is not None and ct.kind == "fixed" and ct.value is not None and \
-            ct.value < t_min * (1 - 1e-9):
-        return failed(NAME, Status.INFEASIBLE,
-                      f"cycle time {ct.value:.6g} s is below the time-optimal minimum "
-                      f"{t_min:.6g} s under these limits", time.perf_counter() - t_start)
-    if t_min is not None and ct.kind == "max" and ct.value is not None and \
-            ct.value < t_min * (1 - 1e-9):
-        return failed(NAME, Status.INFEASIBLE,
-                      f"cycle-time bound {ct.value:.6g} s is below the time-optimal minimum "
-                      f"{t_min:.6g} s under these limits", time.perf_counter() - t_start)
+    refused = _refusal(problem, minimum_time_of(problem, jerk=False))
+    if refused is not None:
+        return failed(NAME, Status.INFEASIBLE, refused, time.perf_counter() - t_start)
     x = ca.SX.sym("v", n)
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
@@ -863,21 +858,32 @@ def _time_optimal_minimum(problem: Problem) -> float | None:
     return minimum_time_of(problem, jerk=False).t_min
 
 
-def _no_time_law(problem: Problem) -> str | None:
-    """Why no time law exists at any cycle time, or None where one may exist.
+def _refusal(problem: Problem, m: MinimumTime | None) -> str | None:
+    """Why the problem has no time law, from the second-order T_min pass ``m``, or None.
 
-    The second-order TOPP-RA pass (our own reachability, cached per path and limits) holds
-    every limit row of this problem but the jerk rows, the speed floor and the cycle time:
-    a relaxation, so where its controllable sets are empty the energy problem has no time
-    law either, and IPOPT need not spend seconds finding out. The reason names the limit,
-    the joint and where (:func:`~joulepath.timelaw.methods.time_optimal.diagnose_infeasible`).
+    The pass (our own TOPP-RA, cached per path and limits) holds every limit row of this
+    problem but the jerk rows, the speed floor and the cycle time: a relaxation. So where
+    its controllable sets are empty there is no time law at any cycle time, and a fixed
+    cycle time (or bound) below its T_min admits none either; IPOPT need not spend
+    seconds finding out. The reason names the limit, the joint and where
+    (:func:`~joulepath.timelaw.methods.time_optimal.diagnose_infeasible`), or both times.
     """
-    m = minimum_time_of(problem, jerk=False)
-    if m.status is not Status.INFEASIBLE:
+    if m is None:
         return None
-    from joulepath.timelaw.methods.time_optimal import diagnose_infeasible
+    if m.status is Status.INFEASIBLE:
+        from joulepath.timelaw.methods.time_optimal import diagnose_infeasible
 
-    return diagnose_infeasible(problem, f"the time-optimal pass found none ({m.reason})")
+        return diagnose_infeasible(problem, f"the time-optimal pass found none ({m.reason})")
+    ct = problem.cycle_time
+    if m.t_min is None or ct.value is None or ct.value >= m.t_min * (1 - 1e-9):
+        return None
+    if ct.kind == "fixed":
+        return (f"cycle time {ct.value:.6g} s is below the time-optimal minimum "
+                f"{m.t_min:.6g} s under these limits")
+    if ct.kind == "max":
+        return (f"cycle-time bound {ct.value:.6g} s is below the time-optimal minimum "
+                f"{m.t_min:.6g} s under these limits")
+    return None
 
 
 #: How often :func:`certified` doubles a subgrid on which the NLP fails before it says

@@ -93,6 +93,17 @@ def minimum_time_of(problem: Problem, *, jerk: bool = True) -> MinimumTime:
     return out
 
 
+def known_minimum_time(problem: Problem, *, jerk: bool = True) -> MinimumTime | None:
+    """The cached outcome of :func:`minimum_time_of` for this problem, or None if not run yet.
+
+    Never runs the pass: a caller for whom the pass would cost more than it saves (the
+    energy-optimal fast solve, whose own cost is of the pass's order) asks this instead.
+    """
+    key = _key(problem, problem.jerk_max if jerk else None)
+    with _LOCK:
+        return _CACHE.get(problem.dynamics, {}).get(key)
+
+
 def minimum_time(problem: Problem, *, jerk: bool = True) -> float:
     """T_min [s] of the problem's path and limits (see :func:`minimum_time_of`).
 
