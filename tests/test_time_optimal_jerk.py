@@ -235,3 +235,43 @@ def test_slow_down_bracket_finds_the_doubling_answer(circle: Problem,
     assert fast is not None and ref is not None
     assert float(jerk_utilisation(circle, np.sqrt(fast.b)).max()) <= 0.99 + 1e-12
     assert fast.cycle_time == pytest.approx(ref.cycle_time, rel=2 * _time_ipm.SLOW_TOL)
+
+
+@pytest.mark.parametrize("boundary", ["cyclic", "rest"])
+def test_scaled_rows_follow_the_rows_of_the_scaled_profile(circle: Problem,
+                                                           boundary: str) -> None:
+    """The rows' c³ R + c² w(c x̄) J against jerk_utilisation of the profile sped up by c.
+
+    Tightened rows (a random tenth of the nodes at 0.8) and both boundaries (rest ends:
+    the q̈ jumps from standstill); c from a 10× slow-down to a 12× speed-up, across
+    the window counts' integer steps (x = Δt_c/Δt is 0.14–0.20 at N = 40 and c = 1, so
+    c = 6 and 12 put windows of one to three jumps on the grid).
+    """
+    plain = time_optimal.solve(circle.with_(jerk_max=None))
+    assert plain.profile is not None
+    prob = circle.with_(boundary=boundary)
+    b = np.array(plain.profile.b)
+    if boundary == "rest":
+        b[[0, -1]] = 0.0
+    prof = type(plain.profile)(plain.profile.s, b)
+    rng = np.random.default_rng(1)
+    scale = np.where(rng.random((prob.path.n, prob.robot.dof)) < 0.1, 0.8, 1.0)
+    for sc in (None, scale):
+        rows = _time_ipm.ScaledJerkRows(prob, np.sqrt(prof.b), sc)
+        for c in (0.1, 0.37, 0.8, 1.0, 1.5, 6.0, 12.0):
+            ref = float(jerk_utilisation(prob, np.sqrt(prof.scaled_to(prof.cycle_time / c).b),
+                                         scale=sc).max())
+            assert rows.utilisation(c) == pytest.approx(ref, rel=1e-12)
+
+
+def test_slow_down_from_scaled_rows_is_the_rows_own(circle: Problem,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """slowed_to_rows by the scaling law vs writing the rows for every trial: the same T."""
+    plain = time_optimal.solve(circle.with_(jerk_max=None))
+    assert plain.profile is not None
+    fast = _time_ipm.slowed_to_rows(circle, plain.profile)
+    monkeypatch.setattr(_time_ipm, "SCALED_ROWS", False)
+    ref = _time_ipm.slowed_to_rows(circle, plain.profile)
+    assert fast is not None and ref is not None
+    # the bisection's decisions agree unless a trial lands within round-off of 0.99
+    assert fast.cycle_time == pytest.approx(ref.cycle_time, rel=1e-12)

@@ -34,7 +34,7 @@ from joulepath.timelaw import jerk
 from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solvers import banded_ipm
 
-__all__ = ["CycleTimeObjective", "jerk_time_optimal", "slowed_to_rows"]
+__all__ = ["CycleTimeObjective", "ScaledJerkRows", "jerk_time_optimal", "slowed_to_rows"]
 
 #: Jerk rows of joints used beyond this fraction at the start (the slowed TOPP-RA
 #: profile) are written; the others are added when an answer comes within 0.1 % of them
@@ -153,6 +153,83 @@ SLOW_TOL = 1e-4
 SLOW_BRACKET = True
 
 
+#: Evaluate the trial slow-downs of :func:`slowed_to_rows` from the jerk rows' parts
+#: (:class:`ScaledJerkRows`, True) instead of writing every row again for each trial
+#: (:func:`joulepath.timelaw.jerk.jerk_utilisation` on the scaled profile, False).
+SCALED_ROWS = True
+
+
+class ScaledJerkRows:
+    r"""The jerk rows of :func:`joulepath.timelaw.jerk.jerk_rows` under a uniform slow-down.
+
+    Speeding the path speeds v up to c v (cycle time T/c) scales b and the path
+    acceleration a by c², 1/Δt_k and x = Δt_c/Δt_k by c, so each row of
+    :func:`~joulepath.timelaw.jerk.jerk_rows` is
+
+    .. math::  c^3 R + c^2 w(c x̄) J
+
+    with R the rate part (the interval rows' r_k, the window rows' Δt_c r̄), J the jump
+    part (j_{k+1}; a rest end's q̈) and w the row's window count
+    (:func:`~joulepath.timelaw.jerk.window_low`, :func:`~joulepath.timelaw.jerk.
+    window_high`; 1 at a rest end): the parts are computed once at c = 1 and every trial
+    c costs a few vector operations instead of writing the rows again (6-DOF circle,
+    N = 1000: ~65 trials per jerk-limited call). The bounds and nodes are the rows' own.
+    """
+
+    def __init__(self, problem: Problem, v: np.ndarray, scale: np.ndarray | None = None
+                 ) -> None:
+        """Parts of the rows at path speeds v (N,) [m/s]; ``scale`` as in ``jerk_rows``."""
+        v = np.asarray(v, dtype=float)
+        jp = problem.path
+        ds = np.diff(jp.s)
+        dt_c = float(problem.robot.sample_time)
+        b = v**2
+        a = (b[1:] - b[:-1]) / (2.0 * ds)
+        inv_dt = (v[:-1] + v[1:]) / (2.0 * ds)
+        x = dt_c * inv_dt
+        acc_r = jp.dq[:-1] * a[:, None] + jp.ddq[:-1] * b[:-1, None]   # (N−1, dof)
+        acc_l = jp.dq[1:] * a[:, None] + jp.ddq[1:] * b[1:, None]
+        rate = (acc_l - acc_r) * inv_dt[:, None]
+        jump = acc_r[1:] - acc_l[:-1]
+        d_rate = 0.5 * dt_c * (rate[:-1] + rate[1:])
+        x_mid = 0.5 * (x[:-1] + x[1:])
+        parts: dict[str, list[tuple[np.ndarray, ...]]] = {
+            "interval": [], "window_low": [], "window_high": [], "rest": []}
+        for row in jerk.jerk_rows(problem, v, scale=scale):
+            j, node = row.joint, np.asarray(row.node)
+            bound = np.broadcast_to(np.asarray(row.bound, dtype=float), node.shape)
+            if row.kind == "interval":
+                parts["interval"].append((rate[node, j], bound))
+            elif row.kind in ("window_low", "window_high"):
+                parts[row.kind].append((d_rate[node - 1, j], jump[node - 1, j],
+                                        x_mid[node - 1], bound))
+            elif row.kind == "rest":
+                parts["rest"].append((np.array([acc_r[0, j], acc_l[-1, j]]), bound))
+            else:  # pragma: no cover - a row kind this class does not know
+                raise NotImplementedError(row.kind)
+        self._parts = {k: tuple(np.concatenate(c) for c in zip(*rows, strict=True))
+                       for k, rows in parts.items() if rows}
+
+    def utilisation(self, c: float) -> float:
+        """Largest |row| / bound at speeds c v (cycle time T/c); 0 without rows."""
+        out = 0.0
+        with np.errstate(invalid="ignore", over="ignore"):
+            for kind, p in self._parts.items():
+                if kind == "interval":
+                    val = c**3 * p[0]
+                elif kind == "rest":
+                    val = c**2 * p[0]
+                else:
+                    w = (jerk.window_low(c * p[2]) if kind == "window_low"
+                         else jerk.window_high(c * p[2]))
+                    val = c**3 * p[0] + c**2 * w * p[1]
+                u = np.abs(val) / p[-1]
+                if np.isnan(u).any():
+                    return float("nan")
+                out = max(out, float(np.max(u, initial=0.0)))
+        return out
+
+
 def slowed_to_rows(problem: Problem, profile: Profile, scale: np.ndarray | None = None,
                    tol: float | None = None) -> Profile | None:
     """The profile slowed uniformly until every jerk row holds (bisection on T), or None.
@@ -170,12 +247,19 @@ def slowed_to_rows(problem: Problem, profile: Profile, scale: np.ndarray | None 
             tighten`); default ones.
         tol: relative precision of T; default :data:`SLOW_TOL`.
     """
-    def util(t: float) -> float:
-        return float(jerk.jerk_utilisation(problem, np.sqrt(profile.scaled_to(t).b),
-                                           scale=scale).max())
-
     rel = SLOW_TOL if tol is None else tol
     t_fast = profile.cycle_time
+    if SCALED_ROWS:
+        # the rows' parts once, then each trial slow-down by the scaling law exactly
+        rows = ScaledJerkRows(problem, np.sqrt(profile.b), scale)
+
+        def util(t: float) -> float:
+            return rows.utilisation(t_fast / t)
+    else:
+        def util(t: float) -> float:
+            return float(jerk.jerk_utilisation(problem, np.sqrt(profile.scaled_to(t).b),
+                                               scale=scale).max())
+
     # a margin below the limit: the interior-point start must be strictly inside
     target = SLOW_TARGET
     u0 = util(t_fast)

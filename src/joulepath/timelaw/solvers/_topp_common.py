@@ -89,14 +89,20 @@ def interior_worst(problem: Problem, profile: Profile,
         σ of the largest utilisation per interval (of m interior points), (N − 1,), and
         the largest utilisation (|q̇| / v_max or |q̈| / q̈_max) over all of them.
     """
-    dq, ddq, sg, _ = _interior(problem, np.arange(1, m) / m)
-    b = (1.0 - sg) * profile.b[:-1, None] + sg * profile.b[1:, None]
-    qdd = dq * profile.a[:, None, None] + ddq * b[:, :, None]
-    qd = dq * np.sqrt(np.maximum(b, 0.0))[:, :, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    sigma = np.arange(1, m) / m
+    dq, ddq, sg, _ = _interior(problem, sigma)
+    # The interpolant's tables are (N − 1, M, dof) views of (M, N − 1, dof) arrays
+    # (:func:`joulepath._hermite.quintic_hermite_inside`): the arithmetic runs in that
+    # memory order (3× faster at N = 1000, M = 63 than on the strided views).
+    dq_t, ddq_t = np.transpose(dq, (1, 0, 2)), np.transpose(ddq, (1, 0, 2))
+    sg_t = sigma[:, None]
+    b = (1.0 - sg_t) * profile.b[None, :-1] + sg_t * profile.b[None, 1:]   # (M, N − 1)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        qdd = dq_t * profile.a[None, :, None] + ddq_t * b[:, :, None]
+        qd = dq_t * np.sqrt(np.maximum(b, 0.0))[:, :, None]
         u = np.maximum(np.abs(qdd) / problem.joint_limits.qdd_max,
                        np.abs(qd) / problem.velocity_bounds())
-    u = np.nan_to_num(np.max(u, axis=2), nan=0.0)
+    u = np.nan_to_num(np.max(u, axis=2), nan=0.0).T                         # (N − 1, M)
     k = np.argmax(u, axis=1)
     return sg[np.arange(sg.shape[0]), k], float(u.max())
 
