@@ -201,14 +201,16 @@ class ScaledJerkRows:
             if row.kind == "interval":
                 parts["interval"].append((rate[node, j], bound))
             elif row.kind in ("window_low", "window_high"):
-                parts[row.kind].append((d_rate[node - 1, j], jump[node - 1, j],
-                                        x_mid[node - 1], bound))
+                # x̄ is every joint's: its window count is evaluated once per trial
+                parts[row.kind].append((d_rate[node - 1, j], jump[node - 1, j], node - 1,
+                                        bound))
             elif row.kind == "rest":
                 parts["rest"].append((np.array([acc_r[0, j], acc_l[-1, j]]), bound))
             else:  # pragma: no cover - a row kind this class does not know
                 raise NotImplementedError(row.kind)
         self._parts = {k: tuple(np.concatenate(c) for c in zip(*rows, strict=True))
                        for k, rows in parts.items() if rows}
+        self._x_mid = x_mid
 
     def utilisation(self, c: float) -> float:
         """Largest |row| / bound at speeds c v (cycle time T/c); 0 without rows."""
@@ -220,9 +222,9 @@ class ScaledJerkRows:
                 elif kind == "rest":
                     val = c**2 * p[0]
                 else:
-                    w = (jerk.window_low(c * p[2]) if kind == "window_low"
-                         else jerk.window_high(c * p[2]))
-                    val = c**3 * p[0] + c**2 * w * p[1]
+                    x = c * self._x_mid
+                    w = jerk.window_low(x) if kind == "window_low" else jerk.window_high(x)
+                    val = c**3 * p[0] + c**2 * w[p[2]] * p[1]
                 u = np.abs(val) / p[-1]
                 if np.isnan(u).any():
                     return float("nan")
