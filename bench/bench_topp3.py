@@ -23,7 +23,7 @@ Prints a table, writes bench/results/bench_topp3.json.
 
 Run: PYTHONPATH=src .venv/bin/python bench/bench_topp3.py [--n 1000] [--repeats 3]
      [--slp] [--slp-n 250] [--reference] [--growth 250,500,1000,2000,4000,8000]
-     [--pairs 5 [--no-old]]
+     [--pairs 5 [--no-old]] [--phases 7]
 """
 
 from __future__ import annotations
@@ -57,10 +57,14 @@ BEFORE_TOPPSPEED: dict[str, Any] = {"CYCLIC_FROM_SETS": False, "INTERIOR_PRESET"
                                     "SLOW_BRACKET": False, "START_TOL": 1e-4,
                                     "SPLICE_SETS": False}
 
+#: The switches of this round (topp3) off: main before it.
+BEFORE_TOPP3: dict[str, Any] = {"SCALED_ROWS": False, "DENSE_NATIVE_ORDER": False,
+                                "JERK_DENSE_CHECK": True}
+
 VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("IPM as before (TOPP-RA slowed, all rows)",
      {"SMOOTHED_START": False, "RESTART_FROM_ANSWER": False, "ROW_SCREEN": None,
-      "TIGHTEN_SPREAD": 0, "JERK_CYCLIC_TOL": 1e-10, **BEFORE_TOPPSPEED}),
+      "TIGHTEN_SPREAD": 0, "JERK_CYCLIC_TOL": 1e-10, **BEFORE_TOPPSPEED, **BEFORE_TOPP3}),
     ("+ smoothed start", {"SMOOTHED_START": True}),
     ("+ restart from the last answer", {"RESTART_FROM_ANSWER": True}),
     ("+ coarse cyclic speed (1e-3)", {"JERK_CYCLIC_TOL": 1e-3}),
@@ -68,15 +72,18 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("+ cyclic speed from the sets", {"CYCLIC_FROM_SETS": True}),
     ("+ interior rows preset", {"INTERIOR_PRESET": 0.9}),
     ("+ bracketed, coarse start search", {"SLOW_BRACKET": True, "START_TOL": 1e-2}),
-    ("+ spliced backward passes (default)", {"SPLICE_SETS": True}),
+    ("+ spliced backward passes (main before topp3)", {"SPLICE_SETS": True}),
+    ("+ slow-downs by the rows' scaling law, dense check in native order",
+     {"SCALED_ROWS": True, "DENSE_NATIVE_ORDER": True}),
+    ("+ no dense check of TOPP-RA's start (default)", {"JERK_DENSE_CHECK": False}),
     ("default + tightening spread ±5 nodes", {"TIGHTEN_SPREAD": 5}),
 ]
 
 
 def _module(key: str) -> Any:
-    if key in ("JERK_CYCLIC_TOL", "SPLICE_SETS"):
+    if key in ("JERK_CYCLIC_TOL", "SPLICE_SETS", "JERK_DENSE_CHECK"):
         return time_optimal
-    if key == "CYCLIC_FROM_SETS":
+    if key in ("CYCLIC_FROM_SETS", "DENSE_NATIVE_ORDER"):
         return _topp_common
     return _time_ipm
 
@@ -88,7 +95,7 @@ def _set(settings: dict[str, Any]) -> None:
 
 def _defaults() -> dict[str, Any]:
     keys = ("SMOOTHED_START", "RESTART_FROM_ANSWER", "ROW_SCREEN", "TIGHTEN_SPREAD",
-            "JERK_CYCLIC_TOL", *BEFORE_TOPPSPEED)
+            "JERK_CYCLIC_TOL", *BEFORE_TOPPSPEED, *BEFORE_TOPP3)
     return {k: getattr(_module(k), k) for k in keys}
 
 
@@ -124,6 +131,9 @@ def main() -> None:
                     "(bench/results/bench_topp3_pairs.json): fair under a drifting load")
     ap.add_argument("--no-old", action="store_true",
                     help="--pairs without the first version (slow)")
+    ap.add_argument("--phases", type=int, default=0,
+                    help="only the CPU time per phase of the jerk call, medians of this "
+                    "many calls (bench/results/bench_topp3_phases.json)")
     ap.add_argument("--growth-only", action="store_true",
                     help="only the growth study (bench/results/bench_topp3_growth.json)")
     args = ap.parse_args()
@@ -138,6 +148,9 @@ def main() -> None:
     if args.pairs:
         pairs(args, default)
         return
+    if args.phases:
+        phases(args)
+        return
     table(args, out, default)
     growth(args, out)
 
@@ -151,10 +164,13 @@ def pairs(args: argparse.Namespace, default: dict[str, Any]) -> None:
     base, limited = _problems(args.n)
     free = base.with_(cycle_time=CycleTime.free())
     toppra_raw(base)
-    before = {**default, **BEFORE_TOPPSPEED}
+    before = {**default, **BEFORE_TOPPSPEED, **BEFORE_TOPP3}
+    main_before = {**default, **BEFORE_TOPP3}
     cases: list[tuple[str, Problem, dict[str, Any]]] = [
-        ("no_jerk_before", free, before), ("no_jerk_default", free, default),
-        ("before", limited, before), ("default", limited, default)]
+        ("no_jerk_before", free, before), ("no_jerk_main", free, main_before),
+        ("no_jerk_default", free, default),
+        ("before", limited, before), ("main", limited, main_before),
+        ("default", limited, default)]
     if not args.no_old:
         cases.append(("old", limited, {**default, **VARIANTS[0][1]}))
     times: dict[str, list[float]] = {"toppra_raw": [], **{c[0]: [] for c in cases}}
@@ -185,13 +201,86 @@ def pairs(args: argparse.Namespace, default: dict[str, Any]) -> None:
            "ratio_toppra_cpu": {k: med_cpu[k] / med_cpu["toppra_raw"] for k in med_cpu
                                 if k != "toppra_raw"},
            "speedup_jerk": med["before"] / med["default"],
-           "speedup_no_jerk": med["no_jerk_before"] / med["no_jerk_default"]}
+           "speedup_no_jerk": med["no_jerk_before"] / med["no_jerk_default"],
+           "speedup_jerk_vs_main_cpu": med_cpu["main"] / med_cpu["default"],
+           "speedup_no_jerk_vs_main_cpu": med_cpu["no_jerk_main"] / med_cpu["no_jerk_default"]}
     print(json.dumps({k: out[k] for k in ("median_s", "median_cpu_s", "T_s", "ratio_toppra",
                                           "ratio_toppra_cpu", "speedup_jerk",
-                                          "speedup_no_jerk")}, indent=1))
+                                          "speedup_no_jerk", "speedup_jerk_vs_main_cpu",
+                                          "speedup_no_jerk_vs_main_cpu")}, indent=1))
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "bench_topp3_pairs.json").write_text(json.dumps(out, indent=2))
     print(f"wrote {OUT / 'bench_topp3_pairs.json'}")
+
+
+#: (label, module, function) timed by ``--phases``, inclusive of what each calls.
+PHASES: list[tuple[str, Any, str]] = [
+    ("TOPP-RA passes with the friction rows (settle)", time_optimal, "settle"),
+    ("dense interior check (refine_interior)", time_optimal, "refine_interior"),
+    ("jerk stage (jerk_post_pass)", _topp_finish, "jerk_post_pass"),
+    ("  smoothed start (smoothed_start)", _time_ipm, "smoothed_start"),
+    ("  uniform slow-downs (slowed_to_rows, also inside the start)", _time_ipm,
+     "slowed_to_rows"),
+    ("  banded interior-point solves (_solve)", _time_ipm, "_solve"),
+    ("  sampled-jerk check (jerk.tighten)", _time_ipm.jerk, "tighten"),
+    ("pricing and verification (evaluate)", _topp_finish, "evaluate"),
+]
+
+
+def phases(args: argparse.Namespace) -> None:
+    """CPU time per phase of the jerk-limited call (PHASES), medians of ``--phases`` calls.
+
+    Each phase is timed inclusively with ``time.process_time`` around the named
+    function; toppra raw and the whole call are timed in the same loop.
+    """
+    base, limited = _problems(args.n)
+    acc: dict[str, float] = {}
+
+    def timed(label: str, fn: Any) -> Any:
+        def run(*a: Any, **k: Any) -> Any:
+            c0 = time.process_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                acc[label] = acc.get(label, 0.0) + time.process_time() - c0
+        return run
+
+    saved = [(mod, name, getattr(mod, name)) for _, mod, name in PHASES]
+    for label, mod, name in PHASES:
+        setattr(mod, name, timed(label, getattr(mod, name)))
+    try:
+        toppra_raw(base)
+        time_optimal.solve(limited)
+        raw, whole, per = [], [], []
+        sol = None
+        for _ in range(args.phases):
+            c0 = time.process_time()
+            toppra_raw(base)
+            raw.append(time.process_time() - c0)
+            acc.clear()
+            c0 = time.process_time()
+            sol = time_optimal.solve(limited)
+            whole.append(time.process_time() - c0)
+            per.append(dict(acc))
+    finally:
+        for mod, name, fn in saved:
+            setattr(mod, name, fn)
+    assert sol is not None and sol.ok
+    med = statistics.median
+    out = {"bench": "topp3_phases", "n": args.n, "calls": args.phases,
+           "toppra_raw_cpu_s": med(raw), "whole_cpu_s": med(whole),
+           "ratio_toppra_cpu": med(whole) / med(raw), "T_s": sol.cycle_time,
+           "round_iterations": sol.info.get("jerk_round_iterations"),
+           "phases_cpu_s": {label: med(p.get(label, 0.0) for p in per)
+                            for label, _, _ in PHASES}}
+    print(f"N = {args.n}: toppra raw {1e3 * out['toppra_raw_cpu_s']:.1f} ms CPU, whole call "
+          f"{1e3 * out['whole_cpu_s']:.1f} ms ({out['ratio_toppra_cpu']:.1f}×), T "
+          f"{sol.cycle_time!r} s, IPM iterations {out['round_iterations']}")
+    for label, t in out["phases_cpu_s"].items():
+        print(f"  {label:62} {1e3 * t:7.1f} ms  ({100 * t / out['whole_cpu_s']:4.1f} %)")
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "bench_topp3_phases.json").write_text(json.dumps(out, indent=2))
+    print(f"wrote {OUT / 'bench_topp3_phases.json'}")
 
 
 def table(args: argparse.Namespace, out: dict[str, Any], default: dict[str, Any]) -> None:

@@ -275,3 +275,25 @@ def test_slow_down_from_scaled_rows_is_the_rows_own(circle: Problem,
     assert fast is not None and ref is not None
     # the bisection's decisions agree unless a trial lands within round-off of 0.99
     assert fast.cycle_time == pytest.approx(ref.cycle_time, rel=1e-12)
+
+
+def test_jerk_stage_from_toppra_without_its_dense_check_gives_the_same_optimum(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """TOPP-RA's profile with and without its dense interior check as the jerk stage's start.
+
+    3-DOF circle at N = 30, where the dense check asks TOPP-RA for three more rounds of
+    interior rows: the jerk stage writes the interior rows itself, so the optimum is the
+    same to the banded solver's tolerance (measured 4e-11), both verified.
+    """
+    robot = irb1600(simplified=True)
+    c = Circle(center=(0.60, 0.0, 0.13), radius=0.15, start=(0.75, 0.0, 0.13))
+    prob = Problem.from_path(robot, JointPath.from_cartesian(robot, c, n=30),
+                             boundary="cyclic", min_speed=0.01,
+                             jerk_max=robot.limits.jerk, cycle_time=CycleTime.free())
+    fast = time_optimal.solve(prob)
+    monkeypatch.setattr(time_optimal, "JERK_DENSE_CHECK", True)
+    checked = time_optimal.solve(prob)
+    assert fast.ok and checked.ok
+    assert fast.profile is not None and checked.profile is not None
+    assert verify(prob, fast.profile).passed and verify(prob, checked.profile).passed
+    assert fast.cycle_time == pytest.approx(checked.cycle_time, rel=1e-6)

@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+import pytest
 
 from joulepath import JointPath
 from joulepath.profile import Profile
@@ -42,3 +43,20 @@ def test_interior_worst_matches_the_interpolant_point_by_point(
     clear = top2[:, 1] - top2[:, 0] > 1e-9 * top2[:, 1]
     assert np.all(sigma[clear] == sg[np.argmax(ref, axis=1)][clear])
     assert clear.sum() >= jp.n // 2
+
+
+def test_native_order_is_the_strided_evaluation_bit_for_bit(
+        irb3: Robot, thesis_joint_path: Callable[[int], JointPath],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same arithmetic per element in either memory order: equal, not close."""
+    from joulepath.timelaw.solvers import _topp_common
+
+    jp = thesis_joint_path(30)
+    p = Problem.from_path(irb3, jp, boundary="cyclic", min_speed=0.01,
+                          cycle_time=CycleTime.free())
+    prof = Profile(jp.s, np.random.default_rng(4).uniform(0.05, 0.6, jp.n))
+    fast = interior_worst(p, prof)
+    monkeypatch.setattr(_topp_common, "DENSE_NATIVE_ORDER", False)
+    ref = interior_worst(p, prof)
+    assert fast[1] == ref[1]
+    assert np.array_equal(fast[0], ref[0])

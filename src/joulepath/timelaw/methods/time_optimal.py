@@ -310,7 +310,8 @@ def solve(problem: Problem, *, scheme: str = "interpolation") -> Solution:
         passes += k
         if prof is None:
             break
-        more = refine_interior(problem, sigma, prof) if rounds < _MAX_ROUNDS else None
+        dense = rounds < _MAX_ROUNDS and (problem.jerk_max is None or JERK_DENSE_CHECK)
+        more = refine_interior(problem, sigma, prof) if dense else None
         if more is not None and sigma.shape[-1] < INTERIOR.shape[0] + MAX_REFINE - 1:
             sigma = more  # a row at the worst point inside every interval, then again
             continue
@@ -358,6 +359,15 @@ def _acceleration_excess(problem: Problem, profile: Profile) -> np.ndarray:
 #: free (33 bisection steps to 1e-10 took 1.5 s of the 1.6 s toppra pass on the 6-DOF
 #: circle, N = 1000; 10 steps to 1e-3 suffice for a start).
 JERK_CYCLIC_TOL = 1e-3
+
+
+#: With jerk limits, run the dense check inside the intervals (and the rounds with more
+#: interior rows it asks for) on TOPP-RA's profile (True, before), or not (False): that
+#: profile is then only the jerk stage's start and the source of its row screening, the
+#: jerk stage writes the interior rows of the joints near them itself
+#: (:func:`joulepath.timelaw.solvers._time_ipm.jerk_time_optimal`), and its answer is
+#: verified on its own (6-DOF circle, N = 1000: ~20 ms of the call).
+JERK_DENSE_CHECK = False
 
 
 #: Splice a backward pass into the first one of the same instance where the two meet

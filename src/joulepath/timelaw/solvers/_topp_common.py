@@ -35,6 +35,9 @@ ACTIVE_TOL = 1e-6
 INTERIOR = np.arange(1, 8) / 8.0
 #: Points per interval of the dense check that places further interior rows.
 DENSE = 64
+#: Run the dense check's arithmetic in the memory order of the interpolant's tables
+#: (True) or on their (N − 1, M, dof) views (False, before; the same numbers, bit for bit).
+DENSE_NATIVE_ORDER = True
 #: Dense-check excess [fraction of the limit] that triggers another round with a row at
 #: the worst point of every interval (verify allows 1e-6 at nodes, 5e-3 between).
 REFINE_TOL = 1e-6
@@ -91,6 +94,16 @@ def interior_worst(problem: Problem, profile: Profile,
     """
     sigma = np.arange(1, m) / m
     dq, ddq, sg, _ = _interior(problem, sigma)
+    if not DENSE_NATIVE_ORDER:
+        b = (1.0 - sg) * profile.b[:-1, None] + sg * profile.b[1:, None]
+        qdd = dq * profile.a[:, None, None] + ddq * b[:, :, None]
+        qd = dq * np.sqrt(np.maximum(b, 0.0))[:, :, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.maximum(np.abs(qdd) / problem.joint_limits.qdd_max,
+                           np.abs(qd) / problem.velocity_bounds())
+        u = np.nan_to_num(np.max(u, axis=2), nan=0.0)
+        k = np.argmax(u, axis=1)
+        return sg[np.arange(sg.shape[0]), k], float(u.max())
     # The interpolant's tables are (N − 1, M, dof) views of (M, N − 1, dof) arrays
     # (:func:`joulepath._hermite.quintic_hermite_inside`): the arithmetic runs in that
     # memory order (3× faster at N = 1000, M = 63 than on the strided views).
