@@ -134,6 +134,8 @@ def main() -> None:
     ap.add_argument("--phases", type=int, default=0,
                     help="only the CPU time per phase of the jerk call, medians of this "
                     "many calls (bench/results/bench_topp3_phases.json)")
+    ap.add_argument("--main", action="store_true",
+                    help="--phases with this round's switches off (main before topp3)")
     ap.add_argument("--growth-only", action="store_true",
                     help="only the growth study (bench/results/bench_topp3_growth.json)")
     args = ap.parse_args()
@@ -149,7 +151,10 @@ def main() -> None:
         pairs(args, default)
         return
     if args.phases:
+        if args.main:
+            _set(BEFORE_TOPP3)
         phases(args)
+        _set(default)
         return
     table(args, out, default)
     growth(args, out)
@@ -279,8 +284,9 @@ def phases(args: argparse.Namespace) -> None:
     for label, t in out["phases_cpu_s"].items():
         print(f"  {label:62} {1e3 * t:7.1f} ms  ({100 * t / out['whole_cpu_s']:4.1f} %)")
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "bench_topp3_phases.json").write_text(json.dumps(out, indent=2))
-    print(f"wrote {OUT / 'bench_topp3_phases.json'}")
+    name = "bench_topp3_phases_main.json" if args.main else "bench_topp3_phases.json"
+    (OUT / name).write_text(json.dumps(out, indent=2))
+    print(f"wrote {OUT / name}")
 
 
 def table(args: argparse.Namespace, out: dict[str, Any], default: dict[str, Any]) -> None:
@@ -345,17 +351,30 @@ def growth(args: argparse.Namespace, out: dict[str, Any]) -> None:
             b_n, l_n = _problems(n)
             toppra_raw(b_n)
             t_rn, _, _ = median_time(lambda b_n=b_n: toppra_raw(b_n), 3)
+            c0 = time.process_time()
+            for _ in range(3):
+                toppra_raw(b_n)
+            c_rn = (time.process_time() - c0) / 3
+            c0 = time.process_time()
             r = _jerk_row(f"default N = {n}", l_n, 1, t_rn)
-            r.update(N=n, toppra_raw_s=t_rn)
+            # CPU of the call and its verify re-check (_jerk_row runs both)
+            c_jn = time.process_time() - c0
+            r.update(N=n, toppra_raw_s=t_rn, toppra_raw_cpu_s=c_rn)
             rows.append(r)
             print(f"growth N = {n:5d}: {r['time_s']:7.2f} s ({r['ratio_toppra']:5.1f}× toppra "
                   f"raw {1e3 * t_rn:.0f} ms), T {r['T_s']}, {r['rounds']} rounds "
-                  f"{r['round_iterations']}, verified {r['verified']}", flush=True)
+                  f"{r['round_iterations']}, verified {r['verified']}; CPU with the check "
+                  f"{c_jn:.3f} s, toppra raw {1e3 * c_rn:.1f} ms CPU", flush=True)
+            r["cpu_with_verify_s"] = c_jn
         pts = [(r["N"], r["time_s"]) for r in rows if r["verified"]]
         slope = float(np.polyfit(np.log([p[0] for p in pts]), np.log([p[1] for p in pts]),
                                  1)[0]) if len(pts) >= 2 else None
-        out["growth"] = {"rows": rows, "exponent": slope}
-        print(f"growth exponent: {slope}")
+        cpts = [(r["N"], r["cpu_with_verify_s"]) for r in rows if r["verified"]]
+        cslope = float(np.polyfit(np.log([p[0] for p in cpts]),
+                                  np.log([p[1] for p in cpts]), 1)[0]) \
+            if len(cpts) >= 2 else None
+        out["growth"] = {"rows": rows, "exponent": slope, "exponent_cpu": cslope}
+        print(f"growth exponent: {slope} (wall), {cslope} (CPU)")
     OUT.mkdir(parents=True, exist_ok=True)
     name = "bench_topp3_growth.json" if args.growth_only else "bench_topp3.json"
     (OUT / name).write_text(json.dumps(out, indent=2, default=str))
