@@ -19,7 +19,7 @@ from joulepath.robot import Robot
 from joulepath.robot.limits import JointLimits
 from joulepath.robots import irb1600
 from joulepath.timelaw import CycleTime, Problem
-from joulepath.timelaw.jerk import jerk_utilisation
+from joulepath.timelaw.jerk import jerk_rows, jerk_utilisation
 from joulepath.timelaw.methods import _topp_finish, time_optimal
 from joulepath.timelaw.solvers import _time_ipm
 from joulepath.timelaw.verify import verify
@@ -258,10 +258,14 @@ def test_scaled_rows_follow_the_rows_of_the_scaled_profile(circle: Problem,
     scale = np.where(rng.random((prob.path.n, prob.robot.dof)) < 0.1, 0.8, 1.0)
     for sc in (None, scale):
         rows = _time_ipm.ScaledJerkRows(prob, np.sqrt(prof.b), sc)
+        # the rows' layout (kinds, nodes, bounds) written at other speeds: the same parts
+        other = jerk_rows(prob, np.sqrt(0.3 * prof.b + 0.01), scale=sc)
+        laid = _time_ipm.ScaledJerkRows(prob, np.sqrt(prof.b), sc, layout=other)
         for c in (0.1, 0.37, 0.8, 1.0, 1.5, 6.0, 12.0):
             ref = float(jerk_utilisation(prob, np.sqrt(prof.scaled_to(prof.cycle_time / c).b),
                                          scale=sc).max())
             assert rows.utilisation(c) == pytest.approx(ref, rel=1e-12)
+            assert laid.utilisation(c) == rows.utilisation(c)
 
 
 def test_slow_down_from_scaled_rows_is_the_rows_own(circle: Problem,

@@ -176,9 +176,13 @@ class ScaledJerkRows:
     N = 1000: ~65 trials per jerk-limited call). The bounds and nodes are the rows' own.
     """
 
-    def __init__(self, problem: Problem, v: np.ndarray, scale: np.ndarray | None = None
-                 ) -> None:
-        """Parts of the rows at path speeds v (N,) [m/s]; ``scale`` as in ``jerk_rows``."""
+    def __init__(self, problem: Problem, v: np.ndarray, scale: np.ndarray | None = None,
+                 layout: list[jerk.JerkRow] | None = None) -> None:
+        """Parts of the rows at path speeds v (N,) [m/s]; ``scale`` as in ``jerk_rows``.
+
+        ``layout``: ``jerk_rows(problem, …, scale=scale)`` at any speeds (their kinds,
+        joints, nodes and bounds do not depend on v), to skip writing the rows here.
+        """
         v = np.asarray(v, dtype=float)
         jp = problem.path
         ds = np.diff(jp.s)
@@ -195,7 +199,7 @@ class ScaledJerkRows:
         x_mid = 0.5 * (x[:-1] + x[1:])
         parts: dict[str, list[tuple[np.ndarray, ...]]] = {
             "interval": [], "window_low": [], "window_high": [], "rest": []}
-        for row in jerk.jerk_rows(problem, v, scale=scale):
+        for row in layout if layout is not None else jerk.jerk_rows(problem, v, scale=scale):
             j, node = row.joint, np.asarray(row.node)
             bound = np.broadcast_to(np.asarray(row.bound, dtype=float), node.shape)
             if row.kind == "interval":
@@ -233,7 +237,8 @@ class ScaledJerkRows:
 
 
 def slowed_to_rows(problem: Problem, profile: Profile, scale: np.ndarray | None = None,
-                   tol: float | None = None) -> Profile | None:
+                   tol: float | None = None, layout: list[jerk.JerkRow] | None = None
+                   ) -> Profile | None:
     """The profile slowed uniformly until every jerk row holds (bisection on T), or None.
 
     Slowing to T = T₀/c scales the rate terms of the jerk rows by c³ and the jumps by c²
@@ -248,12 +253,14 @@ def slowed_to_rows(problem: Problem, profile: Profile, scale: np.ndarray | None 
         scale: the jerk rows' per-node scales (N, dof) (:func:`joulepath.timelaw.jerk.
             tighten`); default ones.
         tol: relative precision of T; default :data:`SLOW_TOL`.
+        layout: the jerk rows at any speeds for this problem and scale (see
+            :class:`ScaledJerkRows`), when the caller slows several profiles.
     """
     rel = SLOW_TOL if tol is None else tol
     t_fast = profile.cycle_time
     if SCALED_ROWS:
         # the rows' parts once, then each trial slow-down by the scaling law exactly
-        rows = ScaledJerkRows(problem, np.sqrt(profile.b), scale)
+        rows = ScaledJerkRows(problem, np.sqrt(profile.b), scale, layout)
 
         def util(t: float) -> float:
             return rows.utilisation(t_fast / t)
@@ -365,6 +372,8 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
     coarse: list[tuple[Profile, float, np.ndarray]] = []
     fine_best: Profile | None = None
     fine_w = 0.0
+    # the rows' kinds, nodes and bounds, the same for every candidate
+    layout = jerk.jerk_rows(problem, np.sqrt(b)) if SCALED_ROWS else None
     for frac in START_WINDOWS:
         w = int(round(frac * (n - 1)))
         if frac > 0 and (w < 2 or 2 * w + 1 >= n):
@@ -388,7 +397,8 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
             inner = cand if cyclic else cand[1:-1]
             if np.any(inner <= 0.0):
                 continue
-        slowed = slowed_to_rows(problem, Profile(profile.s, cand), tol=START_TOL)
+        slowed = slowed_to_rows(problem, Profile(profile.s, cand), tol=START_TOL,
+                                layout=layout)
         if slowed is None or not _inside(problem, st, slowed.b, strict=bool(w)):
             continue
         coarse.append((slowed, frac, cand))
@@ -401,7 +411,7 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
         for slowed, frac, cand in coarse:
             if slowed.cycle_time > t_best * (1.0 + START_TOL):
                 continue
-            fine = slowed_to_rows(problem, Profile(profile.s, cand))
+            fine = slowed_to_rows(problem, Profile(profile.s, cand), layout=layout)
             if fine is None or not _inside(problem, st, fine.b, strict=bool(frac)):
                 fine = slowed
             if fine_best is None or fine.cycle_time < fine_best.cycle_time:
