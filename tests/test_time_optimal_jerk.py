@@ -19,7 +19,7 @@ from joulepath.robot import Robot
 from joulepath.robot.limits import JointLimits
 from joulepath.robots import irb1600
 from joulepath.timelaw import CycleTime, Problem
-from joulepath.timelaw.jerk import jerk_utilisation
+from joulepath.timelaw.jerk import jerk_rows, jerk_utilisation
 from joulepath.timelaw.methods import _topp_finish, time_optimal
 from joulepath.timelaw.solvers import _time_ipm
 from joulepath.timelaw.verify import verify
@@ -235,3 +235,69 @@ def test_slow_down_bracket_finds_the_doubling_answer(circle: Problem,
     assert fast is not None and ref is not None
     assert float(jerk_utilisation(circle, np.sqrt(fast.b)).max()) <= 0.99 + 1e-12
     assert fast.cycle_time == pytest.approx(ref.cycle_time, rel=2 * _time_ipm.SLOW_TOL)
+
+
+@pytest.mark.parametrize("boundary", ["cyclic", "rest"])
+def test_scaled_rows_follow_the_rows_of_the_scaled_profile(circle: Problem,
+                                                           boundary: str) -> None:
+    """The rows' c³ R + c² w(c x̄) J against jerk_utilisation of the profile sped up by c.
+
+    Tightened rows (a random tenth of the nodes at 0.8) and both boundaries (rest ends:
+    the q̈ jumps from standstill); c from a 10× slow-down to a 12× speed-up, across
+    the window counts' integer steps (x = Δt_c/Δt is 0.14–0.20 at N = 40 and c = 1, so
+    c = 6 and 12 put windows of one to three jumps on the grid).
+    """
+    plain = time_optimal.solve(circle.with_(jerk_max=None))
+    assert plain.profile is not None
+    prob = circle.with_(boundary=boundary)
+    b = np.array(plain.profile.b)
+    if boundary == "rest":
+        b[[0, -1]] = 0.0
+    prof = type(plain.profile)(plain.profile.s, b)
+    rng = np.random.default_rng(1)
+    scale = np.where(rng.random((prob.path.n, prob.robot.dof)) < 0.1, 0.8, 1.0)
+    for sc in (None, scale):
+        rows = _time_ipm.ScaledJerkRows(prob, np.sqrt(prof.b), sc)
+        # the rows' layout (kinds, nodes, bounds) written at other speeds: the same parts
+        other = jerk_rows(prob, np.sqrt(0.3 * prof.b + 0.01), scale=sc)
+        laid = _time_ipm.ScaledJerkRows(prob, np.sqrt(prof.b), sc, layout=other)
+        for c in (0.1, 0.37, 0.8, 1.0, 1.5, 6.0, 12.0):
+            ref = float(jerk_utilisation(prob, np.sqrt(prof.scaled_to(prof.cycle_time / c).b),
+                                         scale=sc).max())
+            assert rows.utilisation(c) == pytest.approx(ref, rel=1e-12)
+            assert laid.utilisation(c) == rows.utilisation(c)
+
+
+def test_slow_down_from_scaled_rows_is_the_rows_own(circle: Problem,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """slowed_to_rows by the scaling law vs writing the rows for every trial: the same T."""
+    plain = time_optimal.solve(circle.with_(jerk_max=None))
+    assert plain.profile is not None
+    fast = _time_ipm.slowed_to_rows(circle, plain.profile)
+    monkeypatch.setattr(_time_ipm, "SCALED_ROWS", False)
+    ref = _time_ipm.slowed_to_rows(circle, plain.profile)
+    assert fast is not None and ref is not None
+    # the bisection's decisions agree unless a trial lands within round-off of 0.99
+    assert fast.cycle_time == pytest.approx(ref.cycle_time, rel=1e-12)
+
+
+def test_jerk_stage_from_toppra_without_its_dense_check_gives_the_same_optimum(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """TOPP-RA's profile with and without its dense interior check as the jerk stage's start.
+
+    3-DOF circle at N = 30, where the dense check asks TOPP-RA for three more rounds of
+    interior rows: the jerk stage writes the interior rows itself, so the optimum is the
+    same to the banded solver's tolerance (measured 4e-11), both verified.
+    """
+    robot = irb1600(simplified=True)
+    c = Circle(center=(0.60, 0.0, 0.13), radius=0.15, start=(0.75, 0.0, 0.13))
+    prob = Problem.from_path(robot, JointPath.from_cartesian(robot, c, n=30),
+                             boundary="cyclic", min_speed=0.01,
+                             jerk_max=robot.limits.jerk, cycle_time=CycleTime.free())
+    fast = time_optimal.solve(prob)
+    monkeypatch.setattr(time_optimal, "JERK_DENSE_CHECK", True)
+    checked = time_optimal.solve(prob)
+    assert fast.ok and checked.ok
+    assert fast.profile is not None and checked.profile is not None
+    assert verify(prob, fast.profile).passed and verify(prob, checked.profile).passed
+    assert fast.cycle_time == pytest.approx(checked.cycle_time, rel=1e-6)
