@@ -27,6 +27,12 @@ def irb6() -> Robot:
 
 
 @pytest.fixture(scope="session")
+def robot(irb6: Robot) -> Robot:
+    """The IRB 1600 of the program tests (a module's own ``robot`` fixture overrides it)."""
+    return irb6
+
+
+@pytest.fixture(scope="session")
 def irb6_tool(irb6: Robot) -> Robot:
     """The IRB 1600 with the thesis circle's 100 mm tool along the flange's z axis."""
     tool = np.eye(4)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -10,6 +11,10 @@ import pinocchio as pin
 
 from joulepath.joint_path import JointPath
 from joulepath.path import TOOL_DOWN
+from joulepath.program.allocate import Front
+from joulepath.program.baseline import Baseline
+from joulepath.program.model import Source
+from joulepath.program.optimize import MovePlan, ProgramPlan, WaitPlan
 from joulepath.timelaw import Problem
 
 #: A conftest fixture's builder: the joint path of a shared circle with n grid points.
@@ -337,3 +342,26 @@ hold:
 
 #: The Panda's "ready" pose [rad].
 PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+
+
+# --- small robot programs (tests/test_program_zones.py, tests/test_program_flyby.py) ---
+
+#: The programs' home joints [rad] (IRB 1600, wrist bent 30° off its singularity).
+CELL_Q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+#: Above the part and at the part, tool down [m] (base frame).
+CELL_ABOVE = np.array([0.65, -0.25, 0.45])
+CELL_DOWN = np.array([0.65, -0.25, 0.33])
+
+
+def cell_source(line: int) -> Source:
+    """A step's source line in the test programs' module ``cell.mod``."""
+    return Source("cell.mod", line, 5)
+
+
+def controller_plan(bl: Baseline, idle: float = 0.0) -> ProgramPlan:
+    """The baseline's own laws as a plan (what the exports write), ``idle`` [s] at the end."""
+    return ProgramPlan(bl, [MovePlan(mb, mb.problem, mb.solution,
+                                     Front(np.array([mb.time]), np.array([mb.energy])))
+                            for mb in bl.moves],
+                       [WaitPlan(w, w.duration, False, w.energy)
+                        for w in [*bl.waits, dataclasses.replace(bl.idle, duration=idle)]])

@@ -15,33 +15,23 @@ import dataclasses
 import numpy as np
 import pytest
 
+from helpers import CELL_ABOVE as ABOVE
+from helpers import CELL_DOWN as DOWN
+from helpers import CELL_Q0 as Q0
+from helpers import cell_source as _src
 from joulepath.energy import Electrical
 from joulepath.path import TOOL_DOWN
 from joulepath.program.allocate import Front
 from joulepath.program.baseline import baseline
 from joulepath.program.exports import cycle_trajectory, write_cycle_csv
-from joulepath.program.model import Air, JointTarget, PoseTarget, Process, Program, Source
+from joulepath.program.model import Air, JointTarget, PoseTarget, Process, Program
 from joulepath.program.optimize import MovePlan, ProgramPlan, WaitPlan
 from joulepath.program.rapid import parse_rapid
 from joulepath.program.rapid_out import rapid_text
 from joulepath.program.resolve import resolve
-from joulepath.robots import irb1600
 from joulepath.timelaw.methods import energy_optimal
 from joulepath.timelaw.problem import CycleTime
 from joulepath.trajectory import Trajectory, sample_trajectory
-
-Q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
-ABOVE = np.array([0.65, -0.25, 0.45])
-DOWN = np.array([0.65, -0.25, 0.33])
-
-
-def _src(line: int) -> Source:
-    return Source("cell.mod", line, 5)
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return irb1600()
 
 
 def _program(zone_air: float, zone_line: float) -> Program:

@@ -37,6 +37,21 @@ cycle_time: {kind: industrial}
 """
 
 
+def _controller_util(t: np.ndarray, q: np.ndarray, qdd: np.ndarray,
+                     lim: np.ndarray) -> np.ndarray:
+    """|jerk| / limit a controller sees in written samples t (M,), q, q̈ (M, 6), by numpy.
+
+    Every interval counts as at least the controller period (the grid's step: the
+    cycle's last interval may be a remainder of it); a cycle that ends where it starts
+    goes on into its first sample one period later.
+    """
+    dt = np.diff(t)
+    rate = np.diff(qdd, axis=0) / np.maximum(dt, np.max(dt))[:, None]
+    if np.max(np.abs(q[-1] - q[0])) <= 1e-6:
+        rate = np.vstack([rate, (qdd[0] - qdd[-1]) / np.max(dt)])
+    return np.abs(rate) / lim
+
+
 def _run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, jerk: np.ndarray,
          program: str = PROGRAM) -> tuple[dict[str, Any], np.ndarray, str]:
     """Run ``joulepath program`` on a robot whose jerk limits are ``jerk`` (6,) [rad/s³]."""
@@ -53,8 +68,7 @@ def _run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, jerk: np.ndarray,
     assert res.exit_code == 0, res.output
     summary = json.loads((out / "summary.json").read_text())["program"]
     table = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
-    t, qdd = table[:, 0], table[:, 13:19]
-    util = np.abs(np.diff(qdd, axis=0)) / np.diff(t)[:, None] / jerk  # (M - 1, 6)
+    util = _controller_util(table[:, 0], table[:, 1:7], table[:, 13:19], jerk)
     report = (out / "report.html").read_text()
     return summary, util, res.output + report
 
@@ -125,9 +139,8 @@ def _irb_run(tmp_path: Path, scenario_text: str, name: str
     assert res.exit_code == 0, res.output
     summary = json.loads((out / "summary.json").read_text())["program"]
     table = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
-    t, qdd = table[:, 0], table[:, 13:19]
     lim = np.asarray(summary["exports"]["trajectory.csv"]["jerk"]["limits_rad_s3"])
-    return summary, np.abs(np.diff(qdd, axis=0)) / np.diff(t)[:, None] / lim
+    return summary, _controller_util(table[:, 0], table[:, 1:7], table[:, 13:19], lim)
 
 
 def test_jerk_on_by_default_keeps_the_written_cycle_within_the_robots_jerk_limits(
@@ -185,3 +198,90 @@ def test_a_stop_between_two_moves_keeps_the_sampled_jerk_within_the_limits(
     assert [w["baseline_time_s"] for w in settles] == pytest.approx([dt_c])
     assert summary["baseline_cycle_time_s"] == pytest.approx(
         sum(s["baseline_time_s"] for s in summary["segments"]) + dt_c, rel=1e-9)
+
+
+# --- the cycle's last interval: a remainder of the controller period -----------------
+
+def _edge_plans(dt: float, home: bool = False) -> tuple[Any, Any, float]:
+    """One baseline (MoveJ above, MoveL down; jerk off), two idles after it.
+
+    The moves end 0.02 dt after the grid point n dt; ``short``'s cycle ends 0.08 dt
+    later (its last interval 0.1 dt, the idle's first sample the cycle's end), ``grid``'s
+    on the next grid point (n + 1) dt: what a controller with period dt runs. ``home``:
+    a MoveAbsJ back to the start after them (the cycle ends where it starts).
+    """
+    from helpers import CELL_ABOVE, CELL_DOWN, CELL_Q0, cell_source, controller_plan
+    from joulepath.energy import Electrical
+    from joulepath.path import TOOL_DOWN
+    from joulepath.program.baseline import baseline
+    from joulepath.program.model import Air, JointTarget, PoseTarget, Process, Program
+    from joulepath.program.resolve import resolve
+
+    steps = (
+        Air(PoseTarget(CELL_ABOVE, TOOL_DOWN, name="pAbove"), cell_source(1), speed=1.5),
+        Process(None, PoseTarget(CELL_DOWN, TOOL_DOWN, name="pPick"), 0.2, cell_source(2)),
+    ) + ((Air(JointTarget(CELL_Q0), cell_source(3), speed=1.5),) if home else ())
+    prog = Program("edge", steps, start=CELL_Q0)
+    bl = baseline(resolve(prog, irb1600(), n=30), Electrical("regen"))
+    t_moves = sum(m.time for m in bl.moves)
+    n = int(t_moves // dt)
+    step = t_moves / (n + 0.02)
+    return controller_plan(bl, 0.08 * step), controller_plan(bl, 0.98 * step), step
+
+
+def test_a_short_last_interval_is_no_jerk_alarm_and_a_real_step_still_is() -> None:
+    from joulepath.program.exports import cycle_jerk, cycle_trajectory
+    from joulepath.trajectory import Trajectory
+
+    short, grid, dt = _edge_plans(irb1600().sample_time)
+    ts, tg = cycle_trajectory(short, dt), cycle_trajectory(grid, dt)
+    assert np.diff(ts.t)[-1] == pytest.approx(0.1 * dt, rel=1e-6)  # the remainder
+    assert np.allclose(np.diff(tg.t), dt, rtol=1e-9)  # the controller's own grid
+    # the oracle: the law on the controller's grid (the cycle ending on it), plain
+    # differences of its samples; the limit 5 % above its largest jerk (all joints)
+    worst = float(np.max(np.abs(np.diff(tg.qdd, axis=0)) / dt))
+    lim = np.full(6, 1.05 * worst)
+    plain = np.abs(np.diff(ts.qdd, axis=0)) / np.diff(ts.t)[:, None] / lim
+    assert float(np.max(plain)) > 1.2  # the quotient over the remainder: a false alarm
+    cj = cycle_jerk(short, ts, lim)
+    assert cj.within()
+    assert cj.max_utilisation == pytest.approx(1 / 1.05, rel=1e-6)
+    # a real step is still caught: 3 × the limit over one period, inside the cycle ...
+    k = ts.t.shape[0] // 2
+    qdd = np.array(ts.qdd)
+    qdd[k, 1] += 3 * lim[1] * dt
+    bad = cycle_jerk(short, Trajectory(ts.t, ts.s, ts.sd, ts.sdd, ts.q, ts.qd, qdd,
+                                       ts.tau, ts.power), lim)
+    assert not bad.within() and bad.per_joint[1] > 2.0
+    assert bad.t_per_joint[1] in (pytest.approx(ts.t[k - 1]), pytest.approx(ts.t[k]))
+    # ... and inside the remainder
+    qdd = np.array(ts.qdd)
+    qdd[-1, 1] += 3 * lim[1] * dt
+    end = cycle_jerk(short, Trajectory(ts.t, ts.s, ts.sd, ts.sdd, ts.q, ts.qd, qdd,
+                                       ts.tau, ts.power), lim)
+    assert end.per_joint[1] > 1.9 and end.t_per_joint[1] == pytest.approx(ts.t[-2])
+
+
+def test_a_closed_cycle_is_checked_into_the_next_cycles_start() -> None:
+    from joulepath.program.exports import closed_cycle, cycle_jerk, cycle_trajectory
+
+    dt = irb1600().sample_time
+    short, _, step = _edge_plans(dt, home=True)
+    plan = dataclasses.replace(short, waits=[*short.waits[:-1], dataclasses.replace(
+        short.waits[-1], duration=0.0)])  # no idle: the cycle ends in its last move
+    one = cycle_trajectory(plan, step)
+    open_plan, _, _ = _edge_plans(dt)
+    assert closed_cycle(one) and not closed_cycle(cycle_trajectory(open_plan, step))
+    # the oracle: two cycles laid end to end, the second's first sample one period
+    # after the first's last; plain differences of the samples over the periods
+    t2 = np.concatenate([one.t, one.t[-1] + step + one.t])
+    qdd2 = np.concatenate([one.qdd, one.qdd])
+    steps = np.maximum(np.diff(t2), step)
+    lim = np.full(6, 1.0)
+    rate = np.abs(np.diff(qdd2, axis=0)) / steps[:, None]
+    cj = cycle_jerk(plan, one, lim)
+    np.testing.assert_allclose(cj.per_joint, np.max(rate, axis=0), rtol=1e-9, atol=1e-12)
+    # the step into the next cycle is a sample of its own (at the cycle's end)
+    seam = one.t.shape[0] - 1
+    k = int(np.argmax(rate[:, 0]))
+    assert (cj.t_per_joint[0] == pytest.approx(one.t[-1])) == (k == seam)

@@ -10,11 +10,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from helpers import CELL_ABOVE as ABOVE
+from helpers import CELL_DOWN as DOWN
+from helpers import CELL_Q0 as Q0
+from helpers import cell_source as _src
+from helpers import controller_plan as _controller_plan
 from joulepath.commands.program import summary_section, timelines
 from joulepath.energy import Electrical
 from joulepath.path import TOOL_DOWN
-from joulepath.program.allocate import Front
-from joulepath.program.baseline import Baseline, baseline
+from joulepath.program.baseline import baseline
 from joulepath.program.exports import absj_module_text, cycle_trajectory
 from joulepath.program.model import (
     Air,
@@ -27,39 +31,12 @@ from joulepath.program.model import (
     Source,
     Wait,
 )
-from joulepath.program.optimize import MovePlan, ProgramPlan, WaitPlan
 from joulepath.program.rapid import parse_rapid
 from joulepath.program.rapid_out import rapid_text
 from joulepath.program.resolve import ZONE_STOPS, ResolvedMove, ResolvedWait, resolve
 from joulepath.program.timeline import event_times
 from joulepath.robot.robot import Payload
-from joulepath.robots import irb1600
 from joulepath.trajectory import sample_trajectory
-
-Q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
-ABOVE = np.array([0.65, -0.25, 0.45])
-DOWN = np.array([0.65, -0.25, 0.33])
-
-
-def _src(line: int) -> Source:
-    return Source("cell.mod", line, 5)
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return irb1600()
-
-
-def _controller_plan(bl: Baseline, idle: float = 0.0) -> ProgramPlan:
-    """The baseline's own laws as a plan (what the exports write)."""
-    import dataclasses
-
-    return ProgramPlan(bl, [MovePlan(mb, mb.problem, mb.solution,
-                                     Front(np.array([mb.time]), np.array([mb.energy])))
-                            for mb in bl.moves],
-                       [WaitPlan(w, w.duration, False, w.energy)
-                        for w in [*bl.waits, dataclasses.replace(bl.idle, duration=idle)]])
-
 
 GRIPPED = Payload(2.0, np.array([0.0, 0.0, 0.16]), np.diag([1e-3, 2e-3, 3e-3]))
 

@@ -242,7 +242,10 @@ def jerk_entry(jerk: CycleJerk | None, planned: bool = False) -> dict[str, Any]:
             "per_joint_max_utilisation": list(jerk.per_joint),
             "per_joint_t_s": list(jerk.t_per_joint),
             "per_joint_segment": list(jerk.segment_per_joint),
-            "sampled_as": "(qdd[i+1] - qdd[i]) / (t[i+1] - t[i]) of the written samples"}
+            "sampled_as": "(qdd[i+1] - qdd[i]) / max(t[i+1] - t[i], dt_c) of the written "
+                          "samples (dt_c the controller period: the short last interval "
+                          "counts as one), and for a closed cycle (qdd[0] - qdd[-1]) / "
+                          "dt_c into the next cycle"}
 
 
 def exports_section(plan: ProgramPlan, speed: SpeedPlan, traj: Trajectory,

@@ -179,9 +179,12 @@ def cycle_trajectory(plan: ProgramPlan, dt: float | None = None) -> Trajectory:
 class CycleJerk:
     """The sampled joint jerk of a whole cycle against jerk limits.
 
-    The jerk is what a controller sees (and :func:`joulepath.report.recheck.jerk_findings`
-    checks): (q̈_{i+1} − q̈_i) / (t_{i+1} − t_i) of the stored samples, attributed to the
-    segment that holds t_i. Utilisation is |jerk| / limit (1 = at the limit).
+    The jerk is what a controller sees: (q̈_{i+1} − q̈_i) / max(t_{i+1} − t_i, Δt_c) of
+    the stored samples (:func:`controller_steps`: the cycle's short last interval counts
+    as one controller period Δt_c), attributed to the segment that holds t_i; for a
+    closed cycle (:func:`closed_cycle`) also the step into the next cycle's start,
+    (q̈_0 − q̈_{M−1}) / Δt_c, at t_{M−1} (the controller runs the cycle in a loop).
+    Utilisation is |jerk| / limit (1 = at the limit).
 
     Attributes:
         per_joint: the max utilisation of each joint over the cycle, (dof,).
@@ -240,12 +243,38 @@ class CycleJerk:
                 f"{self.limits[self.worst]:.6g} rad/s³)")
 
 
+#: Joint distance [rad] within which the cycle's last sample is back at its first: the
+#: cycle is closed and a controller running it in a loop goes on into its start.
+CLOSED_TOL = 1e-6
+
+
+def controller_steps(t: np.ndarray) -> np.ndarray:
+    """The time step a controller differences each sample interval over, (M − 1,) [s].
+
+    ``t`` (M,) [s] is the cycle's grid (:func:`cycle_trajectory`): uniform at the
+    controller period Δt_c but for its last interval, the remainder of a cycle time
+    that is no multiple of Δt_c (0.19 ms, say). No controller has that interval: its
+    next sample is Δt_c after the last one on its grid, so each interval counts as at
+    least Δt_c = the grid's largest step (a step over 0.19 ms divided by 0.19 ms would
+    report ~20 × a jerk the controller never sees).
+    """
+    dt = np.diff(np.asarray(t, dtype=float))
+    return np.maximum(dt, float(np.max(dt))) if dt.size else dt
+
+
+def closed_cycle(traj: Trajectory, tol: float = CLOSED_TOL) -> bool:
+    """Whether the cycle ends where it starts (joints within ``tol`` [rad])."""
+    q = np.asarray(traj.q, dtype=float)
+    return q.shape[0] >= 2 and float(np.max(np.abs(q[-1] - q[0]))) <= tol
+
+
 def cycle_jerk(plan: ProgramPlan, traj: Trajectory, jerk: np.ndarray) -> CycleJerk:
     """The sampled jerk of the cycle ``traj`` (:func:`cycle_trajectory` of ``plan``).
 
     Args:
         plan: the program whose cycle ``traj`` is (its segments name the samples).
-        traj: (M,) samples, M ≥ 2.
+        traj: (M,) samples, M ≥ 2, on the controller grid (the last interval may be
+            shorter: see :func:`controller_steps`).
         jerk: joint jerk limits (dof,) [rad/s³], positive (inf for none).
 
     Returns:
@@ -254,11 +283,19 @@ def cycle_jerk(plan: ProgramPlan, traj: Trajectory, jerk: np.ndarray) -> CycleJe
     robot = plan.moves[0].move.robot
     lim = np.asarray(jerk, dtype=float)
     t = np.asarray(traj.t, dtype=float)
-    rate = np.diff(np.asarray(traj.qdd, dtype=float), axis=0) / np.diff(t)[:, None]
-    util = np.abs(rate) / lim  # (M − 1, dof)
+    qdd = np.asarray(traj.qdd, dtype=float)
+    rate = np.diff(qdd, axis=0) / controller_steps(t)[:, None]
+    t_at = t[:-1]
+    if closed_cycle(traj):
+        # the cycle repeats: the controller's next sample after the last is the next
+        # cycle's first, one controller period later
+        step = float(np.max(np.diff(t)))
+        rate = np.vstack([rate, (qdd[0] - qdd[-1])[None, :] / step])
+        t_at = t
+    util = np.abs(rate) / lim  # (M − 1, dof), (M, dof) with the wrap
     pieces = _pieces(plan)
     starts = np.array([pc.t0 for pc in pieces])
-    which = np.clip(np.searchsorted(starts, t[:-1], side="right") - 1, 0, len(pieces) - 1)
+    which = np.clip(np.searchsorted(starts, t_at, side="right") - 1, 0, len(pieces) - 1)
     per_move = []
     for mp in plan.moves:
         sel = np.array([pieces[k].move is mp for k in which])
@@ -266,7 +303,7 @@ def cycle_jerk(plan: ProgramPlan, traj: Trajectory, jerk: np.ndarray) -> CycleJe
     worst = np.argmax(util, axis=0)
     return CycleJerk(
         per_joint=tuple(float(util[i, j]) for j, i in enumerate(worst)),
-        t_per_joint=tuple(float(t[i]) for i in worst),
+        t_per_joint=tuple(float(t_at[i]) for i in worst),
         segment_per_joint=tuple(pieces[int(which[i])].what for i in worst),
         per_move=tuple(per_move), joint_names=tuple(robot.joint_names),
         limits=tuple(float(x) for x in lim))
