@@ -173,6 +173,41 @@ def test_events_are_in_the_timeline_and_the_summary_and_written_back_in_place(
         pytest.approx([0.02, 0.0, 0.01, 0.0])
 
 
+def test_the_per_sample_module_switches_the_io_where_the_plan_does(with_events) -> None:
+    """trajectory_absj.mod carries program.mod's I/O events, in order, inside the corners."""
+    bl = with_events
+    plan = _controller_plan(bl, idle=0.1)
+    traj = cycle_trajectory(plan)
+    back = parse_rapid(absj_module_text(traj, plan, module="AbsJ"), "absj.mod")
+    written = [s.name for s in bl.resolved.program.steps if isinstance(s, Event)]
+    seen: list[str] = []
+    q_at: list[tuple[float, np.ndarray | None]] = []
+    clock = 0.0
+    q: np.ndarray | None = None
+    for st in back.steps:
+        if isinstance(st, Event):
+            seen.append(st.name)
+            q_at.append((clock, q))
+        elif isinstance(st, Air):
+            assert isinstance(st.target, JointTarget)
+            q = np.asarray(st.target.q)
+            clock += float(st.duration or 0.0)
+        elif isinstance(st, Wait):
+            clock += st.duration
+    # the round trip: the same events in the same order, as program.mod has them (the
+    # reader names an event by its instruction and arguments)
+    assert [" ".join(n.split()[:2]) for n in seen] == written == ["SetDO doA", "PulseDO doB"]
+    in_mod = [s.name for s in parse_rapid(rapid_text(plan, module="Ev"), "ev.mod").steps
+              if isinstance(s, Event)]
+    assert seen == in_mod
+    # oracle: each is switched while the TCP (FK of the joints read back) is inside the
+    # zone sphere of the corner it follows (both corners at ABOVE: z20, then z10)
+    robot = bl.moves[0].move.robot
+    for (t_e, q_e), r in zip(q_at, (0.02, 0.01), strict=True):
+        assert q_e is not None and 0 < t_e < plan.cycle_time
+        assert float(np.linalg.norm(robot.fk(q_e)[:3, 3] - ABOVE)) < r
+
+
 def test_a_zone_before_a_wait_a_gripload_or_a_tool_change_is_a_stop_and_says_why(
         robot) -> None:
     other_tool = np.eye(4)

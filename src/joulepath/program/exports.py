@@ -32,9 +32,10 @@ import numpy as np
 
 from joulepath.dynamics.rnea_batch import rnea_batch
 from joulepath.friction.at_rest import path_friction
-from joulepath.program.model import Load
+from joulepath.program.model import Event, Load
 from joulepath.program.optimize import MovePlan, ProgramPlan, WaitPlan
 from joulepath.program.resolve import ResolvedEvent, ResolvedMove, ResolvedWait
+from joulepath.program.timeline import event_times
 from joulepath.report.export.common import atomic_write
 from joulepath.report.export.csv_table import csv_header
 from joulepath.report.export.rapid_module import _ascii, _num, _rapid_name
@@ -82,26 +83,44 @@ def _pieces(plan: ProgramPlan) -> list[_Piece]:
     return out
 
 
-def load_changes(plan: ProgramPlan) -> list[tuple[float, Payload]]:
-    """Where the payload changes in the optimised cycle: (time [s], payload) per GripLoad.
+def cycle_events(plan: ProgramPlan) -> list[tuple[float, Event | Load]]:
+    """Every zero-time step of the optimised cycle at its time [s], in program order.
 
-    The time is the cycle clock at the ``GripLoad`` (the end of the segment before it,
-    moves and standstills laid end to end as :func:`cycle_trajectory` lays them); the
-    payload is the gripped load from then on (mass 0: none, RAPID's ``load0``).
+    An I/O event (``SetDO``, ``PulseDO``) or ``GripLoad`` between segments is at the
+    cycle clock there (the end of the segment before it, moves and standstills laid end
+    to end as :func:`cycle_trajectory` lays them); an I/O event a fly-by runs through is
+    at its time in the move's law (:func:`joulepath.program.timeline.event_times`: the
+    middle of the blend it follows).
     """
     bl = plan.baseline
     move_of = {id(mp.move): mp for mp in plan.moves}
     wait_of = {id(wp.baseline.wait): wp for wp in plan.waits}
-    out: list[tuple[float, Payload]] = []
+    out: list[tuple[float, Event | Load]] = []
+    on_flyby: set[int] = set()  # events already placed inside their fly-by
     now = 0.0
     for item in bl.resolved.items:
         if isinstance(item, ResolvedMove):
-            now += move_of[id(item)].time
+            mp = move_of[id(item)]
+            if item.flyby is not None and item.flyby.events:
+                times = event_times(item, mp.solution)
+                for (_, ev), t_e in zip(item.flyby.events, times, strict=True):
+                    out.append((now + t_e, ev.step))
+                    on_flyby.add(id(ev))
+            now += mp.time
         elif isinstance(item, ResolvedWait):
             now += max(wait_of[id(item)].duration, 0.0)
-        elif isinstance(item, ResolvedEvent) and isinstance(item.step, Load):
-            out.append((now, item.step.payload))
+        elif isinstance(item, ResolvedEvent) and id(item) not in on_flyby:
+            out.append((now, item.step))
     return out
+
+
+def load_changes(plan: ProgramPlan) -> list[tuple[float, Payload]]:
+    """Where the payload changes in the optimised cycle: (time [s], payload) per GripLoad.
+
+    The time is :func:`cycle_events`'; the payload is the gripped load from then on
+    (mass 0: none, RAPID's ``load0``).
+    """
+    return [(t, st.payload) for t, st in cycle_events(plan) if isinstance(st, Load)]
 
 
 def _move_samples(mp: MovePlan, t_local: np.ndarray) -> Trajectory:
@@ -361,10 +380,12 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
     the sample before, zone ``z0`` (fly-by), ``fine`` before a standstill and at the
     end; a run of samples standing still (joints within :data:`STILL_TOL`) is one
     ``WaitTime`` of its duration. The tool is the first move's tooldata (TCP and load).
-    The payload history is program.mod's: every ``GripLoad`` of the program
-    (:func:`load_changes`) stands before the first sample after its time in the cycle
-    (a standstill that holds the change is cut there into two ``WaitTime``), so the
-    controller carries the same load over the same samples as the planned law.
+    The payload history and the I/O are program.mod's: every ``GripLoad``, ``SetDO`` and
+    ``PulseDO`` of the program (:func:`cycle_events`, in program order) stands before
+    the first sample after its time in the cycle (a standstill that holds it is cut
+    there into two ``WaitTime``), so the controller carries the same load over the same
+    samples as the planned law and switches its outputs where the plan does (an event a
+    fly-by runs through: inside its corner).
     Before the text is made the samples are re-checked: the joint speed a controller
     needs from sample to sample, |Δq / Δt|, within the velocity limits of the robot
     that runs each stretch (every |Δq / Δt| is a mean of q̇ over its interval, so the
@@ -380,7 +401,7 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
         LimitViolation: a sample-to-sample joint speed above a velocity limit.
     """
     from joulepath.errors import LimitViolation
-    from joulepath.program.rapid_out import LOAD0_MASS, _loaddata, _quat, _vec
+    from joulepath.program.rapid_out import LOAD0_MASS, _event_line, _loaddata, _quat, _vec
 
     first = plan.moves[0].move
     robot = first.robot
@@ -400,8 +421,11 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
     body = [f"        MoveAbsJ {_absj_target(q[0])}, v1000, fine, tJpA;  ! cycle start"]
     loads: dict[bytes, str] = {}
     load_decls: list[str] = []
-    pending = load_changes(plan)
+    pending = cycle_events(plan)
     tol = 1e-9 * max(float(dt[0]) if dt.size else 1.0, 1e-12)
+
+    def zero_time(st: Event | Load) -> str:
+        return grip(st.payload) if isinstance(st, Load) else _event_line(st)
 
     def grip(payload: Payload) -> str:
         if payload.mass <= LOAD0_MASS:
@@ -414,14 +438,14 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
         return f"        GripLoad {loads[key]};"
 
     def flush(t_a: float, t_b: float, wait: bool) -> None:
-        # GripLoad of every change before sample t_b goes before the line (t_a, t_b];
-        # a standstill is cut at a change inside it
+        # every GripLoad and I/O event before sample t_b goes before the line (t_a, t_b];
+        # a standstill is cut at one inside it
         while pending and pending[0][0] < t_b - tol:
-            t_c, payload = pending.pop(0)
+            t_c, st = pending.pop(0)
             if wait and t_c > t_a + tol:
                 body.append(f"        WaitTime {_num(t_c - t_a, 9)};")
                 t_a = t_c
-            body.append(grip(payload))
+            body.append(zero_time(st))
         if wait:
             body.append(f"        WaitTime {_num(t_b - t_a, 9)};")
 
@@ -441,15 +465,15 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
                     f"{_num(float(dt[k]), 9)}, {'fine' if last else 'z0'}, tJpA;")
         n_moves += 1
         k += 1
-    body += [grip(payload) for _, payload in pending]  # a change at the cycle's end
+    body += [zero_time(st) for _, st in pending]  # a change at the cycle's end
     head = [
         title or f"Program {plan.baseline.resolved.program.name}: the optimised cycle",
         f"One MoveAbsJ per sample ({n_moves} moves, {t.shape[0]} samples every "
         f"{float(dt[0]) if dt.size else 0.0:.6g} s), \\T the time between samples;",
         "standstills as WaitTime. Cycle time "
         f"{float(t[-1]):.4f} s, {plan.energy:.3f} J planned ({plan.baseline.model.name}).",
-        "GripLoad as in program.mod, before the first sample after the payload changes;",
-        "I/O events are in program.mod; joint values follow the robot model. How a",
+        "GripLoad and I/O events as in program.mod, each before the first sample after",
+        "its time in the cycle; joint values follow the robot model. How a",
         "controller blends hundreds of short \\T moves is its own.",
     ]
     mod = _rapid_name(module, "Jp")
