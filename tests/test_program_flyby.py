@@ -272,3 +272,67 @@ def test_shipped_fly_bys_programmed_are_answered_by_the_fast_solver() -> None:
             np.testing.assert_allclose(b[process], b_ctrl[process], rtol=1e-9, atol=1e-12)
             if t == mb.time:
                 assert sol.energy <= mb.energy * (1 + 1e-6)
+
+
+# --- a group of lines between air moves with zones --------------------------------------
+
+SIDE = DOWN + np.array([0.0, 0.08, 0.0])
+
+
+def _group_program(zone_air: float, zone_last: float) -> Program:
+    """MoveJ above (zone) -> MoveL down, MoveL aside (same speed, z10) -> MoveJ home."""
+    return Program("grp", (
+        Air(PoseTarget(ABOVE, TOOL_DOWN, name="pAbove"), _src(1), speed=1.5, zone=zone_air),
+        Process(None, PoseTarget(DOWN, TOOL_DOWN, name="pDown"), 0.2, _src(2), zone=0.01),
+        Process(None, PoseTarget(SIDE, TOOL_DOWN, name="pSide"), 0.2, _src(3),
+                zone=zone_last),
+        Air(JointTarget(Q0), _src(4), speed=1.5),
+    ), start=Q0)
+
+
+def test_lines_joined_by_zones_fly_on_into_the_air_moves_next_to_them(robot) -> None:
+    # alone, the two lines are one move on a blended polyline, both air moves stop
+    alone = resolve(_group_program(0.0, 0.0), robot, n=30)
+    assert [(m.kind, m.members) for m in alone.moves] == [("air", ()), ("process", (1, 2)),
+                                                          ("air", ())]
+    res = resolve(_group_program(0.02, 0.01), robot, n=30)
+    (mv,) = res.moves  # the MoveJ's zone flies into the lines, the last line's into home
+    assert mv.kind == "flyby" and mv.members == (0, 1, 2, 3) and mv.zone_stop == ""
+    fb = mv.flyby
+    assert fb is not None
+    # oracle: FK of the joint path; each blend inside its zone sphere around its target
+    for (a, b), target, r in zip(fb.blends, (ABOVE, DOWN, SIDE), fb.radii, strict=True):
+        s = np.linspace(a, b, 401)
+        d = np.linalg.norm(_tcp(robot, mv.path.interpolate(s)[0]) - target, axis=1)
+        assert np.max(d) <= r * (1 + 1e-6) and np.min(d) > 0
+    bl = baseline(res, Electrical("regen"))
+    stop = baseline(alone, Electrical("regen"))
+    (mb,) = bl.moves
+    traj, v = _speed_through(robot, mb.problem, mb.solution)
+    prof = mb.solution.profile
+    assert prof is not None
+    t_c = np.interp(fb.corners[:-1], prof.s, prof.times)
+    for tc in t_c:  # the robot does not stop at a corner
+        assert v[int(np.searchsorted(traj.t, tc))] > 0.1
+    # on the lines outside the blends the TCP keeps the speeddata's 0.2 m/s at most
+    (_, b0), (a1, b1), (a2, _) = fb.blends
+
+    def line(x: np.ndarray) -> np.ndarray:
+        return (x >= b0) & (x <= a2) & ~((x > a1) & (x < b1))
+
+    on_line = line(traj.s[1:]) & line(traj.s[:-1])  # both samples of the interval
+    assert np.max(v[on_line]) <= 0.2 * (1 + 1e-3)
+    assert np.median(v[on_line]) == pytest.approx(0.2, rel=1e-3)
+    # the two air corners fly by: each saves at least the line's ramp (0.2 m/s at 1 m/s²)
+    assert mb.time < sum(m.time for m in stop.moves) - 0.2
+    # written back as programmed: the four moves with their zones
+    back = parse_rapid(rapid_text(_plan_of(bl), module="Grp"), "grp.mod")
+    steps = [s for s in back.steps if isinstance(s, Air | Process)]
+    assert [type(s).__name__ for s in steps] == ["Air", "Process", "Process", "Air"]
+    assert [s.zone for s in steps] == pytest.approx([0.02, 0.01, 0.01, 0.0])
+
+
+def _plan_of(bl):
+    from helpers import controller_plan
+
+    return controller_plan(bl)

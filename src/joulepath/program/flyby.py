@@ -35,8 +35,10 @@ ramp's :data:`~joulepath.timelaw.methods.industrial.MAX_DEFAULT_ACCELERATION` (1
 process part, and none of its own inside a blend (the joint limits bound it there).
 
 What is joined: consecutive single moves (no wait or payload change between, the same
-tool and payload, no ``\T``, not themselves lines joined by zones), each but the last
-with a zone > 0: air and process moves alike (``MoveL`` → ``MoveC`` → ``MoveL`` on a
+tool and payload, no ``\T``), each but the last with a zone > 0 (lines that
+:mod:`.resolve` would join on a polyline are single moves here when the run goes on
+into a move that is no such line, so a ``MoveJ`` flies into a group of ``MoveL`` and
+on through its corners): air and process moves alike (``MoveL`` → ``MoveC`` → ``MoveL`` on a
 seam as well as a ``MoveJ`` into a ``MoveL``). I/O events between them (``SetDO``,
 ``PulseDO``) do not stop the chain: ABB executes a logical instruction that follows a
 move with a zone when the robot reaches the middle of the corner path, so each event

@@ -22,10 +22,14 @@ tool and orientation are one move where a zone > 0 joins them: a
 :class:`~joulepath.path.Polyline` through their targets whose corners are blended with
 the smallest of the group's zones (the blend starts that far from each corner, as the
 zone sphere does), the fly-by of the controller, in the baseline and the optimisation
-alike. A zone larger than half the segment next to it is refused. Other consecutive
+alike. A zone larger than half the segment next to it is refused. Such a group is
+formed only where it stands alone: where a zone also joins it to the move before or
+after it (a ``MoveJ`` with a zone into the first line, the last line's zone into a
+``MoveJ`` or a line at another speed), every line of it is a single move and the whole
+run one fly-by. Other consecutive
 moves joined by zones (air or process moves, I/O events between them allowed) are
 fly-by moves (:mod:`.flyby`). A zone before a ``WaitTime`` or a ``GripLoad``, at a tool
-change, at a ``\T`` move, next to a group of joined lines or at the cycle's last move
+change, at a ``\T`` move or at the cycle's last move
 is planned as a stop (``fine``): recorded (:attr:`ResolvedMove.zone`, and why:
 :attr:`ResolvedMove.zone_stop`, :data:`ZONE_STOPS`) and written back to RAPID, but both
 the baseline and the optimised program stop there, so the comparison stays like for
@@ -477,8 +481,16 @@ def _pass(program: Program, robot: Robot, start: np.ndarray, n: int) -> Resolved
         bot = _robot_for(robot, step.tool, step.tool_load, load)
         held = bot
         group = _line_group(program.steps, idx, bot.fk(q))
+        if len(group) > 1 and (_flown_into(items, keys, step, id(load))
+                               or _flies_on(program.steps, group[-1])):
+            # the group's zones chain it to a move next to it: every line is planned as
+            # a single move, and the whole run flies by as one fly-by (_fly_by), as the
+            # controller blends a MoveJ into a MoveL and on through the lines' corners
+            group = [idx]
         if len(group) > 1:
             joined = _joined(program, group, bot, q, n)
+            keys[id(joined)] = (np.asarray(step.tool, dtype=float).tobytes(),
+                                _payload_key(step.tool_load), id(load))
             items.append(joined)
             q = np.asarray(joined.path.q[-1], dtype=float).copy()
             i = group[-1] + 1
@@ -492,6 +504,49 @@ def _pass(program: Program, robot: Robot, start: np.ndarray, n: int) -> Resolved
         items.append(move)
         q = np.asarray(move.path.q[-1], dtype=float).copy()
     return ResolvedProgram(program, tuple(_fly_by(items, keys, n)), start, q, tuple(skipped))
+
+
+def _move_key(step: Process | Air) -> tuple[bytes, bytes]:
+    """A move's tool and tool load, as :func:`_pass` keys them (the load apart)."""
+    return np.asarray(step.tool, dtype=float).tobytes(), _payload_key(step.tool_load)
+
+
+def _flown_into(items: list[Item], keys: dict[int, tuple[bytes, bytes, int]],
+                step: Process | Air, load: int) -> bool:
+    """Whether the last move resolved so far flies into ``step`` (see :func:`_zone_stop`).
+
+    Only I/O events may lie between them; ``load`` is the id of the payload in force.
+    """
+    k = len(items) - 1
+    while k >= 0 and isinstance(items[k], ResolvedEvent) and \
+            isinstance(items[k].step, Event):
+        k -= 1
+    if k < 0:
+        return False
+    prev = items[k]
+    return (isinstance(prev, ResolvedMove) and prev.zone > 0 and prev.step.duration is None
+            and step.duration is None and id(prev) in keys
+            and keys[id(prev)] == (*_move_key(step), load))
+
+
+def _flies_on(steps: tuple[Step, ...], j: int) -> bool:
+    r"""Whether step j's zone blends it into the next motion step (see :func:`_zone_stop`).
+
+    Only I/O events may lie between them (a wait, a payload change or the routine's end
+    is a stop); neither may have a ``\T``, and both have the same tooldata.
+    """
+    cur = steps[j]
+    assert isinstance(cur, Process | Air)
+    if not cur.zone > 0 or cur.duration is not None:
+        return False
+    k = j + 1
+    while k < len(steps) and isinstance(steps[k], Event):
+        k += 1
+    if k == len(steps):
+        return False
+    nxt = steps[k]
+    return isinstance(nxt, Process | Air) and nxt.duration is None and \
+        _move_key(nxt) == _move_key(cur)
 
 
 def _payload_key(p: Payload | None) -> bytes:
@@ -536,10 +591,10 @@ def _zone_stop(a: ResolvedMove, b: Item | None,
         return ZONE_STOPS["load"]
     if a.step.duration is not None or b.step.duration is not None:
         return ZONE_STOPS["timed"]
+    if id(a) in keys and id(b) in keys and keys[id(a)] != keys[id(b)]:
+        return ZONE_STOPS["tool"]
     if a.members or b.members or id(a) not in keys or id(b) not in keys:
         return ZONE_STOPS["group"]
-    if keys[id(a)] != keys[id(b)]:
-        return ZONE_STOPS["tool"]
     return ""
 
 
