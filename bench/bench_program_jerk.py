@@ -2,8 +2,10 @@
 
 For each program scenario: the baseline's and the optimised plan's whole cycle sampled at
 the controller rate (:func:`joulepath.program.exports.cycle_trajectory`) and its joint
-jerk as a controller sees it, (q̈_{i+1} − q̈_i) / Δt (what
-:func:`joulepath.report.recheck.jerk_findings` checks), against the robot's jerk limits.
+jerk as a controller sees it, (q̈_{i+1} − q̈_i) / max(Δt, Δt_c)
+(:func:`joulepath.program.exports.cycle_jerk`: the cycle's short last interval counts as
+one controller period, a closed cycle goes on into its start), against the robot's jerk
+limits.
 Prints, per joint, the max |jerk| / limit, the time and the segment where it is, the
 energies and the planning CPU time.
 
@@ -42,7 +44,7 @@ from joulepath.commands.program import (
     run_program,
 )
 from joulepath.program.baseline import baseline
-from joulepath.program.exports import _pieces, cycle_jerk, cycle_trajectory
+from joulepath.program.exports import _pieces, controller_steps, cycle_jerk, cycle_trajectory
 from joulepath.program.load import load_program
 from joulepath.program.resolve import resolve
 
@@ -130,7 +132,7 @@ def report(path: str, scenario: Path) -> None:
         starts = np.array([pc.t0 for pc in _pieces(p)])
         seg = np.searchsorted(starts, traj.t, side="right")
         inner = seg[:-1] == seg[1:]
-        rate = np.abs(np.diff(traj.qdd, axis=0)) / np.diff(traj.t)[:, None] / lim
+        rate = np.abs(np.diff(traj.qdd, axis=0)) / controller_steps(traj.t)[:, None] / lim
         print("    inside segments only (no step across a segment boundary): max "
               + ", ".join(f"{x:.3f}" for x in np.max(rate[inner], axis=0)))
         print("    steps across a segment boundary: max "

@@ -336,3 +336,28 @@ def _plan_of(bl):
     from helpers import controller_plan
 
     return controller_plan(bl)
+
+
+def test_the_controllers_tcp_speed_through_a_blend_next_to_an_air_move_is_capped(
+        robot) -> None:
+    """MoveJ v1000 z50 into MoveL v200, MoveL v300 z50 into MoveJ v1000: the controller
+    keeps the speeddata's TCP speed through each corner, linear from one to the next
+    (√cap of σ̇ alone ran it up to 1.11 and 1.14 × that here)."""
+    prog = dataclasses.replace(_program(0.05, 0.05), steps=tuple(
+        dataclasses.replace(st, speed=1.0) if isinstance(st, Air) else st
+        for st in _program(0.05, 0.05).steps))
+    bl = baseline(resolve(prog, robot, n=30), Electrical("regen"))
+    assert [m.move.kind for m in bl.moves] == ["flyby", "flyby"]
+    for mb in bl.moves:
+        fb = mb.move.flyby
+        assert fb is not None
+        # oracle: FK of the sampled law, finite differences of the TCP positions
+        traj, v = _speed_through(robot, mb.problem, mb.solution)
+        (a, b), (p, q) = fb.blends[0], fb.parts
+        assert {p.kind, q.kind} == {"air", "process"}
+        assert p.speed is not None and q.speed is not None
+        inside = (traj.s[:-1] > a) & (traj.s[1:] < b)
+        lim = np.maximum(*(p.speed + (x - a) / (b - a) * (q.speed - p.speed)
+                           for x in (traj.s[:-1], traj.s[1:])))
+        assert np.count_nonzero(inside) > 10
+        assert np.max(v[inside] / lim[inside]) <= 1 + 1e-3

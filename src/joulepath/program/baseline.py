@@ -405,8 +405,11 @@ def flyby_caps(move: ResolvedMove,
     A process part: v_tcp, its band's maximum and v_ori (TCP speed |J_p q'| σ̇ and
     angular speed |J_ω q'| σ̇ at each node); an air part: the synchronised joint move's
     path speed V of the part alone (:func:`joint_move_caps`, scaled: σ̇ = ṡ / c); the
-    blends: √cap linear in σ between their ends, and a blend between two process parts
-    also keeps the TCP speed at or below v_tcp linear in σ between the parts' v_tcp.
+    blends: √cap linear in σ between their ends, and every blend also keeps the TCP
+    speed at or below v_tcp linear in σ between the two parts' speeddata v_tcp (an air
+    part's too: the controller keeps the speeddata's TCP speed through the corner, and
+    √cap alone let the joint-space blend from a MoveJ at 1 m/s into a MoveL at 0.2 m/s
+    run the TCP up to 1.53 × that in the weld cell).
     """
     fb = move.flyby
     assert fb is not None
@@ -423,11 +426,11 @@ def flyby_caps(move: ResolvedMove,
         if band is not None and v_tcp is not None:
             v_tcp = min(v_tcp, float(band.max))
         cap[on] = np.minimum(_cap(v_tcp, tcp[on]), _cap(orientation_speed(part), omega[on]))
-    return _process_corners(_blend_through(cap, move), move, tcp)
+    return _process_corners(_blend_through(cap, move), move, tcp, air=True)
 
 
 def _part_v_tcp(part: ResolvedMove) -> float | None:
-    """A process part's programmed TCP speed [m/s] (its band's maximum if lower)."""
+    """A part's programmed TCP speed [m/s] (a process part's band's maximum if lower)."""
     band = getattr(part.step, "band", None)
     v = part.speed if part.speed is not None and math.isfinite(part.speed) else None
     if band is not None and v is not None:
@@ -435,19 +438,22 @@ def _part_v_tcp(part: ResolvedMove) -> float | None:
     return v
 
 
-def _process_corners(cap: np.ndarray, move: ResolvedMove, tcp: np.ndarray) -> np.ndarray:
+def _process_corners(cap: np.ndarray, move: ResolvedMove, tcp: np.ndarray,
+                     air: bool = False) -> np.ndarray:
     """Caps of the blends between two process parts: the TCP speed at most v_tcp.
 
     The controller keeps the TCP speed, not σ̇, through a corner path: v linear in σ
     from one part's v_tcp to the next's, |J_p q'| σ̇ ≤ v at every inner node (the
-    joint-space blend's |J_p q'| is not 1). ``tcp``: |J_p q'| per node, (N,).
+    joint-space blend's |J_p q'| is not 1). ``tcp``: |J_p q'| per node, (N,). ``air``:
+    the blends next to an air part too, with its speeddata's v_tcp (the controller's
+    law; the optimisation leaves air parts free, so it leaves their blends free too).
     """
     fb = move.flyby
     assert fb is not None
     s = np.asarray(move.path.s)
     out = cap.copy()
     for k, (a, b) in enumerate(fb.blends):
-        v_a, v_b = (_part_v_tcp(p) if p.kind == "process" else None
+        v_a, v_b = (_part_v_tcp(p) if p.kind == "process" or air else None
                     for p in fb.parts[k:k + 2])
         if v_a is None or v_b is None:
             continue
