@@ -10,11 +10,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from helpers import CELL_ABOVE as ABOVE
+from helpers import CELL_DOWN as DOWN
+from helpers import CELL_Q0 as Q0
+from helpers import cell_source as _src
+from helpers import controller_plan as _controller_plan
 from joulepath.commands.program import summary_section, timelines
 from joulepath.energy import Electrical
 from joulepath.path import TOOL_DOWN
-from joulepath.program.allocate import Front
-from joulepath.program.baseline import Baseline, baseline
+from joulepath.program.baseline import baseline
 from joulepath.program.exports import absj_module_text, cycle_trajectory
 from joulepath.program.model import (
     Air,
@@ -27,39 +31,12 @@ from joulepath.program.model import (
     Source,
     Wait,
 )
-from joulepath.program.optimize import MovePlan, ProgramPlan, WaitPlan
 from joulepath.program.rapid import parse_rapid
 from joulepath.program.rapid_out import rapid_text
 from joulepath.program.resolve import ZONE_STOPS, ResolvedMove, ResolvedWait, resolve
 from joulepath.program.timeline import event_times
 from joulepath.robot.robot import Payload
-from joulepath.robots import irb1600
 from joulepath.trajectory import sample_trajectory
-
-Q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
-ABOVE = np.array([0.65, -0.25, 0.45])
-DOWN = np.array([0.65, -0.25, 0.33])
-
-
-def _src(line: int) -> Source:
-    return Source("cell.mod", line, 5)
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return irb1600()
-
-
-def _controller_plan(bl: Baseline, idle: float = 0.0) -> ProgramPlan:
-    """The baseline's own laws as a plan (what the exports write)."""
-    import dataclasses
-
-    return ProgramPlan(bl, [MovePlan(mb, mb.problem, mb.solution,
-                                     Front(np.array([mb.time]), np.array([mb.energy])))
-                            for mb in bl.moves],
-                       [WaitPlan(w, w.duration, False, w.energy)
-                        for w in [*bl.waits, dataclasses.replace(bl.idle, duration=idle)]])
-
 
 GRIPPED = Payload(2.0, np.array([0.0, 0.0, 0.16]), np.diag([1e-3, 2e-3, 3e-3]))
 
@@ -194,6 +171,41 @@ def test_events_are_in_the_timeline_and_the_summary_and_written_back_in_place(
     assert kinds == ["Air", "Event", "Process", "Wait", "Process", "Event", "Air"]
     assert [s.zone for s in back.steps if isinstance(s, Air | Process)] == \
         pytest.approx([0.02, 0.0, 0.01, 0.0])
+
+
+def test_the_per_sample_module_switches_the_io_where_the_plan_does(with_events) -> None:
+    """trajectory_absj.mod carries program.mod's I/O events, in order, inside the corners."""
+    bl = with_events
+    plan = _controller_plan(bl, idle=0.1)
+    traj = cycle_trajectory(plan)
+    back = parse_rapid(absj_module_text(traj, plan, module="AbsJ"), "absj.mod")
+    written = [s.name for s in bl.resolved.program.steps if isinstance(s, Event)]
+    seen: list[str] = []
+    q_at: list[tuple[float, np.ndarray | None]] = []
+    clock = 0.0
+    q: np.ndarray | None = None
+    for st in back.steps:
+        if isinstance(st, Event):
+            seen.append(st.name)
+            q_at.append((clock, q))
+        elif isinstance(st, Air):
+            assert isinstance(st.target, JointTarget)
+            q = np.asarray(st.target.q)
+            clock += float(st.duration or 0.0)
+        elif isinstance(st, Wait):
+            clock += st.duration
+    # the round trip: the same events in the same order, as program.mod has them (the
+    # reader names an event by its instruction and arguments)
+    assert [" ".join(n.split()[:2]) for n in seen] == written == ["SetDO doA", "PulseDO doB"]
+    in_mod = [s.name for s in parse_rapid(rapid_text(plan, module="Ev"), "ev.mod").steps
+              if isinstance(s, Event)]
+    assert seen == in_mod
+    # oracle: each is switched while the TCP (FK of the joints read back) is inside the
+    # zone sphere of the corner it follows (both corners at ABOVE: z20, then z10)
+    robot = bl.moves[0].move.robot
+    for (t_e, q_e), r in zip(q_at, (0.02, 0.01), strict=True):
+        assert q_e is not None and 0 < t_e < plan.cycle_time
+        assert float(np.linalg.norm(robot.fk(q_e)[:3, 3] - ABOVE)) < r
 
 
 def test_a_zone_before_a_wait_a_gripload_or_a_tool_change_is_a_stop_and_says_why(
