@@ -9,7 +9,7 @@ import pytest
 from joulepath.dynamics import PathDynamics
 from joulepath.energy import Electrical
 from joulepath.joint_path import JointPath
-from joulepath.program.air_shape import optimise_air
+from joulepath.program.air_shape import descend_air, optimise_air
 from joulepath.program.baseline import baseline
 from joulepath.program.model import Air, JointTarget, PoseTarget, Process, Program, Source
 from joulepath.program.resolve import resolve
@@ -59,6 +59,19 @@ def test_air_shape_is_no_worse_than_a_brute_force_over_its_knot() -> None:
     assert shape.energy < shape.straight_energy
     assert shape.solution.cycle_time == pytest.approx(duration, rel=1e-6)
     np.testing.assert_allclose(shape.waypoints[[0, -1]], [q0, q1], atol=1e-12)
+
+    # The majorise-minimise search (the planner's default) against the same oracle: a
+    # solve per round, the rounds' neighbours priced by the current law carried over.
+    from joulepath.program.optimize import _carried_bound, _neighbour_solver
+
+    mm = descend_air(robot, q0, q1, duration, mb.problem, start=mb.solution,
+                     solve=_neighbour_solver(duration), bound=_carried_bound(duration),
+                     joints=(2,), budget=8)
+    assert mm.energy <= energies[k] + 1e-4 * abs(energies[k])
+    assert mm.energy < mm.straight_energy - 1e-3
+    assert mm.evaluations <= 9  # the straight line and at most ``budget`` rounds
+    assert mm.solution.cycle_time == pytest.approx(duration, rel=1e-6)
+    np.testing.assert_allclose(mm.path.q[[0, -1]], [q0, q1], atol=1e-12)
 
 
 # ---------------------------------------------------------------- v_ori

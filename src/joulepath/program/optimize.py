@@ -50,10 +50,11 @@ from joulepath.errors import MethodFailed
 from joulepath.joint_path import JointPath
 from joulepath.placement.keepout import Box
 from joulepath.profile import Profile
-from joulepath.program.air_shape import AirShape, optimise_air
+from joulepath.program.air_shape import AirShape, descend_air, optimise_air
 from joulepath.program.allocate import Front, allocate
 from joulepath.program.baseline import Baseline, MoveBaseline, SolvedMove, WaitBaseline
 from joulepath.program.model import Process
+from joulepath.program.parallel import fork_map
 from joulepath.program.resolve import ResolvedMove
 from joulepath.timelaw.certificate.subgrid import subsample
 from joulepath.timelaw.methods import energy_optimal
@@ -120,6 +121,15 @@ WAITS_MIN_GAIN = 1e-4
 SHIFTED_SHAPE_FRONT = True
 
 
+#: Search the air shapes by majorise–minimise rounds
+#: (:func:`joulepath.program.air_shape.descend_air`: each round prices its neighbours by
+#: the current law carried over, no solve, and solves once) instead of Nelder–Mead (a
+#: solve per candidate, :func:`joulepath.program.air_shape.optimise_air`).
+#: ``Options.air_budget`` then caps the solves per air move. Measured in
+#: docs/program_speed.md.
+MAJORISED_SHAPES = True
+
+
 @dataclass(frozen=True)
 class Options:
     """How hard to optimise.
@@ -145,6 +155,9 @@ class Options:
             cycle, docs/program_speed.md). Every law the plan keeps and prices is
             solved on the full grid. ``None``: search on the full grid (each front
             point and shape candidate a full solve, as before).
+        workers: processes for the moves' independent work (fronts, shapes, the laws
+            at a split; :func:`~joulepath.program.parallel.fork_map`, forked, POSIX
+            only): the same plan on any number.
     """
 
     points: int = 5
@@ -156,6 +169,7 @@ class Options:
     keep_out: tuple[Box, ...] = ()
     brakes: bool = True
     search_grid: int | None = 40
+    workers: int = 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -249,7 +263,8 @@ class _Move:
 
     def __init__(self, base: MoveBaseline, problem: Problem, points: int, cap: float,
                  shape: AirShape | None = None, fixed: bool = False,
-                 front: Front | None = None, search: int | None = None) -> None:
+                 front: Front | None = None, search: int | None = None,
+                 t_min: float | None = None, state: dict[str, object] | None = None) -> None:
         self.base = base
         self.problem = problem
         self.shape = shape
@@ -258,10 +273,15 @@ class _Move:
         self.solved: dict[float, Solution] = {}
         self.backend = "fast"
         # a fixed move keeps the controller's law: no front, so no T_min needed
-        self.t_min = float("nan") if fixed else float(minimum_time(problem))
+        if state is not None:
+            t_min = float(state["t_min"])  # type: ignore[arg-type]
+        self.t_min = (float("nan") if fixed else
+                      float(minimum_time(problem)) if t_min is None else float(t_min))
         # the search grid (Options.search_grid): front points on the coarse problem
         self.coarse: Problem | None = None
         grid = searched(problem.path.n, search)
+        if state is not None:
+            grid = grid if state["searched"] else None
         if not fixed and front is None and grid is not None:
             self.coarse = subsample(problem, grid)
         self.coarse_solved: dict[float, Solution] = {}
@@ -269,12 +289,46 @@ class _Move:
         self.warm = [True]  # full-grid solves start from a search-grid law (WARM_START)
         self.coarse_reuse = (energy_optimal.Reuse(self.coarse) if self.coarse is not None
                              else None)
-        if front is not None:
+        if state is not None:
+            self.restore(state)
+        elif front is not None:
             self.front = front
         elif fixed:
             self.front = Front(np.array([base.time]), np.array([base.energy]))
         else:
             self.front = self._front(points, cap)
+
+    def state(self) -> dict[str, object]:
+        """What solving changed in this move (picklable): its laws, front and switches.
+
+        A worker process (:func:`joulepath.program.parallel.fork_map`) hands it back to
+        the caller's copy of the move (:meth:`restore`).
+        """
+        return {"t_min": self.t_min, "searched": self.coarse is not None,
+                "front": self.front, "solved": self.solved, "backend": self.backend,
+                "warm": self.warm, "coarse_solved": self.coarse_solved,
+                "coarse_backend": self.coarse_backend}
+
+    def restore(self, state: dict[str, object]) -> None:
+        """Take over a worker's :meth:`state` of this move."""
+        self.front = state["front"]  # type: ignore[assignment]
+        self.solved = state["solved"]  # type: ignore[assignment]
+        self.backend = str(state["backend"])
+        self.warm = state["warm"]  # type: ignore[assignment]
+        self.coarse_solved = state["coarse_solved"]  # type: ignore[assignment]
+        self.coarse_backend = str(state["coarse_backend"])
+        if not state["searched"]:
+            self.coarse = self.coarse_reuse = None
+
+    def needs_solve(self, t: float) -> bool:
+        """Whether :meth:`solve` at ``t`` would run a solve (no law kept for it)."""
+        if self.fixed:
+            return False
+        base = self.base
+        if (self.shape is None and abs(t - base.time) <= 1e-12 * t
+                and base.time < FRONT_START * self.t_min):
+            return False
+        return not any(abs(k - t) <= 1e-9 * t for k in self.solved)
 
     def solve(self, t: float) -> Solution:
         if self.fixed:
@@ -428,16 +482,33 @@ def _fixed(mb: MoveBaseline, process: str) -> bool:
 
 
 def _working_moves(bl: Baseline, points: int, process: str = "free",
-                   search: int | None = None) -> list[_Move]:
-    """Every move's problem and front; each front ends where the others' T_min leave."""
+                   search: int | None = None, workers: int = 1) -> list[_Move]:
+    """Every move's problem and front; each front ends where the others' T_min leave.
+
+    The free moves' fronts are solved on ``workers`` processes (:func:`fork_map`).
+    """
     moves_time = bl.cycle_time - sum(w.duration for w in bl.waits)  # the idle is free
     fixed = [_fixed(mb, process) for mb in bl.moves]
+    # a fly-by move's problem depends on the process mode (MoveBaseline.problem_for)
+    problems = [mb.problem_for(process) for mb in bl.moves]
     lows = [mb.time if f else float(minimum_time(mb.problem))
             for mb, f in zip(bl.moves, fixed, strict=True)]
-    # a fly-by move's problem depends on the process mode (MoveBaseline.problem_for)
-    return [_Move(mb, mb.problem_for(process), points, moves_time - (sum(lows) - lows[i]),
-                  fixed=fixed[i], search=search)
-            for i, mb in enumerate(bl.moves)]
+    # decide T_min once: a move's own problem's is its low already
+    t_mins = [lows[i] if problems[i] is mb.problem else None
+              for i, mb in enumerate(bl.moves)]
+    caps = [moves_time - (sum(lows) - lows[i]) for i in range(len(lows))]
+
+    def build(i: int) -> _Move:
+        return _Move(bl.moves[i], problems[i], points, caps[i], fixed=fixed[i],
+                     search=search, t_min=None if fixed[i] else t_mins[i])
+
+    free = [i for i, f in enumerate(fixed) if not f]
+    if workers <= 1 or len(free) <= 1:
+        return [build(i) for i in range(len(bl.moves))]
+    states = dict(zip(free, fork_map(lambda i: build(i).state(), free, workers),
+                      strict=True))
+    return [_Move(mb, problems[i], points, caps[i], search=search, state=states[i])
+            if i in states else build(i) for i, mb in enumerate(bl.moves)]
 
 
 def segment_fronts(bl: Baseline, points: int = 5, process: str = "free",
@@ -463,21 +534,22 @@ def optimise(bl: Baseline, options: Options | None = None) -> ProgramPlan:
     opt = options or Options()
     total = bl.cycle_time
     stills = _standstills(bl)
-    work = _working_moves(bl, opt.points, opt.process, opt.search_grid)
+    work = _working_moves(bl, opt.points, opt.process, opt.search_grid, opt.workers)
     stages = [Stage("baseline", bl.energy, total)]
 
     # 1. time allocation, waits held under servo
     held = _plan_waits(bl, stills, work, total, brakes=False)
-    plan_a = _realise(bl, work, held)
+    plan_a = _realise(bl, work, held, workers=opt.workers)
     # once more on fronts that now hold the solved split's points, where they matter
     for w in work:
         w.refine()
-    refined = _realise(bl, work, _plan_waits(bl, stills, work, total, brakes=False), plan_a)
+    refined = _realise(bl, work, _plan_waits(bl, stills, work, total, brakes=False), plan_a,
+                       workers=opt.workers)
     plan_a = _best(plan_a, refined) if (plan_a or refined) else None
     # the controller's split with energy-optimal laws: its points are on the fronts
     fallback = _realise(bl, work, ([mb.time for mb in bl.moves],
                                    [WaitPlan(w, w.duration, False, w.energy) for w in stills],
-                                   float("nan")))
+                                   float("nan")), workers=opt.workers)
     plan = (_best(plan_a, fallback) if plan_a is not None or fallback is not None
             else _as_baseline(bl, work))
     if plan.energy > bl.energy:
@@ -488,10 +560,11 @@ def optimise(bl: Baseline, options: Options | None = None) -> ProgramPlan:
     # 2. air shapes at the allotted times
     if opt.air_shapes:
         shaped = list(plan.moves)
-        for i, mp in enumerate(plan.moves):
-            if mp.move.kind != "air":
-                continue
-            shape = _shape(mp, opt)
+        air = [i for i, mp in enumerate(plan.moves) if mp.move.kind == "air"]
+        found = fork_map(lambda i: _shape_found(plan.moves[i], opt), air, opt.workers)
+        for i, got in zip(air, found, strict=True):
+            mp = plan.moves[i]
+            shape = None if got is None else _rebuilt(mp, got)
             if shape is not None and shape.solution.ok and shape.energy < mp.energy:
                 shaped[i] = MovePlan(mp.baseline, shape.problem, shape.solution, mp.front,
                                      shape)
@@ -505,7 +578,7 @@ def optimise(bl: Baseline, options: Options | None = None) -> ProgramPlan:
         same = all(abs(t - m.time) <= 1e-9 * t for t, m in zip(braked[0], plan.moves,
                                                                 strict=True))
         if same or _predicted_gain(work, plan, braked) > WAITS_MIN_GAIN * plan.energy:
-            plan = _best(plan, _realise(bl, work, braked, plan))
+            plan = _best(plan, _realise(bl, work, braked, plan, workers=opt.workers))
     stages.append(Stage("waits", plan.energy, plan.cycle_time))
     return ProgramPlan(bl, plan.moves, plan.waits, stages, plan.multiplier, split)
 
@@ -527,6 +600,30 @@ def _predicted_gain(work: Sequence[_Move], plan: ProgramPlan, split: WaitSplit) 
     return (now + sum(w.energy for w in plan.waits)) - (new + sum(w.energy for w in waits))
 
 
+def _shape_found(mp: MovePlan, opt: Options) -> tuple[np.ndarray, Solution, float, int] | None:
+    """:func:`_shape`'s answer in picklable parts (waypoints, law, straight energy, count)."""
+    shape = _shape(mp, opt)
+    if shape is None:
+        return None
+    return shape.waypoints, shape.solution, shape.straight_energy, shape.evaluations
+
+
+def _rebuilt(mp: MovePlan, found: tuple[np.ndarray, Solution, float, int]) -> AirShape:
+    """The shape of :func:`_shape_found`'s parts, its path and problem built again."""
+    waypoints, sol, straight, count = found
+    path = JointPath.from_waypoints(waypoints, n=mp.problem.path.n)
+    return AirShape(waypoints, path, _shaped_problem(mp, path), sol, straight, count)
+
+
+def _shaped_problem(mp: MovePlan, path: JointPath) -> Problem:
+    """The air move's problem on a shaped joint path, at its allotted time."""
+    base = mp.problem
+    return Problem(PathDynamics.from_joint_path(mp.move.robot, path),
+                   energy_model=base.energy_model, cycle_time=CycleTime.fixed(mp.time),
+                   boundary="rest", min_speed=base.min_speed, limits=base.limits,
+                   friction_range=base.friction_range, jerk_max=base.jerk_max)
+
+
 def _shape(mp: MovePlan, opt: Options) -> AirShape | None:
     """The air move's best shape at its allotted time, its law on the full grid.
 
@@ -538,24 +635,28 @@ def _shape(mp: MovePlan, opt: Options) -> AirShape | None:
     search = searched(n, opt.search_grid)
     law = mp.solution.profile
     pricer: Callable[[Problem], Solution] | None = None
-    if search is not None and law is not None:
+    if MAJORISED_SHAPES and law is not None:
+        shape = descend_air(mp.move.robot, np.asarray(mp.move.path.q[0]),
+                            np.asarray(mp.move.path.q[-1]), mp.time, mp.problem,
+                            start=mp.solution, solve=_neighbour_solver(mp.time),
+                            bound=_carried_bound(mp.time), knots=opt.air_knots,
+                            joints=opt.air_joints, boxes=opt.keep_out,
+                            budget=opt.air_budget, n=search)
+    elif search is not None and law is not None:
         pricer = (_carried_law(law, mp.time) if FROZEN_LAW_SEARCH
                   else _warm_pricer(law, mp.time))
-    shape = optimise_air(mp.move.robot, np.asarray(mp.move.path.q[0]),
-                         np.asarray(mp.move.path.q[-1]), mp.time, mp.problem,
-                         knots=opt.air_knots, joints=opt.air_joints,
-                         boxes=opt.keep_out, budget=opt.air_budget, n=search,
-                         pricer=pricer)
+    if not (MAJORISED_SHAPES and law is not None):
+        shape = optimise_air(mp.move.robot, np.asarray(mp.move.path.q[0]),
+                             np.asarray(mp.move.path.q[-1]), mp.time, mp.problem,
+                             knots=opt.air_knots, joints=opt.air_joints,
+                             boxes=opt.keep_out, budget=opt.air_budget, n=search,
+                             pricer=pricer)
     if search is None:
         return shape
     if not shape.energy < shape.straight_energy:
         return None
     path = JointPath.from_waypoints(shape.waypoints, n=n)
-    base = mp.problem
-    prob = Problem(PathDynamics.from_joint_path(mp.move.robot, path),
-                   energy_model=base.energy_model, cycle_time=CycleTime.fixed(mp.time),
-                   boundary="rest", min_speed=base.min_speed, limits=base.limits,
-                   friction_range=base.friction_range, jerk_max=base.jerk_max)
+    prob = _shaped_problem(mp, path)
     found = shape.solution.profile  # the winner's law on the search grid: the start
     sol = _solve_from(prob, carried(found, path.s, mp.time) if found is not None else None)
     return AirShape(shape.waypoints, path, prob, sol, mp.energy, shape.evaluations + 1)
@@ -619,6 +720,42 @@ def _warm_pricer(law: Profile, duration: float) -> Callable[[Problem], Solution]
         return sol
 
     return price
+
+
+def _neighbour_solver(duration: float) -> Callable[[Problem, Solution], Solution]:
+    """Solve a shape candidate from a neighbour's law carried over to it (:func:`carried`).
+
+    As :func:`_warm_pricer`: a failed warm attempt is followed by the cold chain, and
+    after one fell back to the reference the next candidates go to it directly.
+    """
+    backend = ["fast"]
+    warm = [True]
+
+    def solve(problem: Problem, near: Solution) -> Solution:
+        law = near.profile
+        start = carried(law, problem.s, duration) if warm[0] and law is not None else None
+        sol = _solve_from(problem, start, backend=backend[0], warm=warm)
+        if STICKY_FALLBACK and sol.info.get("fallback_reason"):
+            backend[0] = "ipopt"
+        return sol
+
+    return solve
+
+
+def _carried_bound(duration: float) -> Callable[[Problem, Solution], float]:
+    """The energy [J] of a solved law carried over to a candidate (inf: refused).
+
+    The majorant of :func:`joulepath.program.air_shape.descend_air`
+    (:func:`_carried_law`: re-checked against the candidate's limits, no solve).
+    """
+
+    def bound(problem: Problem, near: Solution) -> float:
+        if near.profile is None:
+            return math.inf
+        sol = _carried_law(near.profile, duration)(problem)
+        return float(sol.energy) if sol.ok else math.inf
+
+    return bound
 
 
 def _carried_law(law: Profile, duration: float) -> Callable[[Problem], Solution]:
@@ -704,12 +841,24 @@ def _plan_waits(bl: Baseline, stills: list[WaitBaseline], work: Sequence[_Move],
 
 
 def _realise(bl: Baseline, work: Sequence[_Move], split: WaitSplit,
-             previous: ProgramPlan | None = None) -> ProgramPlan | None:
+             previous: ProgramPlan | None = None, workers: int = 1) -> ProgramPlan | None:
     """Solve every move at its time; ``None`` if one fails.
 
-    A move of ``previous`` on the same problem at the same time is taken as it is.
+    A move of ``previous`` on the same problem at the same time is taken as it is. The
+    solves run on ``workers`` processes (:func:`fork_map`).
     """
     times, waits, mu = split
+    need = [k for k, (w, t) in enumerate(zip(work, times, strict=True))
+            if w.needs_solve(t) and not (
+                previous is not None and previous.moves[k].problem is w.problem
+                and abs(previous.moves[k].time - t) <= 1e-9 * t)]
+    if workers > 1 and len(need) > 1:
+        def one(k: int) -> dict[str, object]:
+            work[k].solve(times[k])
+            return work[k].state()
+
+        for k, st in zip(need, fork_map(one, need, workers), strict=True):
+            work[k].restore(st)
     moves = []
     for k, (w, t) in enumerate(zip(work, times, strict=True)):
         if previous is not None:
