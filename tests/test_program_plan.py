@@ -348,7 +348,7 @@ def test_exported_rapid_reparses_to_the_same_targets(pick_place) -> None:
     k = 0
     for mp, n_via in zip(want, finals, strict=True):
         # a shaped move's chain: each \T the law's time between its waypoints
-        via_time = sum(m.duration for m in moves[k:k + n_via])
+        via_time = sum(float(m.duration or 0.0) for m in moves[k:k + n_via])
         k += n_via
         got = moves[k]
         if mp.move.kind == "process":
@@ -359,7 +359,7 @@ def test_exported_rapid_reparses_to_the_same_targets(pick_place) -> None:
         else:
             assert isinstance(got, Air) and isinstance(got.target, JointTarget)
             np.testing.assert_allclose(got.target.q, mp.move.path.q[-1], atol=1e-7)
-        assert via_time + got.duration == pytest.approx(mp.time, abs=1e-6 * (n_via + 1))
+        assert via_time + float(got.duration or 0.0) == pytest.approx(mp.time, abs=1e-6 * (n_via + 1))
         k += 1
     assert k == len(moves)
     waits = [s for s in back.steps if isinstance(s, Wait)]
