@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import time
 from collections.abc import Callable
@@ -35,6 +36,7 @@ import numpy as np
 
 from joulepath.energy import Electrical
 from joulepath.path import TOOL_DOWN
+from joulepath.program import optimize as opt_mod
 from joulepath.program.baseline import Baseline, baseline
 from joulepath.program.model import Air, Load, PoseTarget, Process, Program, Source, Wait
 from joulepath.program.optimize import Options, ProgramPlan, optimise
@@ -77,10 +79,17 @@ def program() -> Program:
     return Program("bench", tuple(steps))
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished workers (Options.workers)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(
+        resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def _timed(fn: Callable[[], T]) -> tuple[float, float, T]:
-    c0, w0 = time.process_time(), time.perf_counter()
+    c0, w0 = _cpu(), time.perf_counter()
     out = fn()
-    return time.process_time() - c0, time.perf_counter() - w0, out
+    return _cpu() - c0, time.perf_counter() - w0, out
 
 
 def _plan_row(label: str, bl: Baseline, plan: ProgramPlan, cpu: list[float],
@@ -135,19 +144,41 @@ def bench_program(a: argparse.Namespace) -> dict[str, Any]:
     print(f"resolve {c_res:.2f} s CPU ({w_res:.2f} wall), baseline {c_bl:.2f} s CPU "
           f"({w_bl:.2f} wall)")
     rows = []
-    variants = paths(a.search_grid)[0 if a.before else 1:]
-    for label, search in variants:
-        cpu, wall = [], []
+    # (label, search grid, Nelder-Mead shapes, workers)
+    variants = [(lb, sg, False, 1) for lb, sg in paths(a.search_grid)[0 if a.before else 1:]]
+    if a.shapes_before:  # this round's changes off: Nelder-Mead shapes, one worker
+        variants.insert(len(variants) - 1, (f"after, Nelder-Mead shapes (search grid "
+                                            f"{a.search_grid})", a.search_grid, True, 1))
+    if a.workers > 1:  # the same plan, its per-move work on forked workers
+        variants.append((f"after, {a.workers} workers", a.search_grid, False, a.workers))
+    for label, search, nm, workers in variants:
+        cpu, wall, ends = [], [], []
         plan = None
         for _ in range(a.repeats):
+            opt_mod.MAJORISED_SHAPES = not nm
             with _Counter() as count:
-                c, w, plan = _timed(lambda s=search: optimise(bl, Options(
+                c0, w0 = _cpu(), time.perf_counter()
+                if a.end_to_end:  # resolve and baseline in the timed run as well
+                    r2 = resolve(program(), robot, n=a.grid)
+                    own2 = baseline(r2, model)
+                    bl = baseline(r2, model, cycle_time=own2.cycle_time + a.takt_extra)
+                c_e, w_e = _cpu() - c0, time.perf_counter() - w0
+                c, w, plan = _timed(lambda s=search, k=workers, b=bl: optimise(b, Options(
                     points=a.points, air_budget=max(a.air_budget, 1),
-                    air_shapes=a.air_budget > 0, process=a.process_speed, search_grid=s)))
+                    air_shapes=a.air_budget > 0, process=a.process_speed, search_grid=s,
+                    workers=k)))
+            opt_mod.MAJORISED_SHAPES = True
             cpu.append(c)
             wall.append(w)
+            ends.append((c_e + c, w_e + w))
         assert plan is not None
-        rows.append(_plan_row(label, bl, plan, cpu, wall, count.counts))
+        row = _plan_row(label, bl, plan, cpu, wall, count.counts)
+        row["workers"] = workers
+        if a.end_to_end:
+            row["end_to_end_cpu_s"] = statistics.median(e[0] for e in ends)
+            row["end_to_end_wall_s"] = statistics.median(e[1] for e in ends)
+            row["end_to_end_all"] = ends
+        rows.append(row)
     print("| optimise | CPU [s] | wall [s] | solves | energy [J] | saving [%] | split "
           "(allocation / shapes / waits) [J] |")
     print("| --- | ---: | ---: | --- | ---: | ---: | --- |")
@@ -251,6 +282,14 @@ def main() -> None:
                     help="also compare the shipped scenarios/programs/*")
     ap.add_argument("--scenario-grid", type=int, default=100)
     ap.add_argument("--json", type=Path, default=RESULTS / "bench_program.json")
+    ap.add_argument("--workers", type=int, default=2,
+                    help="also the default planner on this many workers (its solves are counted "
+             "in the caller only)")
+    ap.add_argument("--shapes-before", action="store_true",
+                    help="also the default planner with Nelder-Mead shapes on one worker "
+                         "(the planner before majorised shapes and workers)")
+    ap.add_argument("--end-to-end", action="store_true",
+                    help="time resolve + baseline + optimise in every run")
     ap.add_argument("--compare", type=int, default=0,
                     help="instead: the earlier speed-ups off/on on pick_place_program.yaml, "
                          "this many runs each (docs/programs.md)")

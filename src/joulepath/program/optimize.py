@@ -279,7 +279,7 @@ class _Move:
                       float(minimum_time(problem)) if t_min is None else float(t_min))
         # the search grid (Options.search_grid): front points on the coarse problem
         self.coarse: Problem | None = None
-        grid = searched(problem.path.n, search)
+        grid = searched(problem.path.n, None if search is None else search * _parts(base))
         if state is not None:
             grid = grid if state["searched"] else None
         if not fixed and front is None and grid is not None:
@@ -590,6 +590,21 @@ def searched(n: int, search: int | None) -> int | None:
     searched on it.
     """
     return search if search is not None and n >= SEARCH_FACTOR * search else None
+
+
+def _parts(mb: MoveBaseline) -> int:
+    """The single moves a move is made of (a fly-by's parts, else 1).
+
+    A fly-by's grid is its parts' grids joined (each at the program's grid, its blends
+    a few points): it is searched on the search grid per part, and only where that is
+    :data:`SEARCH_FACTOR` times coarser than its own. On pick_place_program.yaml at
+    grid 100 its fly-bys (223 and 346 points, 3 parts each) were searched on 40 points
+    in all: the 40-point laws broke a joint's acceleration limit between nodes (100.7 %
+    at the sampled check), each fell back to IPOPT (0.9-2.2 s) and the front was solved
+    on the full grid after all.
+    """
+    flyby = mb.move.flyby
+    return 1 if flyby is None else len(flyby.parts)
 
 
 def _predicted_gain(work: Sequence[_Move], plan: ProgramPlan, split: WaitSplit) -> float:
