@@ -359,7 +359,8 @@ def test_exported_rapid_reparses_to_the_same_targets(pick_place) -> None:
         else:
             assert isinstance(got, Air) and isinstance(got.target, JointTarget)
             np.testing.assert_allclose(got.target.q, mp.move.path.q[-1], atol=1e-7)
-        assert via_time + float(got.duration or 0.0) == pytest.approx(mp.time, abs=1e-6 * (n_via + 1))
+        chain = via_time + float(got.duration or 0.0)
+        assert chain == pytest.approx(mp.time, abs=1e-6 * (n_via + 1))
         k += 1
     assert k == len(moves)
     waits = [s for s in back.steps if isinstance(s, Wait)]

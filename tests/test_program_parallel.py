@@ -1,0 +1,70 @@
+"""The program optimiser's per-move work on forked workers (program/parallel.py)."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+import pytest
+
+from joulepath.energy import Electrical
+from joulepath.errors import InvalidInput, JoulepathError
+from joulepath.program.baseline import baseline
+from joulepath.program.model import Air, JointTarget, Program, Source, Wait
+from joulepath.program.optimize import Options, optimise
+from joulepath.program.parallel import can_fork, fork_map
+from joulepath.program.resolve import resolve
+from joulepath.robots import irb1600
+
+needs_fork = pytest.mark.skipif(not can_fork(), reason="fork_map runs serially here")
+
+
+@needs_fork
+def test_fork_map_returns_every_result_in_order_from_other_processes() -> None:
+    # each item's answer names the process that computed it: the caller's pid for a
+    # third of them (its own chunk), other pids for the rest
+    out = fork_map(lambda k: (k * k, os.getpid()), range(7), workers=3)
+    assert [v for v, _ in out] == [k * k for k in range(7)]
+    pids = {p for _, p in out}
+    assert os.getpid() in pids and len(pids) == 3
+    # a result that does not fit one pipe buffer (64 KiB) still comes back whole
+    big = fork_map(lambda k: np.full(100_000, float(k)), [1, 2], workers=2)
+    assert [float(b.sum()) for b in big] == [1e5, 2e5]
+
+
+@needs_fork
+def test_fork_map_raises_a_workers_error_in_the_caller() -> None:
+    def work(k: int) -> int:
+        if k == 3:
+            raise InvalidInput("k", "not 3", "3")
+        return k
+
+    with pytest.raises(JoulepathError, match="not 3"):
+        fork_map(work, range(4), workers=2)  # 3 is in the worker's chunk (1, 3)
+
+
+def test_a_plan_on_two_workers_is_the_plan_on_one() -> None:
+    # Two air moves and a wait, grid 30: both moves' fronts, shapes and laws are solved
+    # in different processes with workers=2; every number of the plan is the same.
+    robot = irb1600()
+    q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+    q1 = np.radians([40.0, 10.0, 5.0, 0.0, 30.0, 0.0])
+    prog = Program("two", (Air(JointTarget(q1), Source("t.mod", 1), speed=1.0),
+                           Wait(0.2, Source("t.mod", 2)),
+                           Air(JointTarget(q0), Source("t.mod", 3), speed=1.0)), start=q0)
+    res = resolve(prog, robot, n=30)
+    own = baseline(res, Electrical("regen"))
+    bl = baseline(res, Electrical("regen"), cycle_time=own.cycle_time + 0.8)
+    opts = Options(points=2, air_budget=1, brakes=False)  # one shape round each
+    one = optimise(bl, opts)
+    two = optimise(bl, dataclasses.replace(opts, workers=2))
+    assert two.energy == one.energy
+    assert [m.time for m in two.moves] == [m.time for m in one.moves]
+    assert [s.energy for s in two.stages] == [s.energy for s in one.stages]
+    assert [m.shape is None for m in two.moves] == [m.shape is None for m in one.moves]
+    assert all(m.shape is not None for m in two.moves)  # both shaped: stage 2 ran forked
+    for a, b in zip(one.moves, two.moves, strict=True):
+        assert a.solution.profile is not None and b.solution.profile is not None
+        np.testing.assert_array_equal(a.solution.profile.b, b.solution.profile.b)
+    assert two.energy < bl.energy
