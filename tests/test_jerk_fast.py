@@ -84,6 +84,13 @@ def test_jerk_block_is_jerk_rows_with_exact_derivatives(circle: Problem, boundar
             fd2 = (gp[i][k] - gm[i][k]) / (2 * e[k + j])
             np.testing.assert_allclose(ev.h[pairs[(i, j)]][k], fd2, rtol=1e-4,
                                        atol=1e-6 * (np.max(np.abs(fd2)) + 1e-12))
+    # the dual-weighted Hessian sum the solver asks for (aggregated coefficients) is
+    # the sum of the row Hessians just checked by differences, at every anchor
+    wts = rng.standard_normal(ev.f.shape)
+    for q, hq in enumerate(block.hessian_sum(b, wts)):
+        want = np.sum(wts * ev.h[q], axis=1)
+        np.testing.assert_allclose(hq, want, rtol=1e-10, atol=1e-12 * np.max(np.abs(want)))
+    assert block.evaluate(b, hessian=False).h is None
 
 
 def _double_s_time(h: float, v: float, a: float, j: float) -> float:

@@ -213,6 +213,24 @@ class JerkBlock:
                     for name in ("pc", "pc2", "lc", "sc", "sc2", "sx")}
         #: which (anchor, column) entries are rows of :func:`jerk_rows` (others pad), (M, R)
         self.real = (np.stack(real, axis=1) if real else np.zeros((m, 0), dtype=bool))
+        # The coefficient blocks a weighted sum of the rows' Hessians needs
+        # (:meth:`hessian_sum`), stacked (K, M, R): the nonzero node blocks of P and P_2,
+        # and per jump-count code with a curvature (1, 2) those of L on that code's
+        # columns only (zero elsewhere).
+        blocks: list[np.ndarray] = []
+        self._agg: dict[tuple[str, int, int], int] = {}
+        for t, name in enumerate(("pc", "pc2")):
+            for i in self._nz[name]:
+                self._agg[("p", t, i)] = len(blocks)
+                blocks.append(getattr(self, name)[i])
+        if self.has_l:
+            for code, where in self._by_code:
+                mask = np.zeros(r)
+                mask[where] = 1.0
+                for i in self._nz["lc"]:
+                    self._agg[("l", code, i)] = len(blocks)
+                    blocks.append(self.lc[i] * mask)
+        self._agg_coef = np.stack(blocks) if blocks else np.zeros((0, m, r))
 
     def _nodes(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(u, √u) at every anchor, (3, M, 1) each (the node after the last is 0)."""
@@ -250,7 +268,7 @@ class JerkBlock:
             return np.zeros((c.shape[1], c.shape[2]))
         out = c[nz[0]] * u[nz[0]]
         for i in nz[1:]:
-            out = out + c[i] * u[i]
+            out += c[i] * u[i]
         return np.asarray(out)
 
     def values(self, b: np.ndarray) -> np.ndarray:
@@ -263,8 +281,78 @@ class JerkBlock:
             out = out + self._dot("lc", u) * cnt
         return np.asarray(out)
 
-    def evaluate(self, b: np.ndarray) -> JerkValues:
+    def hessian_sum(self, b: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Σ_r weights_r ∇²r_r at b (N,): per anchor the symmetric 3×3 block in u.
+
+        Its six entries (h00, h01, h02, h11, h12, h22), u = (b_k, b_{k+1}, b_{k+2}),
+        (M,) each.
+        What the Newton matrix needs of the rows' curvature (weights (M, R): the rows'
+        duals z_U − z_L). The inverse interval times S, S_2, S_x are the same for every
+        column and the jump count G the same for every column of one code, so the
+        weighted sum of the rows is itself one row per anchor and code, with the
+        coefficients P̄ = Σ_r w_r P_r, P̄_2, L̄_c aggregated once ((M, R) work for 10
+        blocks); its Hessian, the formula of :meth:`evaluate`, is then (M,) arithmetic
+        instead of six (M, R) arrays.
+        """
+        m = self.n - 1
+        u, w = self._nodes(b)
+        u1, w1 = u[..., 0], w[..., 0]  # (3, M)
+        with np.errstate(divide="ignore"):
+            iw = np.where(w1 > 0, 1.0 / w1, 0.0)
+        half = 0.5 * iw
+        quart = -0.25 * iw**3
+        agg = np.einsum("kmr,mr->km", self._agg_coef, weights)  # (K, M)
+        pairs = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+        h = [np.zeros(m) for _ in pairs]
+        for t, (pn, sn) in enumerate((("pc", "sc"), ("pc2", "sc2"))):
+            pnz, snz = self._nz[pn], self._nz[sn]
+            if not pnz:
+                continue
+            sc = getattr(self, sn)[..., 0]  # (3, M)
+            pbar = {i: agg[self._agg[("p", t, i)]] for i in pnz}
+            pu = sum(pbar[i] * u1[i] for i in pnz)
+            dsw = {i: sc[i] * half[i] for i in snz}
+            for q, (i, j) in enumerate(pairs):
+                if i == j:
+                    if i in pnz and i in snz:
+                        h[q] += 2.0 * pbar[i] * dsw[i]
+                    if i in snz:
+                        h[q] += pu * (sc[i] * quart[i])
+                else:
+                    if i in pnz and j in snz:
+                        h[q] += pbar[i] * dsw[j]
+                    if j in pnz and i in snz:
+                        h[q] += pbar[j] * dsw[i]
+        if self.has_l:
+            sx = self.sx[..., 0]
+            lnz, xnz = self._nz["lc"], self._nz["sx"]
+            sigma = sum(sx[i] * w1[i] for i in xnz) if xnz else np.zeros(m)
+            dsx = {i: sx[i] * half[i] for i in xnz}
+            for code, _ in self._by_code:
+                _, c1, c2 = _counts(code, self.dt_c * np.asarray(sigma))
+                gp, gpp = self.dt_c * c1, self.dt_c**2 * c2
+                lbar = {i: agg[self._agg[("l", code, i)]] for i in lnz}
+                lu = sum(lbar[i] * u1[i] for i in lnz) if lnz else np.zeros(m)
+                for q, (i, j) in enumerate(pairs):
+                    if i == j:
+                        if i in lnz and i in xnz:
+                            h[q] += gp * lbar[i] * (2.0 * dsx[i])
+                    else:
+                        if i in lnz and j in xnz:
+                            h[q] += gp * lbar[i] * dsx[j]
+                        if j in lnz and i in xnz:
+                            h[q] += gp * lbar[j] * dsx[i]
+                    if i in xnz and j in xnz:
+                        h[q] += lu * gpp * (dsx[i] * dsx[j])
+                    if i == j and i in xnz:
+                        h[q] += lu * gp * (sx[i] * quart[i])
+        return tuple(h)
+
+    def evaluate(self, b: np.ndarray, hessian: bool = True) -> JerkValues:
         """Values, gradients and Hessians of the rows at b (N,), (M, R) each.
+
+        ``hessian=False``: values and gradients only (``h`` None; the solver asks
+        :meth:`hessian_sum` for the weighted sum it needs).
 
         f = Σ_t (P_t·u)(S_t·w) + (L·u) G(σ_x) over the two rate terms t, σ_x = S_x·w;
         with ∂σ/∂u_i = S_i / (2 w_i), ∂²σ/∂u_i² = −S_i / (4 w_i³):
@@ -286,7 +374,13 @@ class JerkBlock:
         h: list[np.ndarray | float] = [0.0] * len(pairs)
 
         def add(acc: list[np.ndarray | float], q: int, term: np.ndarray) -> None:
-            acc[q] = term if isinstance(acc[q], float) else acc[q] + term
+            # every term is a fresh (M, R) product: the first is kept, the rest added in
+            # place (no new array per term)
+            a = acc[q]
+            if isinstance(a, float):
+                acc[q] = term
+            else:
+                a += term
 
         for pn, sn in (("pc", "sc"), ("pc2", "sc2")):
             pc, sc = getattr(self, pn), getattr(self, sn)
@@ -294,14 +388,14 @@ class JerkBlock:
             if not pnz:
                 continue
             pu, sw = self._dot(pn, u), self._dot(sn, w)
-            f = f + pu * sw
+            f += pu * sw
             dsw = {i: sc[i] * half[i] for i in snz}  # (M, 1) each
             for i in range(3):
                 if i in pnz:
                     add(g, i, pc[i] * sw)
                 if i in snz:
                     add(g, i, pu * dsw[i])
-            for q, (i, jj) in enumerate(pairs):
+            for q, (i, jj) in enumerate(pairs if hessian else ()):
                 if i == jj:
                     if i in pnz and i in snz:
                         add(h, q, pc[i] * (2.0 * dsw[i]))
@@ -318,7 +412,7 @@ class JerkBlock:
             cnt, gp, gpp = self._count(self._dot("sx", w), self.r, True)
             assert gp is not None and gpp is not None
             lu = self._dot("lc", u)
-            f = f + lu * cnt
+            f += lu * cnt
             dsx = {i: sx[i] * half[i] for i in xnz}  # (M, 1) each
             lg = lu * gp
             for i in range(3):
@@ -326,21 +420,22 @@ class JerkBlock:
                     add(g, i, lc[i] * cnt)
                 if i in xnz:
                     add(g, i, lg * dsx[i])
-            curv = lu * gpp
-            gl = {i: gp * lc[i] for i in lnz}  # G′ L_i, (M, R)
-            for q, (i, jj) in enumerate(pairs):
-                if i == jj:
-                    if i in lnz and i in xnz:
-                        add(h, q, gl[i] * (2.0 * dsx[i]))
-                else:
-                    if i in lnz and jj in xnz:
-                        add(h, q, gl[i] * dsx[jj])
-                    if jj in lnz and i in xnz:
-                        add(h, q, gl[jj] * dsx[i])
-                if i in xnz and jj in xnz:
-                    add(h, q, curv * (dsx[i] * dsx[jj]))
-                if i == jj and i in xnz:
-                    add(h, q, lg * (sx[i] * quart[i]))
+            if hessian:
+                curv = lu * gpp
+                gl = {i: gp * lc[i] for i in lnz}  # G′ L_i, (M, R)
+                for q, (i, jj) in enumerate(pairs):
+                    if i == jj:
+                        if i in lnz and i in xnz:
+                            add(h, q, gl[i] * (2.0 * dsx[i]))
+                    else:
+                        if i in lnz and jj in xnz:
+                            add(h, q, gl[i] * dsx[jj])
+                        if jj in lnz and i in xnz:
+                            add(h, q, gl[jj] * dsx[i])
+                    if i in xnz and jj in xnz:
+                        add(h, q, curv * (dsx[i] * dsx[jj]))
+                    if i == jj and i in xnz:
+                        add(h, q, lg * (sx[i] * quart[i]))
         full = [np.broadcast_to(x, shape) if isinstance(x, np.ndarray) else np.zeros(shape)
-                for x in (*g, *h)]
-        return JerkValues(f, (full[0], full[1], full[2]), tuple(full[3:]))
+                for x in (*g, *(h if hessian else ()))]
+        return JerkValues(f, (full[0], full[1], full[2]), tuple(full[3:]) if hessian else None)

@@ -451,16 +451,19 @@ class _JerkTail:
     """The third-node part of the jerk rows appended to the limit rows (columns c0:).
 
     The jerk rows (:class:`~joulepath.timelaw.solvers._banded_jerk.JerkBlock`) of anchor k
-    involve b_k, b_{k+1}, b_{k+2}: their (b_k, b_{k+1}) derivatives sit in the row
-    block's g0, g1, h00, h11 like every other row's; here are the rest, (M, Rj) each.
+    involve b_k, b_{k+1}, b_{k+2}: their (b_k, b_{k+1}) gradients sit in the row block's
+    g0, g1 like every other row's, the third node's here, (M, Rj). Their Hessians are
+    not formed row by row: the Newton matrix needs only their sum weighted by the duals,
+    which the block computes at the iterate b (N,) from aggregated coefficients
+    (:meth:`~joulepath.timelaw.solvers._banded_jerk.JerkBlock.hessian_sum`; the six
+    (M, Rj) Hessian arrays and their sums were a sixth of an iteration at N = 1000).
+    The row block's h00, h11 cover the first c0 columns only.
     """
 
     c0: int
     g2: np.ndarray
-    h01: np.ndarray
-    h02: np.ndarray
-    h12: np.ndarray
-    h22: np.ndarray
+    block: Any
+    b: np.ndarray
 
 
 def _rows_t(n: int, rows: Q, w: np.ndarray, tail: _JerkTail | None) -> np.ndarray:
@@ -488,18 +491,21 @@ def _rows_band(band: _Band, rows: Q, sig_sum: np.ndarray, curv: np.ndarray,
     band.add_intervals(np.sum(sig_sum * rows.g0**2, axis=1),
                        np.sum(sig_sum * rows.g0 * rows.g1, axis=1),
                        np.sum(sig_sum * rows.g1**2, axis=1))
-    band.add_intervals(np.sum(curv * rows.h00, axis=1), np.zeros(n - 1),
-                       np.sum(curv * rows.h11, axis=1))
     if tail is None:
+        band.add_intervals(np.sum(curv * rows.h00, axis=1), np.zeros(n - 1),
+                           np.sum(curv * rows.h11, axis=1))
         return
     c0 = tail.c0
-    sg, cv = sig_sum[:, c0:], curv[:, c0:]
+    band.add_intervals(np.sum(curv[:, :c0] * rows.h00, axis=1), np.zeros(n - 1),
+                       np.sum(curv[:, :c0] * rows.h11, axis=1))
+    sg = sig_sum[:, c0:]
     g0, g1, g2 = rows.g0[:, c0:], rows.g1[:, c0:], tail.g2
+    h00, h01, h02, h11, h12, h22 = tail.block.hessian_sum(tail.b, curv[:, c0:])
+    band.add_intervals(h00, h01, h11)
     # lower band storage: ab[i, j] = A[j + i, j]
-    band.ab[1, :-1] += np.sum(cv * tail.h01, axis=1)
-    band.ab[2, :-2] += np.sum(sg * g0 * g2 + cv * tail.h02, axis=1)[:-1]
-    band.ab[1, 1:-1] += np.sum(sg * g1 * g2 + cv * tail.h12, axis=1)[:-1]
-    band.ab[0, 2:] += np.sum(sg * g2 * g2 + cv * tail.h22, axis=1)[:-1]
+    band.ab[2, :-2] += (np.sum(sg * g0 * g2, axis=1) + h02)[:-1]
+    band.ab[1, 1:-1] += (np.sum(sg * g1 * g2, axis=1) + h12)[:-1]
+    band.ab[0, 2:] += (np.sum(sg * g2 * g2, axis=1) + h22)[:-1]
 
 
 def _append_jerk(e: _Eval, block: Any, b: np.ndarray, values_only: bool) -> None:
@@ -507,19 +513,19 @@ def _append_jerk(e: _Eval, block: Any, b: np.ndarray, values_only: bool) -> None
     if values_only:
         e.row_f = np.concatenate([e.row_f, block.values(b)], axis=1)
         return
-    jv = block.evaluate(b)
+    jv = block.evaluate(b, hessian=False)
+    assert jv.g is not None
     r = e.rows
     shape = np.shape(r.f)
     c0 = shape[1]
     g0, g1, g2 = jv.g
-    h00, h01, h02, h11, h12, h22 = jv.h
+    # h00, h11 of the first c0 columns only: the jerk rows' curvature is the tail's
     e.rows = Q(np.concatenate([r.f, jv.f], axis=1),
                np.concatenate([np.broadcast_to(r.g0, shape), g0], axis=1),
                np.concatenate([np.broadcast_to(r.g1, shape), g1], axis=1),
-               np.concatenate([np.broadcast_to(r.h00, shape), h00], axis=1), 0.0,
-               np.concatenate([np.broadcast_to(r.h11, shape), h11], axis=1))
+               r.h00, 0.0, r.h11)
     e.row_f = e.rows.f
-    e.tail = _JerkTail(c0, g2, h01, h02, h12, h22)
+    e.tail = _JerkTail(c0, g2, block, np.array(b))
 
 
 def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
@@ -778,8 +784,10 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                       f"slacks {np.sum(ss <= 0)} {np.argwhere(ss <= 0)[:3].tolist()}")
             return np.inf, np.inf
         bar = e.f - mu * (np.sum(np.log(dl_)) + np.sum(np.log(du_)) + np.sum(np.log(ss)))
-        cc = np.stack([1.0 - e.row_f, 1.0 + e.row_f])
-        inf = float(np.sum(np.abs(cc - ss)) + np.sum(np.abs(e.e)))
+        # Σ|c − s| with c = (1 − r, 1 + r), without stacking c: |1 − r − s₀| + |1 + r − s₁|
+        rf = e.row_f
+        inf = float(np.sum(np.abs((1.0 - ss[0]) - rf)) + np.sum(np.abs((1.0 - ss[1]) + rf))
+                    + np.sum(np.abs(e.e)))
         if e.c_t is not None:
             if e.c_t <= 0:
                 if _TRACE:
@@ -988,10 +996,11 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
 
         def max_step(x: np.ndarray, dx: np.ndarray, tau: float = tau) -> float:
             if x.size > 64:
-                # the same quotients, bit for bit, without the boolean gathers
-                q = np.divide(-tau * x, dx, out=np.full(x.shape, np.inf), where=dx < 0)
-                low = float(np.min(q, initial=np.inf))
-                return 1.0 if low == np.inf else float(min(1.0, low))
+                # τ / max(−dx/x) over the shrinking entries (x > 0): one quotient pass and
+                # one reduction, no masked division or fill (the (2, M, R) slacks and
+                # duals: 9 calls an iteration, 6 % of the jerk-limited solve)
+                worst = -float(np.min(dx / x, initial=0.0))
+                return 1.0 if worst <= 0.0 else float(min(1.0, tau / worst))
             neg = dx < 0
             if not np.any(neg):
                 return 1.0
