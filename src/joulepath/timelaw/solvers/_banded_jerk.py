@@ -230,7 +230,10 @@ class JerkBlock:
                 for i in self._nz["lc"]:
                     self._agg[("l", code, i)] = len(blocks)
                     blocks.append(self.lc[i] * mask)
-        self._agg_coef = np.stack(blocks) if blocks else np.zeros((0, m, r))
+        # laid out (R, K, M): einsum's contraction over the leading axis is ~1.5× faster
+        # than over the trailing short one
+        self._agg_coef = (np.ascontiguousarray(np.stack(blocks).transpose(2, 0, 1))
+                          if blocks else np.zeros((r, 0, m)))
 
     def _nodes(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(u, √u) at every anchor, (3, M, 1) each (the node after the last is 0)."""
@@ -301,7 +304,8 @@ class JerkBlock:
             iw = np.where(w1 > 0, 1.0 / w1, 0.0)
         half = 0.5 * iw
         quart = -0.25 * iw**3
-        agg = np.einsum("kmr,mr->km", self._agg_coef, weights)  # (K, M)
+        agg = np.einsum("rkm,rm->km", self._agg_coef,
+                        np.ascontiguousarray(np.transpose(weights)))  # (K, M)
         pairs = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
         h = [np.zeros(m) for _ in pairs]
         for t, (pn, sn) in enumerate((("pc", "sc"), ("pc2", "sc2"))):

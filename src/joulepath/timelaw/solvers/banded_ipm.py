@@ -173,8 +173,13 @@ class Options:
 #: Iterations without a new low of the error before :attr:`Options.floor_exit` stops.
 #: Thesis circle 6-DOF, jerk rows, N = 1000 at 1.25 T_min: the error reaches its floor
 #: (4-7e-6, |P| kinks) and then wanders there; the stall rule (8 flat iterations) spent
-#: 8 of 36 iterations on it, this rule 3 (bench/SOLVER_NOTES.md, ipmspeed).
-FLOOR_EXIT_WINDOW = 3
+#: 8 of 36 iterations on it, this rule 3 (bench/SOLVER_NOTES.md, ipmspeed). One: the
+#: first iteration at the floor that does not halve the error ends it (Newton's steps
+#: there are full, so a quadratic phase halves it at least): the answer's acceptance
+#: (energy_optimal._accept_jerk) is unchanged, the energies agree to 3e-13 relative and
+#: it costs 2 iterations fewer at N = 250 / 1000 / 2000 (27 → 25, 31 → 29, 35 → 33) and
+#: 5 at N = 500 (62 → 57, two tightening rounds) (docs/jerk.md, ejerk).
+FLOOR_EXIT_WINDOW = 1
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
