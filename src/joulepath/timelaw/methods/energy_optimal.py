@@ -390,7 +390,8 @@ def _jerk_options(problem: Problem, st: banded_ipm.Structure,
     An answer at its error floor is accepted there (:func:`_accept_jerk`), so the solver
     may stop as soon as it is at one (:attr:`banded_ipm.Options.floor_exit`) rather than
     after ``stall_window`` flat iterations; the restoration keeps its step
-    (:attr:`banded_ipm.Options.restore_reset`); the stall window is
+    (:attr:`banded_ipm.Options.restore_reset`); the hinge duals take their own step
+    (:attr:`banded_ipm.Options.hinge_dual_step`); the stall window is
     :data:`JERK_STALL_WINDOW` at least and the last barrier level at least
     :data:`JERK_MU_MIN` in absolute terms. ``None`` stands for the solver's default
     (:data:`banded_ipm.FIRST_OPTIONS` for a fixed cycle time).
@@ -404,6 +405,7 @@ def _jerk_options(problem: Problem, st: banded_ipm.Structure,
     mu_unit = min(1.0, options.mu_intervals / intervals)
     floor = JERK_MU_MIN * max(1.0, intervals / JERK_MU_GRID)  # absolute
     return dataclasses.replace(options, floor_exit=JERK_FLOOR_ERROR, restore_reset=True,
+                               hinge_dual_step=True,
                                stall_window=max(options.stall_window, JERK_STALL_WINDOW),
                                mu_min=max(options.mu_min, floor / mu_unit))
 

@@ -168,6 +168,14 @@ class Options:
     # "infeasible below T_min" (the IPOPT path's T_min check); energy_optimal turns it
     # on where jerk rows are written.
     restore_reset: bool = False
+    # The hinge duals (the eliminated epigraph slacks' multipliers) take their own
+    # fraction-to-the-boundary step instead of sharing the limit rows' and the box's:
+    # after a barrier decrease they limited the common dual step to 0.17-0.5 for several
+    # iterations. Off by default (every other problem keeps its iterates); energy_optimal
+    # turns it on where jerk rows are written: thesis circle 6-DOF at 1.25 T_min,
+    # N = 250 / 500 / 1000 / 2000: 25 → 24, 57 → 54, 29 → 28, 33 → 30 iterations, the
+    # energies within 1e-12 (docs/jerk.md, ejerk).
+    hinge_dual_step: bool = False
 
 
 #: Iterations without a new low of the error before :attr:`Options.floor_exit` stops.
@@ -1076,18 +1084,19 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                       max_step(du[has_hi], ddu[has_hi]),
                       max_step(np.array([s_t]), np.array([dst]), TIME_SLACK_TAU)
                       if ev.c_t is not None else 1.0)
-            a_d = min(max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0,
+            a_h = max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0
+            a_d = min(1.0 if opt.hinge_dual_step else a_h,
                       max_step(z.ravel(), dz.ravel()), max_step(zl[free], dzl[free]),
                       max_step(zu[has_hi], dzu[has_hi]),
                       max_step(np.array([z_t]), np.array([dzt]))
                       if ev.c_t is not None else 1.0)
-            step = (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d)
+            step = (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d, a_h)
             if attempt == 0:
                 first = step
                 if a_p >= 1.0:
                     break
             elif first is not None and min(a_p, a_d) <= min(first[11], first[12]):
-                (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d) = first
+                (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d, a_h) = first
         if _TRACE:
             # which block's fraction to the boundary limits the step, and where
             parts = {"rows": max_step(s.ravel(), ds_.ravel()),
@@ -1241,7 +1250,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             s_t = ev.c_t
         z = z + a_d * dz
         if zh.size:
-            zh = _clip_duals(zh + a_d * dzh, ev, mu)
+            zh = _clip_duals(zh + (a_h if opt.hinge_dual_step else a_d) * dzh, ev, mu)
         ev = evaluate(v, zh)
         zl = zl + a_d * dzl
         zu = zu + a_d * dzu
