@@ -294,7 +294,7 @@ class JerkBlock:
         column and the jump count G the same for every column of one code, so the
         weighted sum of the rows is itself one row per anchor and code, with the
         coefficients P̄ = Σ_r w_r P_r, P̄_2, L̄_c aggregated once ((M, R) work for 10
-        blocks); its Hessian, the formula of :meth:`evaluate`, is then (M,) arithmetic
+        blocks); its Hessian, the formula of :meth:`evaluate`, is then (3, 3, M) arithmetic
         instead of six (M, R) arrays.
         """
         m = self.n - 1
@@ -306,51 +306,47 @@ class JerkBlock:
         quart = -0.25 * iw**3
         agg = np.einsum("rkm,rm->km", self._agg_coef,
                         np.ascontiguousarray(np.transpose(weights)))  # (K, M)
-        pairs = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
-        h = [np.zeros(m) for _ in pairs]
-        for t, (pn, sn) in enumerate((("pc", "sc"), ("pc2", "sc2"))):
-            pnz, snz = self._nz[pn], self._nz[sn]
-            if not pnz:
-                continue
-            sc = getattr(self, sn)[..., 0]  # (3, M)
-            pbar = {i: agg[self._agg[("p", t, i)]] for i in pnz}
-            pu = sum(pbar[i] * u1[i] for i in pnz)
-            dsw = {i: sc[i] * half[i] for i in snz}
-            for q, (i, j) in enumerate(pairs):
-                if i == j:
-                    if i in pnz and i in snz:
-                        h[q] += 2.0 * pbar[i] * dsw[i]
-                    if i in snz:
-                        h[q] += pu * (sc[i] * quart[i])
-                else:
-                    if i in pnz and j in snz:
-                        h[q] += pbar[i] * dsw[j]
-                    if j in pnz and i in snz:
-                        h[q] += pbar[j] * dsw[i]
-        if self.has_l:
+
+        def gather(kind: str, key: int) -> np.ndarray:
+            """The aggregated coefficient of one term per node, (3, M) (0: no block)."""
+            out = np.zeros((3, m))
+            for i in range(3):
+                k = self._agg.get((kind, key, i))
+                if k is not None:
+                    out[i] = agg[k]
+            return out
+
+        # The 3×3 blocks as (3, 3, M): a·dᵀ + d·aᵀ for the products, a diagonal for the
+        # curvature of √b
+        hm = np.zeros((3, 3, m))
+        diag = np.zeros((3, m))
+        for t, sn in enumerate(("sc", "sc2")):
+            pbar = gather("p", t)
+            sc = getattr(self, sn)[..., 0]  # (3, M), 0 where a node has no term
+            dsw = sc * half
+            hm += pbar[:, None] * dsw[None, :] + dsw[:, None] * pbar[None, :]
+            diag += np.sum(pbar * u1, axis=0) * (sc * quart)
+        if self.has_l and self._by_code:
             sx = self.sx[..., 0]
-            lnz, xnz = self._nz["lc"], self._nz["sx"]
-            sigma = sum(sx[i] * w1[i] for i in xnz) if xnz else np.zeros(m)
-            dsx = {i: sx[i] * half[i] for i in xnz}
+            dsx = sx * half
+            sigma = np.sum(sx * w1, axis=0)
+            a_bar = np.zeros((3, m))
+            b_bar = np.zeros(m)
+            c_bar = np.zeros(m)
             for code, _ in self._by_code:
-                _, c1, c2 = _counts(code, self.dt_c * np.asarray(sigma))
+                _, c1, c2 = _counts(code, self.dt_c * sigma)
                 gp, gpp = self.dt_c * c1, self.dt_c**2 * c2
-                lbar = {i: agg[self._agg[("l", code, i)]] for i in lnz}
-                lu = sum(lbar[i] * u1[i] for i in lnz) if lnz else np.zeros(m)
-                for q, (i, j) in enumerate(pairs):
-                    if i == j:
-                        if i in lnz and i in xnz:
-                            h[q] += gp * lbar[i] * (2.0 * dsx[i])
-                    else:
-                        if i in lnz and j in xnz:
-                            h[q] += gp * lbar[i] * dsx[j]
-                        if j in lnz and i in xnz:
-                            h[q] += gp * lbar[j] * dsx[i]
-                    if i in xnz and j in xnz:
-                        h[q] += lu * gpp * (dsx[i] * dsx[j])
-                    if i == j and i in xnz:
-                        h[q] += lu * gp * (sx[i] * quart[i])
-        return tuple(h)
+                lbar = gather("l", code)
+                lu = np.sum(lbar * u1, axis=0)
+                a_bar += gp * lbar
+                b_bar += lu * gpp
+                c_bar += lu * gp
+            hm += (a_bar[:, None] * dsx[None, :] + dsx[:, None] * a_bar[None, :]
+                   + b_bar * (dsx[:, None] * dsx[None, :]))
+            diag += c_bar * (sx * quart)
+        for i in range(3):
+            hm[i, i] += diag[i]
+        return hm[0, 0], hm[0, 1], hm[0, 2], hm[1, 1], hm[1, 2], hm[2, 2]
 
     def evaluate(self, b: np.ndarray, hessian: bool = True) -> JerkValues:
         """Values, gradients and Hessians of the rows at b (N,), (M, R) each.

@@ -502,11 +502,23 @@ class _JerkTail:
     b: np.ndarray
 
 
+def _rsum(a: np.ndarray) -> np.ndarray:
+    """Σ over the last (short) axis of an (M, R) product, as a matrix-vector product.
+
+    Used where jerk rows are written (a tail): NumPy's reduction over a short contiguous
+    axis costs ~4× the product with ones (N = 1000, R = 14: 125 µs vs 28 µs), and the
+    limit rows' sums below were ~10 % of a jerk-limited iteration. Without jerk rows
+    the reductions stay as they were (those solves bit-identical).
+    """
+    return np.asarray(a @ np.ones(a.shape[-1]))
+
+
 def _rows_t(n: int, rows: Q, w: np.ndarray, tail: _JerkTail | None) -> np.ndarray:
     """Jᵀ w of the limit rows for weights w (M, R), (N,)."""
-    out = _grad(n, np.sum(w * rows.g0, axis=1), np.sum(w * rows.g1, axis=1))
-    if tail is not None:
-        out[2:] += np.sum(w[:, tail.c0:] * tail.g2, axis=1)[:-1]
+    if tail is None:
+        return _grad(n, np.sum(w * rows.g0, axis=1), np.sum(w * rows.g1, axis=1))
+    out = _grad(n, _rsum(w * rows.g0), _rsum(w * rows.g1))
+    out[2:] += _rsum(w[:, tail.c0:] * tail.g2)[:-1]
     return out
 
 
@@ -524,24 +536,27 @@ def _rows_band(band: _Band, rows: Q, sig_sum: np.ndarray, curv: np.ndarray,
                tail: _JerkTail | None) -> None:
     """Add Jᵀ Σ J + Σ (z_U − z_L) ∇²r of the limit rows to the Newton matrix."""
     n = band.ab.shape[1]
-    band.add_intervals(np.sum(sig_sum * rows.g0**2, axis=1),
-                       np.sum(sig_sum * rows.g0 * rows.g1, axis=1),
-                       np.sum(sig_sum * rows.g1**2, axis=1))
     if tail is None:
+        band.add_intervals(np.sum(sig_sum * rows.g0**2, axis=1),
+                           np.sum(sig_sum * rows.g0 * rows.g1, axis=1),
+                           np.sum(sig_sum * rows.g1**2, axis=1))
         band.add_intervals(np.sum(curv * rows.h00, axis=1), np.zeros(n - 1),
                            np.sum(curv * rows.h11, axis=1))
         return
     c0 = tail.c0
-    band.add_intervals(np.sum(curv[:, :c0] * rows.h00, axis=1), np.zeros(n - 1),
-                       np.sum(curv[:, :c0] * rows.h11, axis=1))
-    sg = sig_sum[:, c0:]
-    g0, g1, g2 = rows.g0[:, c0:], rows.g1[:, c0:], tail.g2
+    sg0 = sig_sum * rows.g0
+    band.add_intervals(_rsum(sg0 * rows.g0), _rsum(sg0 * rows.g1),
+                       _rsum(sig_sum * rows.g1**2))
+    band.add_intervals(_rsum(curv[:, :c0] * rows.h00), np.zeros(n - 1),
+                       _rsum(curv[:, :c0] * rows.h11))
+    g2 = tail.g2
+    sg2 = sig_sum[:, c0:] * g2
     h00, h01, h02, h11, h12, h22 = tail.block.hessian_sum(tail.b, curv[:, c0:])
     band.add_intervals(h00, h01, h11)
     # lower band storage: ab[i, j] = A[j + i, j]
-    band.ab[2, :-2] += (np.sum(sg * g0 * g2, axis=1) + h02)[:-1]
-    band.ab[1, 1:-1] += (np.sum(sg * g1 * g2, axis=1) + h12)[:-1]
-    band.ab[0, 2:] += (np.sum(sg * g2 * g2, axis=1) + h22)[:-1]
+    band.ab[2, :-2] += (_rsum(sg2 * rows.g0[:, c0:]) + h02)[:-1]
+    band.ab[1, 1:-1] += (_rsum(sg2 * rows.g1[:, c0:]) + h12)[:-1]
+    band.ab[0, 2:] += (_rsum(sg2 * g2) + h22)[:-1]
 
 
 def _append_jerk(e: _Eval, block: Any, b: np.ndarray, values_only: bool) -> None:
