@@ -17,7 +17,7 @@ Compare two versions in the same minutes (bench/SOLVER_NOTES.md, ipmspeed):
     PYTHONPATH=src python bench/check_jerk_ipm.py --n 1000
 
 Run: PYTHONPATH=src .venv/bin/python bench/check_jerk_ipm.py [--n 250,1000,4000]
-     [--repeats 3] [--fast-only]
+     [--repeats 3] [--fast-only] [--cycle-time T]
 """
 
 from __future__ import annotations
@@ -43,10 +43,15 @@ from joulepath.timelaw.methods import energy_optimal  # noqa: E402
 T_MIN = 0.98078
 
 
-def measure(n: int, repeats: int, fast_only: bool) -> dict[str, Any]:
-    """One grid size: medians of CPU and wall time, and what the solve did."""
+def measure(n: int, repeats: int, fast_only: bool, cycle_time: float = 0.0
+            ) -> dict[str, Any]:
+    """One grid size: medians of CPU and wall time, and what the solve did.
+
+    ``cycle_time`` [s]: the fixed T; 0 for 1.25 × :data:`T_MIN`.
+    """
     base = problem(False, n)
-    p = base.with_(jerk_max=base.robot.limits.jerk, cycle_time=CycleTime.fixed(1.25 * T_MIN))
+    t_fix = cycle_time or 1.25 * T_MIN
+    p = base.with_(jerk_max=base.robot.limits.jerk, cycle_time=CycleTime.fixed(t_fix))
 
     def call() -> Any:
         if fast_only:
@@ -66,7 +71,7 @@ def measure(n: int, repeats: int, fast_only: bool) -> dict[str, Any]:
         c2, w2 = time.process_time(), time.perf_counter()
         rows.append((c1 - c0, w1 - w0, c2 - c1, w2 - w1))
     tp_cpu, tp_wall, cpu, wall = (float(x) for x in np.median(np.array(rows), axis=0))
-    out: dict[str, Any] = {"N": n, "toppra_cpu_s": tp_cpu, "toppra_wall_s": tp_wall,
+    out: dict[str, Any] = {"N": n, "T_s": t_fix, "toppra_cpu_s": tp_cpu, "toppra_wall_s": tp_wall,
                            "solve_cpu_s": cpu, "solve_wall_s": wall,
                            "ratio_cpu": cpu / tp_cpu, "ratio_wall": wall / tp_wall}
     if sol is None:
@@ -84,11 +89,14 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3, help="timed repetitions (median)")
     ap.add_argument("--fast-only", action="store_true",
                     help="the fast path alone (no IPOPT fallback)")
+    ap.add_argument("--cycle-time", type=float, default=0.0,
+                    help="fixed cycle time [s] (default 1.25 T_MIN; docs/jerk.md uses "
+                         "1.2259798037635594, bench_jerk.py's 1.25 T_min, and 10)")
     args = ap.parse_args()
     logging.getLogger("toppra").setLevel(logging.ERROR)
     rows = []
     for n in (int(x) for x in args.n.split(",")):
-        row = measure(n, args.repeats, args.fast_only)
+        row = measure(n, args.repeats, args.fast_only, args.cycle_time)
         rows.append(row)
         print(json.dumps(row, default=str), flush=True)
     ok = [(r["N"], r["solve_cpu_s"]) for r in rows if r.get("backend") == "fast"]
