@@ -168,13 +168,26 @@ class Options:
     # "infeasible below T_min" (the IPOPT path's T_min check); energy_optimal turns it
     # on where jerk rows are written.
     restore_reset: bool = False
+    # The hinge duals (the eliminated epigraph slacks' multipliers) take their own
+    # fraction-to-the-boundary step instead of sharing the limit rows' and the box's:
+    # after a barrier decrease they limited the common dual step to 0.17-0.5 for several
+    # iterations. Off by default (every other problem keeps its iterates); energy_optimal
+    # turns it on where jerk rows are written: thesis circle 6-DOF at 1.25 T_min,
+    # N = 250 / 500 / 1000 / 2000: 25 → 24, 57 → 54, 29 → 28, 33 → 30 iterations, the
+    # energies within 1e-12 (docs/jerk.md, ejerk).
+    hinge_dual_step: bool = False
 
 
 #: Iterations without a new low of the error before :attr:`Options.floor_exit` stops.
 #: Thesis circle 6-DOF, jerk rows, N = 1000 at 1.25 T_min: the error reaches its floor
 #: (4-7e-6, |P| kinks) and then wanders there; the stall rule (8 flat iterations) spent
-#: 8 of 36 iterations on it, this rule 3 (bench/SOLVER_NOTES.md, ipmspeed).
-FLOOR_EXIT_WINDOW = 3
+#: 8 of 36 iterations on it, this rule 3 (bench/SOLVER_NOTES.md, ipmspeed). One: the
+#: first iteration at the floor that does not halve the error ends it (Newton's steps
+#: there are full, so a quadratic phase halves it at least): the answer's acceptance
+#: (energy_optimal._accept_jerk) is unchanged, the energies agree to 3e-13 relative and
+#: it costs 2 iterations fewer at N = 250 / 1000 / 2000 (27 → 25, 31 → 29, 35 → 33) and
+#: 5 at N = 500 (62 → 57, two tightening rounds) (docs/jerk.md, ejerk).
+FLOOR_EXIT_WINDOW = 1
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
@@ -306,8 +319,31 @@ def _exact_decrease(alpha: float, dphi: float, lin_bar: float, mu: float,
     barriers' linearisation; ratios are their dx/x. −μ Σ log(1 + α dx/x) replaces
     −μ α Σ dx/x (Options.exact_barrier_decrease).
     """
-    bars = -mu * sum(float(np.sum(np.log1p(alpha * r))) for r in ratios)
+    # log(1 + α dx/x) summed through products (_log_sum): what the products lose for
+    # |α dx/x| < 1e-16 is below 1e-16 per entry, far under the test's 1e-12 |φ|
+    bars = -mu * sum(_log_sum(1.0 + alpha * r) for r in ratios)
     return min(alpha * (dphi - lin_bar) + bars, 0.0)
+
+
+def _log_sum(x: np.ndarray) -> float:
+    """Σ log x over positive x: the logarithm of products of eight, one log per eight.
+
+    The limit rows' slack barrier in the merit function, (2, M, R) slacks at every
+    trial point: the logarithm was 6 % of the jerk-limited solve (N = 1000), a product
+    costs a fraction of it. Where a product of eight could leave the floating-point
+    range (|log| > 640, slacks far below 1e-35 or above 1e35), the plain sum.
+    """
+    flat = x.ravel()
+    k = flat.size // 8 * 8
+    if k < 64:
+        return float(np.sum(np.log(flat)))
+    p = flat[:k].reshape(8, -1)
+    prod = p[0] * p[1]
+    for i in range(2, 8):
+        prod *= p[i]
+    if not (float(np.min(prod)) > 1e-280 and float(np.max(prod)) < 1e280):
+        return float(np.sum(np.log(flat)))
+    return float(np.sum(np.log(prod)) + np.sum(np.log(flat[k:])))
 
 
 def _fix_rows(band: _Band, fixed: np.ndarray) -> None:
@@ -451,23 +487,38 @@ class _JerkTail:
     """The third-node part of the jerk rows appended to the limit rows (columns c0:).
 
     The jerk rows (:class:`~joulepath.timelaw.solvers._banded_jerk.JerkBlock`) of anchor k
-    involve b_k, b_{k+1}, b_{k+2}: their (b_k, b_{k+1}) derivatives sit in the row
-    block's g0, g1, h00, h11 like every other row's; here are the rest, (M, Rj) each.
+    involve b_k, b_{k+1}, b_{k+2}: their (b_k, b_{k+1}) gradients sit in the row block's
+    g0, g1 like every other row's, the third node's here, (M, Rj). Their Hessians are
+    not formed row by row: the Newton matrix needs only their sum weighted by the duals,
+    which the block computes at the iterate b (N,) from aggregated coefficients
+    (:meth:`~joulepath.timelaw.solvers._banded_jerk.JerkBlock.hessian_sum`; the six
+    (M, Rj) Hessian arrays and their sums were a sixth of an iteration at N = 1000).
+    The row block's h00, h11 cover the first c0 columns only.
     """
 
     c0: int
     g2: np.ndarray
-    h01: np.ndarray
-    h02: np.ndarray
-    h12: np.ndarray
-    h22: np.ndarray
+    block: Any
+    b: np.ndarray
+
+
+def _rsum(a: np.ndarray) -> np.ndarray:
+    """Σ over the last (short) axis of an (M, R) product, as a matrix-vector product.
+
+    Used where jerk rows are written (a tail): NumPy's reduction over a short contiguous
+    axis costs ~4× the product with ones (N = 1000, R = 14: 125 µs vs 28 µs), and the
+    limit rows' sums below were ~10 % of a jerk-limited iteration. Without jerk rows
+    the reductions stay as they were (those solves bit-identical).
+    """
+    return np.asarray(a @ np.ones(a.shape[-1]))
 
 
 def _rows_t(n: int, rows: Q, w: np.ndarray, tail: _JerkTail | None) -> np.ndarray:
     """Jᵀ w of the limit rows for weights w (M, R), (N,)."""
-    out = _grad(n, np.sum(w * rows.g0, axis=1), np.sum(w * rows.g1, axis=1))
-    if tail is not None:
-        out[2:] += np.sum(w[:, tail.c0:] * tail.g2, axis=1)[:-1]
+    if tail is None:
+        return _grad(n, np.sum(w * rows.g0, axis=1), np.sum(w * rows.g1, axis=1))
+    out = _grad(n, _rsum(w * rows.g0), _rsum(w * rows.g1))
+    out[2:] += _rsum(w[:, tail.c0:] * tail.g2)[:-1]
     return out
 
 
@@ -485,21 +536,27 @@ def _rows_band(band: _Band, rows: Q, sig_sum: np.ndarray, curv: np.ndarray,
                tail: _JerkTail | None) -> None:
     """Add Jᵀ Σ J + Σ (z_U − z_L) ∇²r of the limit rows to the Newton matrix."""
     n = band.ab.shape[1]
-    band.add_intervals(np.sum(sig_sum * rows.g0**2, axis=1),
-                       np.sum(sig_sum * rows.g0 * rows.g1, axis=1),
-                       np.sum(sig_sum * rows.g1**2, axis=1))
-    band.add_intervals(np.sum(curv * rows.h00, axis=1), np.zeros(n - 1),
-                       np.sum(curv * rows.h11, axis=1))
     if tail is None:
+        band.add_intervals(np.sum(sig_sum * rows.g0**2, axis=1),
+                           np.sum(sig_sum * rows.g0 * rows.g1, axis=1),
+                           np.sum(sig_sum * rows.g1**2, axis=1))
+        band.add_intervals(np.sum(curv * rows.h00, axis=1), np.zeros(n - 1),
+                           np.sum(curv * rows.h11, axis=1))
         return
     c0 = tail.c0
-    sg, cv = sig_sum[:, c0:], curv[:, c0:]
-    g0, g1, g2 = rows.g0[:, c0:], rows.g1[:, c0:], tail.g2
+    sg0 = sig_sum * rows.g0
+    band.add_intervals(_rsum(sg0 * rows.g0), _rsum(sg0 * rows.g1),
+                       _rsum(sig_sum * rows.g1**2))
+    band.add_intervals(_rsum(curv[:, :c0] * rows.h00), np.zeros(n - 1),
+                       _rsum(curv[:, :c0] * rows.h11))
+    g2 = tail.g2
+    sg2 = sig_sum[:, c0:] * g2
+    h00, h01, h02, h11, h12, h22 = tail.block.hessian_sum(tail.b, curv[:, c0:])
+    band.add_intervals(h00, h01, h11)
     # lower band storage: ab[i, j] = A[j + i, j]
-    band.ab[1, :-1] += np.sum(cv * tail.h01, axis=1)
-    band.ab[2, :-2] += np.sum(sg * g0 * g2 + cv * tail.h02, axis=1)[:-1]
-    band.ab[1, 1:-1] += np.sum(sg * g1 * g2 + cv * tail.h12, axis=1)[:-1]
-    band.ab[0, 2:] += np.sum(sg * g2 * g2 + cv * tail.h22, axis=1)[:-1]
+    band.ab[2, :-2] += (_rsum(sg2 * rows.g0[:, c0:]) + h02)[:-1]
+    band.ab[1, 1:-1] += (_rsum(sg2 * rows.g1[:, c0:]) + h12)[:-1]
+    band.ab[0, 2:] += (_rsum(sg2 * g2) + h22)[:-1]
 
 
 def _append_jerk(e: _Eval, block: Any, b: np.ndarray, values_only: bool) -> None:
@@ -507,19 +564,19 @@ def _append_jerk(e: _Eval, block: Any, b: np.ndarray, values_only: bool) -> None
     if values_only:
         e.row_f = np.concatenate([e.row_f, block.values(b)], axis=1)
         return
-    jv = block.evaluate(b)
+    jv = block.evaluate(b, hessian=False)
+    assert jv.g is not None
     r = e.rows
     shape = np.shape(r.f)
     c0 = shape[1]
     g0, g1, g2 = jv.g
-    h00, h01, h02, h11, h12, h22 = jv.h
+    # h00, h11 of the first c0 columns only: the jerk rows' curvature is the tail's
     e.rows = Q(np.concatenate([r.f, jv.f], axis=1),
                np.concatenate([np.broadcast_to(r.g0, shape), g0], axis=1),
                np.concatenate([np.broadcast_to(r.g1, shape), g1], axis=1),
-               np.concatenate([np.broadcast_to(r.h00, shape), h00], axis=1), 0.0,
-               np.concatenate([np.broadcast_to(r.h11, shape), h11], axis=1))
+               r.h00, 0.0, r.h11)
     e.row_f = e.rows.f
-    e.tail = _JerkTail(c0, g2, h01, h02, h12, h22)
+    e.tail = _JerkTail(c0, g2, block, np.array(b))
 
 
 def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray,
@@ -777,9 +834,11 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 print(f"      merit inf: lo {np.sum(dl_ <= 0)} hi {np.sum(du_ <= 0)} "
                       f"slacks {np.sum(ss <= 0)} {np.argwhere(ss <= 0)[:3].tolist()}")
             return np.inf, np.inf
-        bar = e.f - mu * (np.sum(np.log(dl_)) + np.sum(np.log(du_)) + np.sum(np.log(ss)))
-        cc = np.stack([1.0 - e.row_f, 1.0 + e.row_f])
-        inf = float(np.sum(np.abs(cc - ss)) + np.sum(np.abs(e.e)))
+        bar = e.f - mu * (np.sum(np.log(dl_)) + np.sum(np.log(du_)) + _log_sum(ss))
+        # Σ|c − s| with c = (1 − r, 1 + r), without stacking c: |1 − r − s₀| + |1 + r − s₁|
+        rf = e.row_f
+        inf = float(np.sum(np.abs((1.0 - ss[0]) - rf)) + np.sum(np.abs((1.0 - ss[1]) + rf))
+                    + np.sum(np.abs(e.e)))
         if e.c_t is not None:
             if e.c_t <= 0:
                 if _TRACE:
@@ -988,10 +1047,11 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
 
         def max_step(x: np.ndarray, dx: np.ndarray, tau: float = tau) -> float:
             if x.size > 64:
-                # the same quotients, bit for bit, without the boolean gathers
-                q = np.divide(-tau * x, dx, out=np.full(x.shape, np.inf), where=dx < 0)
-                low = float(np.min(q, initial=np.inf))
-                return 1.0 if low == np.inf else float(min(1.0, low))
+                # τ / max(−dx/x) over the shrinking entries (x > 0): one quotient pass and
+                # one reduction, no masked division or fill (the (2, M, R) slacks and
+                # duals: 9 calls an iteration, 6 % of the jerk-limited solve)
+                worst = -float(np.min(dx / x, initial=0.0))
+                return 1.0 if worst <= 0.0 else float(min(1.0, tau / worst))
             neg = dx < 0
             if not np.any(neg):
                 return 1.0
@@ -1039,18 +1099,19 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                       max_step(du[has_hi], ddu[has_hi]),
                       max_step(np.array([s_t]), np.array([dst]), TIME_SLACK_TAU)
                       if ev.c_t is not None else 1.0)
-            a_d = min(max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0,
+            a_h = max_step(zh.ravel(), dzh.ravel()) if zh.size else 1.0
+            a_d = min(1.0 if opt.hinge_dual_step else a_h,
                       max_step(z.ravel(), dz.ravel()), max_step(zl[free], dzl[free]),
                       max_step(zu[has_hi], dzu[has_hi]),
                       max_step(np.array([z_t]), np.array([dzt]))
                       if ev.c_t is not None else 1.0)
-            step = (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d)
+            step = (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d, a_h)
             if attempt == 0:
                 first = step
                 if a_p >= 1.0:
                     break
             elif first is not None and min(a_p, a_d) <= min(first[11], first[12]):
-                (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d) = first
+                (dv, y_new, ds_, dz, ddl, ddu, dzl, dzu, dst, dzt, dzh, a_p, a_d, a_h) = first
         if _TRACE:
             # which block's fraction to the boundary limits the step, and where
             parts = {"rows": max_step(s.ravel(), ds_.ravel()),
@@ -1204,7 +1265,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             s_t = ev.c_t
         z = z + a_d * dz
         if zh.size:
-            zh = _clip_duals(zh + a_d * dzh, ev, mu)
+            zh = _clip_duals(zh + (a_h if opt.hinge_dual_step else a_d) * dzh, ev, mu)
         ev = evaluate(v, zh)
         zl = zl + a_d * dzl
         zu = zu + a_d * dzu
