@@ -51,7 +51,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
+from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded, eigvals_banded
+from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from joulepath.timelaw.problem import Problem
 from joulepath.timelaw.solvers._banded_eval import Q as Q
@@ -185,6 +186,27 @@ FLOOR_EXIT_WINDOW = 3
 #: on every case measured.
 LIFT_FRACTIONS = (1.0,)
 
+#: Where the Cholesky factorisation of the Newton matrix K fails, first check whether
+#: K is positive definite on the null space of the bordering rows (cyclic boundary,
+#: cycle time) and, if so, take the unmodified Newton step (:func:`_indefinite_kkt`)
+#: instead of lifting the blocks or adding δ I. Measured (3-DOF IRB 1600 circle of
+#: tests/test_placement.py, N = 20, cyclic): at the optimum K has one eigenvalue
+#: −0.019 while K restricted to the null space of b_0 = b_{N−1}, a_0 = a_{N−1} has its
+#: least at +0.076; the δ I of 2e-2 … 1.5e-1 that made K definite kept the step from
+#: converging (error 1e-7 … 1e-4 at μ_min for 80 iterations, docs/solver_floor.md).
+INERTIA_STEP = True
+
+#: Steps of iterative refinement of every Newton solve (:func:`_refined`). The bordered
+#: solve (:func:`_bordered_solve`) forms x = K⁻¹r₁ − K⁻¹Bᵀw, whose product with the
+#: cycle-time row nearly cancels when that row binds: at μ = 1e-11 its slack is
+#: s_T = μ/z_T ≈ 4e-10 and the solve's residual in that row, 5e-14, moved T by ±5e-15
+#: per step — 1e-5 of s_T, so z_T, and with it the stationarity at nodes on the speed
+#: floor (where ∂T/∂b ∝ v⁻³ is large), jumped by 1e-5 every iteration: the error floor
+#: 1e-7 … 1e-5 that ended coarse placement grids "acceptable only" or "stagnated"
+#: (3-DOF circle of tests/test_placement.py, N = 20). One refinement step brings the
+#: residual to ~1e-20 and the same solve converges to tol (docs/solver_floor.md).
+KKT_REFINE = 1
+
 #: Settings of the solve with T = T_fix as an equality, when the fixed time binds from
 #: below (energy falling with speed, e.g. constant drive losses): the Lagrangian is
 #: indefinite far from the optimum (the time-domain quadrature of the mechanical power
@@ -267,6 +289,94 @@ def _bordered_solve(chol: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, r1: n
     schur = bmat @ kb + np.diag(dvals)
     w = np.linalg.solve(schur, bmat @ x1 - r2)
     return x1 - kb @ w, w
+
+
+def _band_matvec(ab: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """K x for a symmetric K in lower band storage ab, (kd + 1, n)."""
+    out = ab[0] * x
+    for d in range(1, ab.shape[0]):
+        out[d:] += ab[d, :-d] * x[:-d]
+        out[:-d] += ab[d, :-d] * x[d:]
+    return out
+
+
+def _refined(solve: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
+             ab: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, r1: np.ndarray,
+             r2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """[[K, Bᵀ], [B, −D]] [x; w] = [r1; r2] solved with :data:`KKT_REFINE` refinements.
+
+    Each refinement solves the residual of the last answer again and adds the correction.
+    """
+    x, w = solve(r1, r2)
+    for _ in range(KKT_REFINE):
+        e1 = r1 - _band_matvec(ab, x) - bmat.T @ w
+        e2 = r2 - bmat @ x + dvals * w
+        cx, cw = solve(e1, e2)
+        x, w = x + cx, w + cw
+    return x, w
+
+
+def _indefinite_kkt(ab: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, scale: float
+                    ) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None:
+    """A solver of [[K, Bᵀ], [B, −D]] [x; w] = [r1; r2] for an indefinite banded K, or None.
+
+    The Newton step needs K positive definite on the null space of the bordering rows
+    (the cyclic boundary, T = T_fix, and with D > 0 the cycle-time row's K + gσgᵀ), not
+    K itself: the bordered matrix then has the inertia (n, m, 0) of a step towards a
+    minimum (Haynsworth: the negative eigenvalues of K plus those of the Schur
+    complement −D − B K⁻¹ Bᵀ number m). Where the Cholesky factorisation of K fails and
+    that inertia holds, this is the exact Newton step, solved with a banded LU of K and
+    the Schur complement (:func:`_bordered_solve` with LU in place of Cholesky); where it
+    does not hold (or K is near singular), None, and the caller regularises as before
+    (:data:`INERTIA_STEP`).
+
+    Args:
+        ab: K in lower band storage, (kd + 1, n).
+        bmat: the bordering rows B, (m, n).
+        dvals: D, (m,) (0 for equalities, 1/σ for the cycle-time row).
+        scale: the largest |entry| of K (what "near singular" is measured against).
+    """
+    m = bmat.shape[0]
+    if not m:
+        return None
+    # eigenvalues of K at or below +tiny: none may be near zero (within what round-off
+    # of K's largest entries can resolve), at most m negative
+    tiny = 1e-13 * scale
+    low = eigvals_banded(ab, lower=True, select="v", select_range=(-np.inf, tiny),
+                         check_finite=False)
+    if not low.size or low.size > m or float(np.max(low)) > -tiny:
+        return None
+    kd, n = ab.shape[0] - 1, ab.shape[1]
+    gb = np.zeros((3 * kd + 1, n))  # LAPACK general band storage with kd rows for fill
+    for d in range(kd + 1):
+        gb[2 * kd + d, : n - d] = ab[d, : n - d]  # K[j + d, j]
+        if d:
+            gb[2 * kd - d, d:] = ab[d, : n - d]  # K[j − d, j]
+    lu, piv, info = dgbtrf(gb, kd, kd)
+    if info != 0:
+        return None
+
+    def k_solve(r: np.ndarray) -> np.ndarray:
+        x, info_s = dgbtrs(lu, kd, kd, r, piv)
+        return np.asarray(x)
+
+    kb = k_solve(np.ascontiguousarray(bmat.T))
+    schur = bmat @ kb + np.diag(dvals)
+    schur = 0.5 * (schur + schur.T)
+    lam = np.linalg.eigvalsh(schur)
+    if _TRACE:
+        print(f"    inertia: K negatives {low} schur {lam}")
+    # neg(−schur) = pos(schur): with K's negatives they must number m, none near zero
+    if int(np.sum(lam > 0.0)) + low.size != m or \
+            float(np.min(np.abs(lam))) <= 1e-12 * float(np.max(np.abs(lam))):
+        return None
+
+    def solve(r1: np.ndarray, r2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x1 = k_solve(r1)
+        w = np.linalg.solve(schur, bmat @ x1 - r2)
+        return x1 - kb @ w, w
+
+    return solve
 
 
 def _psd_lift(h00: np.ndarray, h01: np.ndarray, h11: np.ndarray
@@ -951,6 +1061,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         lifts = list(LIFT_FRACTIONS) if opt.convexify_blocks else []
         lift = None
         base_ab = band.ab
+        inertia: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
         for _ in range(40):
             ab = base_ab.copy()
             if delta > 0:
@@ -959,6 +1070,13 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 chol = cholesky_banded(ab, lower=True, check_finite=False)
                 break
             except LinAlgError:
+                if INERTIA_STEP and lift is None and delta == 0 and border:
+                    # K indefinite, but perhaps not on the bordering rows' null space:
+                    # then the unmodified Newton step (see _indefinite_kkt)
+                    inertia = _indefinite_kkt(ab, bmat, np.array(dvals),
+                                              float(np.max(np.abs(ab))))
+                    if inertia is not None:
+                        break
                 if lifts:
                     if lift is None:
                         lift = _psd_lift(*blocks)
@@ -970,15 +1088,23 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                     base_ab = lifted.ab
                     continue
                 delta = max(1e-10 * scale_diag, delta_last / 3.0) if delta == 0 else delta * 8.0
-        if chol is None:
+        if chol is None and inertia is None:
             message = "Newton matrix could not be regularised"
             break
         delta_last = delta
 
-        def kkt_solve(r1: np.ndarray, r2v: np.ndarray, chol: np.ndarray = chol,
-                      bmat: np.ndarray = bmat, dvals: list[float] = dvals
+        def kkt_solve(r1: np.ndarray, r2v: np.ndarray, chol: np.ndarray | None = chol,
+                      ab: np.ndarray = ab, bmat: np.ndarray = bmat,
+                      dvals: list[float] = dvals, inertia: Any = inertia
                       ) -> tuple[np.ndarray, np.ndarray]:
-            return _bordered_solve(chol, bmat, np.array(dvals), r1, r2v)
+            d_arr = np.array(dvals)
+
+            def once(q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                if chol is None:
+                    return inertia(q1, q2)
+                return _bordered_solve(chol, bmat, d_arr, q1, q2)
+
+            return _refined(once, ab, bmat, d_arr, r1, r2v)
 
         # The Newton step; with Options.corrector also Mehrotra's second-order
         # correction of the complementarity of the limit rows and the speed box,
