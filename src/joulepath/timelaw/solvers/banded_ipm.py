@@ -1042,6 +1042,14 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         if (len(window) > opt.stall_window
                 and opt.progress_factor * max(window) <= min(window)
                 and f_window[0] - f_window[-1] <= opt.objective_progress * abs(f_window[0])):
+            if mu <= FLOOR_FACTOR * mu_min and err <= opt.acceptable_tol:
+                # The floor above, met by the stall rule first (a stall window of 40 or
+                # more, as EQUALITY_OPTIONS': floor_w would need 80 flat iterations):
+                # acceptable, so the caller's FLOOR_MU_MIN retry ends the barrier higher
+                # (weld cell fly-by at 2 T_min on AMD EPYC, OpenBLAS Haswell: error 1e-9
+                # flat at μ = 4.3e-11 ≈ 4 μ_min, κμ below the round-off floor).
+                success, message = True, "converged to the acceptable tolerance"
+                break
             message = (f"stagnated (error {err:.1e} flat over {opt.stall_window} "
                        f"iterations at mu {mu:.1e})")
             break
