@@ -57,14 +57,23 @@ test: lint
 
 # The solver and numerics tests again under other OpenBLAS kernels than the one this CPU
 # picks (they round differently; an assertion on the last digits fails here first).
-NUMERICS := -k "fast or pareto or electrical or certificate or topp or time_optimal or tmin"
+NUMERICS := -k "fast or pareto or electrical or certificate or topp or time_optimal or tmin or jerk"
 test-kernels: $(STAMP)
 	@native=$$(OPENBLAS_VERBOSE=2 $(BIN)/python -c "import numpy" 2>&1 | sed -n 's/^Core: //p'); \
 	for k in Haswell Sandybridge Prescott; do \
 	  [ "$$k" = "$$native" ] && continue; \
 	  echo "make: numerics tests under OPENBLAS_CORETYPE=$$k (this CPU's kernel: $${native:-unknown})"; \
 	  OPENBLAS_CORETYPE=$$k $(PYTEST) $(NUMERICS) tests || exit 1; \
-	done
+	done; \
+	off=$$($(BIN)/python -c "$$NPY_LOWER"); \
+	echo "make: numerics tests with numpy's SIMD kernels one level lower (NPY_DISABLE_CPU_FEATURES=$$off)"; \
+	NPY_DISABLE_CPU_FEATURES="$$off" $(PYTEST) $(NUMERICS) tests
+
+# numpy's own SIMD kernels (sums, exp, log) round differently per CPU as well (AVX-512 vs
+# AVX2: a fly-by's fast solve and a jerk-limited round stalled on one and not the other):
+# the dispatched features this CPU has, all but the lowest (or that one where it is the
+# only one), to be disabled, so the run uses the next level down.
+export NPY_LOWER := import importlib, importlib.util as u; m = importlib.import_module(('numpy._core' if u.find_spec('numpy._core') else 'numpy.core') + '._multiarray_umath'); on = [k for k in m.__cpu_dispatch__ if m.__cpu_features__.get(k)]; print(' '.join(on[1:] if len(on) > 1 else on))
 
 # The core install at the oldest declared versions (pyproject.toml's lower bounds): uv
 # resolves every direct dependency to its lowest allowed release in .venv-lowest, with the

@@ -286,14 +286,12 @@ def test_jerk_stage_from_toppra_without_its_dense_check_gives_the_same_optimum(
     """TOPP-RA's profile with and without its dense interior check as the jerk stage's start.
 
     3-DOF circle at N = 30, where the dense check asks TOPP-RA for three more rounds of
-    interior rows: the jerk stage writes the interior rows itself, so skipping the check
-    loses nothing: the default's T is no longer than the checked one's (to the banded
-    solver's tolerance), both verified, both above the minimum time without jerk (a
-    relaxation). On an Intel CPU the two were equal to 4e-11; on AMD EPYC (OpenBLAS
-    Haswell, Sandybridge, Prescott or Zen alike) the checked start's banded solve
-    stagnates, and IPOPT's post-pass from its slower start (2.99 s against 1.17 s) stops
-    0.38 % above the default's 1.1912 s: the jerk rows make the problem non-convex, so a
-    local solver's answer depends on its start, and the claim is the one a user relies on.
+    interior rows: the jerk stage writes the interior rows itself, so the optimum is the
+    same to the banded solver's tolerance, both verified, both above the minimum time
+    without jerk (a relaxation). Measured 8e-10 apart under numpy's AVX-512, AVX2 and
+    baseline kernels (NPY_DISABLE_CPU_FEATURES); before a failed round was retried from
+    TOPP-RA's slowed profile, one start or the other stalled in the third round,
+    depending on the CPU, and IPOPT's post-pass ended 0.38 % higher.
     """
     robot = irb1600(simplified=True)
     c = Circle(center=(0.60, 0.0, 0.13), radius=0.15, start=(0.75, 0.0, 0.13))
@@ -306,6 +304,6 @@ def test_jerk_stage_from_toppra_without_its_dense_check_gives_the_same_optimum(
     assert fast.ok and checked.ok
     assert fast.profile is not None and checked.profile is not None
     assert verify(prob, fast.profile).passed and verify(prob, checked.profile).passed
-    assert fast.cycle_time <= checked.cycle_time * (1.0 + 1e-6)
+    assert fast.cycle_time == pytest.approx(checked.cycle_time, rel=1e-6)
     t_plain = time_optimal.solve(prob.with_(jerk_max=None)).cycle_time
     assert t_plain <= fast.cycle_time and t_plain <= checked.cycle_time

@@ -525,6 +525,7 @@ def jerk_time_optimal(problem: Problem, profile: Profile
     joints = jerk.screen(free, np.sqrt(start.b), SCREEN)
     st = structure(None)
     iterations = rounds = 0
+    other_start = False  # a failed round retried from TOPP-RA's slowed profile
     per_round: list[int] = []
     res: banded_ipm.Result | None = None
     while rounds < jerk.ROUNDS + 2:
@@ -544,6 +545,18 @@ def jerk_time_optimal(problem: Problem, profile: Profile
             node_rows = all_rows
             st = structure(scale)
             continue
+        if not (res.success or res.message.startswith("converged to the acceptable")) \
+                and scale is not None and RESTART_FROM_ANSWER and not other_start:
+            # a round after a tightening failed from the last answer slowed: once more
+            # from TOPP-RA's profile slowed to the same rows (3-DOF circle, N = 30: the
+            # third round stalls at an error of 5e-2 from one start on one CPU's
+            # rounding and converges from the other)
+            other = slowed_to_rows(free, profile, scale)
+            if other is not None:
+                other_start = True
+                start = other
+                rounds -= 1
+                continue
         if not (res.success or res.message.startswith("converged to the acceptable")):
             info.update(jerk_ipm_iterations=iterations, jerk_rounds=rounds,
                         jerk_ipm_time_s=time.perf_counter() - t0)
@@ -589,6 +602,7 @@ def jerk_time_optimal(problem: Problem, profile: Profile
             info["jerk"] = "no uniform slow-down meets the tightened jerk rows"
             return None, info
         start = again
+        other_start = False
     info.update(jerk_ipm_iterations=iterations, jerk_rounds=rounds,
                 jerk_ipm_time_s=time.perf_counter() - t0, jerk_round_iterations=per_round)
     if scale is not None or res is None:
