@@ -40,7 +40,7 @@ import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -307,7 +307,9 @@ class _Move:
         return {"t_min": self.t_min, "searched": self.coarse is not None,
                 "front": self.front, "solved": self.solved, "backend": self.backend,
                 "warm": self.warm, "coarse_solved": self.coarse_solved,
-                "coarse_backend": self.coarse_backend}
+                "coarse_backend": self.coarse_backend,
+                "floor_hint": (self.reuse.floor_hint, None if self.coarse_reuse is None
+                               else self.coarse_reuse.floor_hint)}
 
     def restore(self, state: dict[str, object]) -> None:
         """Take over a worker's :meth:`state` of this move."""
@@ -317,6 +319,12 @@ class _Move:
         self.warm = state["warm"]  # type: ignore[assignment]
         self.coarse_solved = state["coarse_solved"]  # type: ignore[assignment]
         self.coarse_backend = str(state["coarse_backend"])
+        # the floor retry's hint (energy_optimal.Reuse.floor_hint): the next solve of
+        # the move tries it first, as in a serial run
+        hints: tuple[Any, Any] = state["floor_hint"]  # type: ignore[assignment]
+        self.reuse.floor_hint = hints[0]
+        if self.coarse_reuse is not None:
+            self.coarse_reuse.floor_hint = hints[1]
         if not state["searched"]:
             self.coarse = self.coarse_reuse = None
 
