@@ -68,3 +68,71 @@ def test_a_plan_on_two_workers_is_the_plan_on_one() -> None:
         assert a.solution.profile is not None and b.solution.profile is not None
         np.testing.assert_array_equal(a.solution.profile.b, b.solution.profile.b)
     assert two.energy < bl.energy
+
+
+CLI_YAML = """\
+name: two_stations
+robot: {builtin: irb1600}
+program:
+  takt: 2.5 s
+  start: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]
+  steps:
+    - air: {to: {joints: [40 deg, 10 deg, 5 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
+    - wait: {duration: 0.2 s}
+    - air: {to: {joints: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
+energy_model: electrical
+electrical: {regeneration: regen}
+cycle_time: {kind: industrial}
+limits: {jerk: off}
+"""
+
+
+def test_the_cli_writes_the_same_energies_with_one_and_two_workers(tmp_path) -> None:
+    # `joulepath program --workers 1` and `--workers 2` on a two-move program: the
+    # summary.json each writes has the same energies, stage by stage and move by move
+    import json
+
+    from typer.testing import CliRunner
+
+    from joulepath.cli import app
+
+    sc = tmp_path / "cell.yaml"
+    sc.write_text(CLI_YAML, encoding="utf-8")
+    got = {}
+    for w in (1, 2):
+        out = tmp_path / f"out{w}"
+        res = CliRunner().invoke(app, ["program", str(sc), "--out", str(out), "--grid", "20",
+                                       "--points", "2", "--air-budget", "1",
+                                       "--workers", str(w)])
+        assert res.exit_code == 0, res.output
+        got[w] = json.loads((out / "summary.json").read_text(encoding="utf-8"))["program"]
+    one, two = got[1], got[2]
+    assert two["energy_J"] == one["energy_J"] < one["baseline_energy_J"]
+    assert two["baseline_energy_J"] == one["baseline_energy_J"]
+    assert [s["energy_J"] for s in two["stages"]] == [s["energy_J"] for s in one["stages"]]
+    assert ([(s["time_s"], s["energy_J"], s["shaped"]) for s in two["segments"]]
+            == [(s["time_s"], s["energy_J"], s["shaped"]) for s in one["segments"]])
+    assert [w["energy_J"] for w in two["waits"]] == [w["energy_J"] for w in one["waits"]]
+
+
+def test_a_moves_state_from_a_worker_carries_its_solver_hints() -> None:
+    # What a worker hands back (_Move.state) must hold everything a later solve of the
+    # move reads: the floor retry's hint in the solver's Reuse was lost before, so the
+    # caller's next solve of that move took another path than a serial run (the weld
+    # cell: 616.3259432 against 616.3259435 J on two workers, docs/program_speed.md)
+    from joulepath.program import optimize as om
+
+    robot = irb1600()
+    q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+    q1 = np.radians([40.0, 10.0, 5.0, 0.0, 30.0, 0.0])
+    prog = Program("one", (Air(JointTarget(q1), Source("t.mod", 1), speed=1.0),), start=q0)
+    res = resolve(prog, robot, n=30)
+    own = baseline(res, Electrical("regen"))
+    bl = baseline(res, Electrical("regen"), cycle_time=own.cycle_time + 0.5)
+    (move,) = om._working_moves(bl, 2)
+    hint = ("constant", object(), object())
+    move.reuse.floor_hint = hint  # type: ignore[assignment]
+    state = move.state()
+    back = om._Move(move.base, move.problem, 2, move.front.t_hi, state=state)
+    assert back.reuse.floor_hint is hint
+    assert back.solved == move.solved and back.backend == move.backend
