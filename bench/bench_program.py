@@ -207,21 +207,25 @@ def compare(a: argparse.Namespace) -> list[dict[str, Any]]:
     print("| scenario | path | CPU [s] | wall [s] | baseline [J] | optimised [J] | "
           "saving [%] |")
     print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")
+    variants = [(lb, sg, 1) for lb, sg in paths(a.search_grid)[0 if a.before else 1:]]
+    if a.workers > 1:  # the default planner on forked workers (joulepath program --workers)
+        variants.append((f"after, {a.workers} workers", a.search_grid, a.workers))
     for name in ("pick_place_program.yaml", "weld_cell_program.yaml"):
-        for label, search in paths(a.search_grid)[0 if a.before else 1:]:
+        for label, search, workers in variants:
             cpu, wall = [], []
             bl = plan = None
             for _ in range(a.repeats):
                 with _Counter() as count:
-                    c, w, (_, bl, plan) = _timed(lambda s=search, n=name: run_program(
+                    c, w, (_, bl, plan) = _timed(lambda s=search, n=name, k=workers: run_program(
                         root / n, grid=a.scenario_grid,
                         options=Options(points=a.points, air_budget=max(a.air_budget, 1),
                                         air_shapes=a.air_budget > 0,
-                                        process=a.process_speed, search_grid=s)))
+                                        process=a.process_speed, search_grid=s, workers=k)))
                 cpu.append(c)
                 wall.append(w)
             assert bl is not None and plan is not None
-            row = {"scenario": name, **_plan_row(label, bl, plan, cpu, wall, count.counts)}
+            row = {"scenario": name, "workers": workers,
+                   **_plan_row(label, bl, plan, cpu, wall, count.counts)}
             out.append(row)
             print(f"| {name} | {label} | {row['cpu_s']:.2f} | {row['wall_s']:.2f} | "
                   f"{bl.energy:.4f} | {plan.energy:.4f} | {row['saving_pct']:.4f} |")
@@ -264,6 +268,35 @@ def compare_flags(repeats: int) -> None:
               + " / ".join(f"{v:.3f}" for v in sp.values()) + " |")
 
 
+def profile(a: argparse.Namespace) -> None:
+    """One end-to-end run of the 10-move cycle under cProfile (one worker, its defaults)."""
+    import cProfile
+    import pstats
+
+    robot = irb1600()
+    model = Electrical(a.regeneration)
+
+    def run() -> ProgramPlan:
+        res = resolve(program(), robot, n=a.grid)
+        own = baseline(res, model)
+        bl = baseline(res, model, cycle_time=own.cycle_time + a.takt_extra)
+        return optimise(bl, Options(points=a.points, air_budget=max(a.air_budget, 1),
+                                    air_shapes=a.air_budget > 0, process=a.process_speed,
+                                    search_grid=a.search_grid, workers=1))
+
+    run()  # warm: imports, caches of the robot model
+    prof = cProfile.Profile()
+    c0, w0 = _cpu(), time.perf_counter()
+    plan = prof.runcall(run)
+    c, w = _cpu() - c0, time.perf_counter() - w0
+    print(f"load average {os.getloadavg()[0]:.1f}; grid {a.grid}, end to end under cProfile: "
+          f"{c:.2f} s CPU, {w:.2f} s wall, {plan.energy:.4f} J")
+    prof.dump_stats(str(a.profile))
+    st = pstats.Stats(prof)
+    st.sort_stats("cumulative").print_stats(40)
+    st.sort_stats("tottime").print_stats(25)
+
+
 def main() -> None:
     """Run the benchmark."""
     ap = argparse.ArgumentParser(description=__doc__,
@@ -293,7 +326,14 @@ def main() -> None:
     ap.add_argument("--compare", type=int, default=0,
                     help="instead: the earlier speed-ups off/on on pick_place_program.yaml, "
                          "this many runs each (docs/programs.md)")
+    ap.add_argument("--profile", type=Path, default=None,
+                    help="instead: one end-to-end run of the default planner (resolve, "
+                         "baselines, optimise, --workers 1) under cProfile; the stats go to "
+                         "this file, the top costs to the terminal")
     a = ap.parse_args()
+    if a.profile is not None:
+        profile(a)
+        return
     if a.compare:
         compare_flags(a.compare)
         return
