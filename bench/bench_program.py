@@ -1,4 +1,4 @@
-"""Whole-program optimisation (issue 18): a 10-segment pick-and-place cycle, end to end.
+r"""Whole-program optimisation (issue 18): a 10-segment pick-and-place cycle, end to end.
 
 Two stations, each: an air move above the part, down (MoveL), grip (wait), up (MoveL),
 air move to the place station, down, release, up; a takt longer than the program so the
@@ -12,12 +12,18 @@ cycle time and the wall-clock time of each phase.
 Each path is timed ``--repeats`` times (medians of CPU and wall time): ``before`` searches
 on the full grid (every front point and air-shape candidate an energy-optimal solve on
 the move's own grid, ``Options(search_grid=None)``), ``after`` is the default planner
-(front points on a 40-point subsample, air-shape candidates priced by the straight law
-carried over, every kept law solved on the full grid). ``--scenarios`` adds the shipped
-``scenarios/programs/*`` (``joulepath program``'s own run). Results go to
-``bench/results/bench_program.json``:
+(front points and air-shape rounds on a 40-point subsample, every kept law solved on the
+full grid); ``--shapes-before`` adds it with Nelder-Mead shapes, ``--workers N`` on N
+forked workers, ``--end-to-end`` times resolve and the baselines in each run too.
+``--scenarios`` adds the shipped ``scenarios/programs/*`` (``joulepath program``'s own
+run, on one and on ``--workers`` workers). Results go to
+``bench/results/bench_program.json`` (docs/program_speed.md):
 
-    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_program.py --repeats 3 --scenarios
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_program.py --repeats 3 \
+        --regeneration regen --air-budget 15 --workers 2 --end-to-end --shapes-before \
+        --scenarios
+
+``--profile FILE``: one end-to-end run of the default planner under cProfile instead.
 """
 
 from __future__ import annotations
