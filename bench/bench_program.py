@@ -1,4 +1,4 @@
-"""Whole-program optimisation (issue 18): a 10-segment pick-and-place cycle, end to end.
+r"""Whole-program optimisation (issue 18): a 10-segment pick-and-place cycle, end to end.
 
 Two stations, each: an air move above the part, down (MoveL), grip (wait), up (MoveL),
 air move to the place station, down, release, up; a takt longer than the program so the
@@ -12,12 +12,18 @@ cycle time and the wall-clock time of each phase.
 Each path is timed ``--repeats`` times (medians of CPU and wall time): ``before`` searches
 on the full grid (every front point and air-shape candidate an energy-optimal solve on
 the move's own grid, ``Options(search_grid=None)``), ``after`` is the default planner
-(front points on a 40-point subsample, air-shape candidates priced by the straight law
-carried over, every kept law solved on the full grid). ``--scenarios`` adds the shipped
-``scenarios/programs/*`` (``joulepath program``'s own run). Results go to
-``bench/results/bench_program.json``:
+(front points and air-shape rounds on a 40-point subsample, every kept law solved on the
+full grid); ``--shapes-before`` adds it with Nelder-Mead shapes, ``--workers N`` on N
+forked workers, ``--end-to-end`` times resolve and the baselines in each run too.
+``--scenarios`` adds the shipped ``scenarios/programs/*`` (``joulepath program``'s own
+run, on one and on ``--workers`` workers). Results go to
+``bench/results/bench_program.json`` (docs/program_speed.md):
 
-    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_program.py --repeats 3 --scenarios
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python bench/bench_program.py --repeats 3 \
+        --regeneration regen --air-budget 15 --workers 2 --end-to-end --shapes-before \
+        --scenarios
+
+``--profile FILE``: one end-to-end run of the default planner under cProfile instead.
 """
 
 from __future__ import annotations
@@ -207,21 +213,25 @@ def compare(a: argparse.Namespace) -> list[dict[str, Any]]:
     print("| scenario | path | CPU [s] | wall [s] | baseline [J] | optimised [J] | "
           "saving [%] |")
     print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")
+    variants = [(lb, sg, 1) for lb, sg in paths(a.search_grid)[0 if a.before else 1:]]
+    if a.workers > 1:  # the default planner on forked workers (joulepath program --workers)
+        variants.append((f"after, {a.workers} workers", a.search_grid, a.workers))
     for name in ("pick_place_program.yaml", "weld_cell_program.yaml"):
-        for label, search in paths(a.search_grid)[0 if a.before else 1:]:
+        for label, search, workers in variants:
             cpu, wall = [], []
             bl = plan = None
             for _ in range(a.repeats):
                 with _Counter() as count:
-                    c, w, (_, bl, plan) = _timed(lambda s=search, n=name: run_program(
+                    c, w, (_, bl, plan) = _timed(lambda s=search, n=name, k=workers: run_program(
                         root / n, grid=a.scenario_grid,
                         options=Options(points=a.points, air_budget=max(a.air_budget, 1),
                                         air_shapes=a.air_budget > 0,
-                                        process=a.process_speed, search_grid=s)))
+                                        process=a.process_speed, search_grid=s, workers=k)))
                 cpu.append(c)
                 wall.append(w)
             assert bl is not None and plan is not None
-            row = {"scenario": name, **_plan_row(label, bl, plan, cpu, wall, count.counts)}
+            row = {"scenario": name, "workers": workers,
+                   **_plan_row(label, bl, plan, cpu, wall, count.counts)}
             out.append(row)
             print(f"| {name} | {label} | {row['cpu_s']:.2f} | {row['wall_s']:.2f} | "
                   f"{bl.energy:.4f} | {plan.energy:.4f} | {row['saving_pct']:.4f} |")
@@ -264,6 +274,35 @@ def compare_flags(repeats: int) -> None:
               + " / ".join(f"{v:.3f}" for v in sp.values()) + " |")
 
 
+def profile(a: argparse.Namespace) -> None:
+    """One end-to-end run of the 10-move cycle under cProfile (one worker, its defaults)."""
+    import cProfile
+    import pstats
+
+    robot = irb1600()
+    model = Electrical(a.regeneration)
+
+    def run() -> ProgramPlan:
+        res = resolve(program(), robot, n=a.grid)
+        own = baseline(res, model)
+        bl = baseline(res, model, cycle_time=own.cycle_time + a.takt_extra)
+        return optimise(bl, Options(points=a.points, air_budget=max(a.air_budget, 1),
+                                    air_shapes=a.air_budget > 0, process=a.process_speed,
+                                    search_grid=a.search_grid, workers=1))
+
+    run()  # warm: imports, caches of the robot model
+    prof = cProfile.Profile()
+    c0, w0 = _cpu(), time.perf_counter()
+    plan = prof.runcall(run)
+    c, w = _cpu() - c0, time.perf_counter() - w0
+    print(f"load average {os.getloadavg()[0]:.1f}; grid {a.grid}, end to end under cProfile: "
+          f"{c:.2f} s CPU, {w:.2f} s wall, {plan.energy:.4f} J")
+    prof.dump_stats(str(a.profile))
+    st = pstats.Stats(prof)
+    st.sort_stats("cumulative").print_stats(40)
+    st.sort_stats("tottime").print_stats(25)
+
+
 def main() -> None:
     """Run the benchmark."""
     ap = argparse.ArgumentParser(description=__doc__,
@@ -293,7 +332,14 @@ def main() -> None:
     ap.add_argument("--compare", type=int, default=0,
                     help="instead: the earlier speed-ups off/on on pick_place_program.yaml, "
                          "this many runs each (docs/programs.md)")
+    ap.add_argument("--profile", type=Path, default=None,
+                    help="instead: one end-to-end run of the default planner (resolve, "
+                         "baselines, optimise, --workers 1) under cProfile; the stats go to "
+                         "this file, the top costs to the terminal")
     a = ap.parse_args()
+    if a.profile is not None:
+        profile(a)
+        return
     if a.compare:
         compare_flags(a.compare)
         return
