@@ -333,3 +333,39 @@ def test_rapid_ramps_from_and_to_rest_are_left_to_the_controller(result: RunResu
         assert est.findings == []
         assert est.cycle_time == pytest.approx(tr.duration, rel=1e-3)
         assert est.energy == pytest.approx(plan.energy_plan, rel=1e-3)
+
+
+def test_a_resting_joint_may_hold_any_static_friction_but_no_more(result: RunResult) -> None:
+    """At a stop q̇ is round-off (1e-33 rad/s with ṡ = 1e-17 m/s after a rest end), so the
+    Coulomb friction there is static: the stored torque may lie anywhere between the
+    friction law's values at ±QD_REST (its sign was the CPU's rounding), not beyond.
+    Oracle: Pinocchio's RNEA at rest plus the Coulomb levels f_c of the robot's
+    Coulomb + viscous laws (the thesis model's)."""
+    import pinocchio as pin
+
+    from joulepath.report.recheck import QD_REST, findings
+
+    robot = result.robot
+    q = np.asarray(robot.limits.q_min + robot.limits.q_max, dtype=float) / 2.0
+    m = 5
+    qs = np.tile(q, (m, 1))
+    qd = np.where(np.arange(m)[:, None] % 2 == 0, 1e-33, -1e-33) * np.ones((m, robot.dof))
+    zeros = np.zeros((m, robot.dof))
+    g = pin.rnea(robot.model, robot.model.createData(), q, np.zeros(robot.dof),
+                 np.zeros(robot.dof))
+    f_c = np.array([f.fc for f in robot.friction])  # type: ignore[attr-defined]
+    assert np.all(f_c > 0) and QD_REST < 1e-9
+
+    def at_rest(tau: np.ndarray) -> Trajectory:
+        return Trajectory(t=np.linspace(0.0, 0.04, m), s=np.zeros(m), sd=np.full(m, 1e-17),
+                          sdd=np.zeros(m), q=qs, qd=qd, qdd=zeros, tau=tau,
+                          power=zeros)
+
+    # +F_c, −F_c or none on alternate joints: every one is static friction at rest
+    sign = np.array([(-1.0) ** j * (j % 3 != 2) for j in range(robot.dof)])
+    held = at_rest(np.tile(g + 0.99 * sign * f_c, (m, 1)))
+    assert [f for f in findings(held, robot) if f.quantity == "stored torque"] == []
+    # 1.5 F_c away from RNEA at rest is more than any static friction: still caught
+    off = at_rest(np.tile(g + 1.5 * f_c * (np.arange(robot.dof) == 1), (m, 1)))
+    bad = [f for f in findings(off, robot) if f.quantity == "stored torque"]
+    assert [f.joint for f in bad] == [robot.joint_names[1]]

@@ -33,6 +33,13 @@ POS_TOL = 1e-6
 TAU_ATOL = 1e-3
 TAU_RTOL = 1e-4
 
+#: A joint this slow [rad/s] is at rest for the stored-torque check: its Coulomb
+#: friction is static there, anywhere between its values at ±QD_REST, which the state
+#: does not decide. (At a stop the samples' q̇ is round-off, 1e-33 rad/s with ṡ =
+#: 1e-17 m/s: its sign picked +F_c or −F_c depending on the CPU's rounding.) Far below
+#: any controller's velocity resolution.
+QD_REST = 1e-12
+
 #: Stored velocities are compared with the positions' finite differences: Δq/Δt
 #: against the mean q̇ of the two samples. A jump of q̈ inside a sample interval (the
 #: time laws' acceleration is piecewise constant in s) makes them differ by up to
@@ -176,6 +183,17 @@ def findings(traj: Trajectory, robot: Robot, *, limits: JointLimits | None = Non
     if check_stored_torque:
         stored = np.asarray(traj.tau, dtype=float)
         err = np.abs(stored - tau) - (TAU_ATOL + TAU_RTOL * np.abs(tau))
+        rest = np.abs(qd) <= QD_REST
+        if np.any(rest):
+            # static friction at rest: RNEA plus any value of the friction law between
+            # q̇ = −QD_REST and +QD_REST
+            rigid = tau - trajectory_friction(robot, traj.qd, traj.qdd, traj.sd, traj.sdd)
+            f_up = robot.friction_torque(np.where(rest, QD_REST, qd))
+            f_down = robot.friction_torque(np.where(rest, -QD_REST, qd))
+            lo = rigid + np.minimum(f_up, f_down)
+            hi = rigid + np.maximum(f_up, f_down)
+            outside = np.maximum(np.maximum(lo - stored, stored - hi), 0.0)
+            err = np.where(rest, outside - (TAU_ATOL + TAU_RTOL * np.abs(tau)), err)
         for j in range(robot.dof):
             i = int(np.argmax(err[:, j]))
             if err[i, j] > 0:
