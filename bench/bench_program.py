@@ -14,7 +14,7 @@ on the full grid (every front point and air-shape candidate an energy-optimal so
 the move's own grid, ``Options(search_grid=None)``), ``after`` is the default planner
 (front points and air-shape rounds on a 40-point subsample, every kept law solved on the
 full grid); ``--shapes-before`` adds it with Nelder-Mead shapes, ``--workers N`` on N
-forked workers, ``--end-to-end`` times resolve and the baselines in each run too.
+forked workers, ``--end-to-end`` times resolve and the baseline at the takt (one, as ``joulepath program`` runs it) in each run too.
 ``--scenarios`` adds the shipped ``scenarios/programs/*`` (``joulepath program``'s own
 run, on one and on ``--workers`` workers). Results go to
 ``bench/results/bench_program.json`` (docs/program_speed.md):
@@ -143,7 +143,8 @@ def bench_program(a: argparse.Namespace) -> dict[str, Any]:
     model = Electrical(a.regeneration)
     c_res, w_res, res = _timed(lambda: resolve(program(), robot, n=a.grid))
     c_bl, w_bl, own = _timed(lambda: baseline(res, model))
-    bl = baseline(res, model, cycle_time=own.cycle_time + a.takt_extra)
+    takt = own.cycle_time + a.takt_extra
+    bl = baseline(res, model, cycle_time=takt)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; grid {a.grid}, "
           f"{len(res.moves)} moves, {len(res.waits)} waits, model electrical/"
           f"{a.regeneration}, process speed {a.process_speed}, air budget {a.air_budget}")
@@ -165,9 +166,11 @@ def bench_program(a: argparse.Namespace) -> dict[str, Any]:
             with _Counter() as count:
                 c0, w0 = _cpu(), time.perf_counter()
                 if a.end_to_end:  # resolve and baseline in the timed run as well
+                    # as `joulepath program` runs it: one baseline, at the cell's takt
+                    # (a scenario states it; here it was derived from the program's own
+                    # time once, untimed, above)
                     r2 = resolve(program(), robot, n=a.grid)
-                    own2 = baseline(r2, model)
-                    bl = baseline(r2, model, cycle_time=own2.cycle_time + a.takt_extra)
+                    bl = baseline(r2, model, cycle_time=takt)
                 c_e, w_e = _cpu() - c0, time.perf_counter() - w0
                 c, w, plan = _timed(lambda s=search, k=workers, b=bl: optimise(b, Options(
                     points=a.points, air_budget=max(a.air_budget, 1),
@@ -282,10 +285,11 @@ def profile(a: argparse.Namespace) -> None:
     robot = irb1600()
     model = Electrical(a.regeneration)
 
-    def run() -> ProgramPlan:
+    takt = baseline(resolve(program(), robot, n=a.grid), model).cycle_time + a.takt_extra
+
+    def run() -> ProgramPlan:  # as `joulepath program` runs it: one baseline at the takt
         res = resolve(program(), robot, n=a.grid)
-        own = baseline(res, model)
-        bl = baseline(res, model, cycle_time=own.cycle_time + a.takt_extra)
+        bl = baseline(res, model, cycle_time=takt)
         return optimise(bl, Options(points=a.points, air_budget=max(a.air_budget, 1),
                                     air_shapes=a.air_budget > 0, process=a.process_speed,
                                     search_grid=a.search_grid, workers=1))
