@@ -14,7 +14,8 @@ on the full grid (every front point and air-shape candidate an energy-optimal so
 the move's own grid, ``Options(search_grid=None)``), ``after`` is the default planner
 (front points and air-shape rounds on a 40-point subsample, every kept law solved on the
 full grid); ``--shapes-before`` adds it with Nelder-Mead shapes, ``--workers N`` on N
-forked workers, ``--end-to-end`` times resolve and the baseline at the takt (one, as ``joulepath program`` runs it) in each run too.
+forked workers, ``--end-to-end`` times resolve and the baseline at the takt (one, as
+``joulepath program`` runs it) in each run too.
 ``--scenarios`` adds the shipped ``scenarios/programs/*`` (``joulepath program``'s own
 run, on one and on ``--workers`` workers). Results go to
 ``bench/results/bench_program.json`` (docs/program_speed.md):
