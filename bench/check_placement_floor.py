@@ -32,8 +32,8 @@ from joulepath.scenario.runner import comparison_problem  # noqa: E402
 from joulepath.timelaw.methods import energy_optimal  # noqa: E402
 
 
-def problem(dx: float, dz: float, grid: int, jerk: bool) -> Any:
-    """The comparison problem of one placement of the small study."""
+def small(jerk: bool) -> tuple[Any, Any]:
+    """The placement tests' small study (scenario, search options), jerk on or off."""
     orig = tp.parse_scenario
 
     def parse(raw: dict[str, Any]) -> Any:
@@ -43,9 +43,14 @@ def problem(dx: float, dz: float, grid: int, jerk: bool) -> Any:
 
     tp.parse_scenario = parse
     try:
-        sc, _ = tp._small()
+        return tp._small()
     finally:
         tp.parse_scenario = orig
+
+
+def problem(dx: float, dz: float, grid: int, jerk: bool) -> Any:
+    """The comparison problem of one placement of the small study."""
+    sc, _ = small(jerk)
     ctx = PlacementContext(sc)
     path = ctx.placed(Pose.from_dict({"dx": dx, "dz": dz}))
     jp = JointPath.from_cartesian(ctx.robot, path, n=grid)

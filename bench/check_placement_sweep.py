@@ -24,7 +24,9 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path.cwd() / "tests"))
-import test_placement as tp  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from check_placement_floor import small  # noqa: E402
+
 from joulepath.placement import PlacementContext  # noqa: E402
 from joulepath.placement.executors import SerialExecutor  # noqa: E402
 from joulepath.placement.search import search, space_of  # noqa: E402
@@ -32,18 +34,7 @@ from joulepath.placement.search import search, space_of  # noqa: E402
 
 def sweep(jerk: bool) -> tuple[float, list[dict[str, Any]]]:
     """(CPU seconds, rows) of one serial sweep of ``_small()``."""
-    orig = tp.parse_scenario
-
-    def parse(raw: dict[str, Any]) -> Any:
-        if not jerk:
-            raw["limits"] = {"jerk": "off"}
-        return orig(raw)
-
-    tp.parse_scenario = parse
-    try:
-        sc, opts = tp._small()
-    finally:
-        tp.parse_scenario = orig
+    sc, opts = small(jerk)
     c0 = time.process_time()
     rows = list(search(PlacementContext(sc), space_of(sc.placement), opts, SerialExecutor()))
     return time.process_time() - c0, rows

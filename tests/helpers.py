@@ -365,3 +365,22 @@ def controller_plan(bl: Baseline, idle: float = 0.0) -> ProgramPlan:
                             for mb in bl.moves],
                        [WaitPlan(w, w.duration, False, w.energy)
                         for w in [*bl.waits, dataclasses.replace(bl.idle, duration=idle)]])
+
+
+#: ``joulepath program``'s two-station scenario (two air moves and a wait, takt 2.5 s),
+#: shared by the command's tests (test_program_plan.py, test_program_parallel.py).
+TWO_STATIONS_YAML = """\
+name: two_stations
+robot: {builtin: irb1600}
+program:
+  takt: 2.5 s
+  start: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]
+  steps:
+    - air: {to: {joints: [40 deg, 10 deg, 5 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
+    - wait: {duration: 0.2 s}
+    - air: {to: {joints: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
+energy_model: electrical
+electrical: {regeneration: regen}
+cycle_time: {kind: industrial}
+limits: {jerk: off}  # a 30-point grid's S-curves are slow (test_program_jerk.py)
+"""

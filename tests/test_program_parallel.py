@@ -8,6 +8,7 @@ import os
 import numpy as np
 import pytest
 
+from helpers import TWO_STATIONS_YAML
 from joulepath.energy import Electrical
 from joulepath.errors import InvalidInput, JoulepathError
 from joulepath.program.baseline import baseline
@@ -70,21 +71,6 @@ def test_a_plan_on_two_workers_is_the_plan_on_one() -> None:
     assert two.energy < bl.energy
 
 
-CLI_YAML = """\
-name: two_stations
-robot: {builtin: irb1600}
-program:
-  takt: 2.5 s
-  start: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]
-  steps:
-    - air: {to: {joints: [40 deg, 10 deg, 5 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
-    - wait: {duration: 0.2 s}
-    - air: {to: {joints: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
-energy_model: electrical
-electrical: {regeneration: regen}
-cycle_time: {kind: industrial}
-limits: {jerk: off}
-"""
 
 
 def test_the_cli_writes_the_same_energies_with_one_and_two_workers(tmp_path) -> None:
@@ -97,7 +83,7 @@ def test_the_cli_writes_the_same_energies_with_one_and_two_workers(tmp_path) -> 
     from joulepath.cli import app
 
     sc = tmp_path / "cell.yaml"
-    sc.write_text(CLI_YAML, encoding="utf-8")
+    sc.write_text(TWO_STATIONS_YAML, encoding="utf-8")
     got = {}
     for w in (1, 2):
         out = tmp_path / f"out{w}"

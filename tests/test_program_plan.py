@@ -8,6 +8,7 @@ import importlib
 import numpy as np
 import pytest
 
+from helpers import TWO_STATIONS_YAML
 from joulepath.energy import Electrical
 from joulepath.energy.base import profile_energy
 from joulepath.errors import InfeasibleProblem, JoulepathError
@@ -390,21 +391,6 @@ def test_bad_programs_name_their_line(robot) -> None:
 
 
 # ---------------------------------------------------------------- the command
-PROGRAM_YAML = """\
-name: two_stations
-robot: {builtin: irb1600}
-program:
-  takt: 2.5 s
-  start: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]
-  steps:
-    - air: {to: {joints: [40 deg, 10 deg, 5 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
-    - wait: {duration: 0.2 s}
-    - air: {to: {joints: [0 deg, 0 deg, 0 deg, 0 deg, 30 deg, 0 deg]}, speed: 1 m/s}
-energy_model: electrical
-electrical: {regeneration: regen}
-cycle_time: {kind: industrial}
-limits: {jerk: off}  # a 30-point grid's S-curves are slow (test_program_jerk.py)
-"""
 
 
 def test_program_command_writes_summary_module_and_plot(tmp_path) -> None:
@@ -415,7 +401,7 @@ def test_program_command_writes_summary_module_and_plot(tmp_path) -> None:
     from joulepath.cli import app
 
     sc = tmp_path / "cell.yaml"
-    sc.write_text(PROGRAM_YAML, encoding="utf-8")
+    sc.write_text(TWO_STATIONS_YAML, encoding="utf-8")
     out = tmp_path / "out"
     res = CliRunner().invoke(app, ["program", str(sc), "--out", str(out), "--grid", "30",
                                    "--points", "3", "--air-budget", "2"])
@@ -434,7 +420,7 @@ def test_program_command_writes_summary_module_and_plot(tmp_path) -> None:
     assert np.all(np.diff(rows[:, 0]) >= 0)
     np.testing.assert_allclose(rows[-1, 4:10], rows[0, 4:10], atol=1e-9)  # the cycle closes
     # a takt shorter than the program: exit 3, nothing written
-    sc.write_text(PROGRAM_YAML.replace("takt: 2.5 s", "takt: 0.5 s"), encoding="utf-8")
+    sc.write_text(TWO_STATIONS_YAML.replace("takt: 2.5 s", "takt: 0.5 s"), encoding="utf-8")
     bad = tmp_path / "bad"
     res = CliRunner().invoke(app, ["program", str(sc), "--out", str(bad)])
     assert res.exit_code == 3
@@ -513,7 +499,7 @@ def test_program_command_refuses_an_unknown_process_speed_mode(tmp_path) -> None
     from joulepath.cli import app
 
     sc = tmp_path / "cell.yaml"
-    sc.write_text(PROGRAM_YAML, encoding="utf-8")
+    sc.write_text(TWO_STATIONS_YAML, encoding="utf-8")
     res = CliRunner().invoke(app, ["program", str(sc), "--out", str(tmp_path / "o"),
                                    "--process-speed", "fast"])
     assert res.exit_code == 2
