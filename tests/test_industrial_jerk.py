@@ -18,7 +18,8 @@ from joulepath.robots import irb1600
 from joulepath.scenario.load import build, load_scenario
 from joulepath.timelaw import CycleTime, Problem, Status
 from joulepath.timelaw.methods import industrial
-from joulepath.timelaw.methods._industrial_grid import ramp_from_rest, window_min
+from joulepath.timelaw.methods._industrial_grid import ramp_from_rest, spread_min
+from joulepath.timelaw.path_box import PathBox
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Joint-space line: q(s) = Q0 + s D with |D| = 1, so q'' = q''' = 0 and the joint jerk is
@@ -158,20 +159,6 @@ def test_cycle_time_beyond_the_jerk_limit_names_joint_and_place() -> None:
     assert "at s = " in sol.reason
 
 
-def test_distance_window_minimum_against_brute_force() -> None:
-    # The s-curve's cap erosion over a distance (not a node count: a 0.03 mm interval at
-    # a blend end once widened it over a whole weld seam), on uneven grids.
-    rng = np.random.default_rng(3)
-    for n in (1, 2, 7, 300):
-        pos = np.cumsum(rng.uniform(1e-5, 1.0, n))
-        x = rng.normal(size=n)
-        for reach in (0.0, 0.4, 3.0, 1e3):
-            want = np.array([x[max(int(np.searchsorted(pos, p - reach)) - 1, 0):
-                               min(int(np.searchsorted(pos, p + reach, "right")), n - 1) + 1
-                               ].min() for p in pos])
-            np.testing.assert_array_equal(window_min(pos, x, reach), want)
-
-
 def test_rest_cycle_time_beyond_the_jerk_limit_names_joint_and_place() -> None:
     # (The process speed band is taken off: its cap would bind first.)
     # The weld seam's circular corner blends step the curvature: at any speed the joint
@@ -198,3 +185,49 @@ def test_ramp_from_rest_survives_a_step_that_takes_longer_than_the_clock_resolve
     a = np.diff(b[np.isfinite(b)]) / (2.0 * ds[: int(np.sum(np.isfinite(b))) - 1])
     assert np.all(np.diff(a) <= jerk[1:a.size] * dt_c * (1 + 1e-9))
     assert np.all(np.diff(b[np.isfinite(b)]) >= 0)
+
+
+def test_value_spread_minimum_against_brute_force() -> None:
+    # Each value held over its own distance (a speed cap over the path the averaged law
+    # covers in τ at that speed), against painting every value's range by hand.
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 7, 300):
+        pos = np.cumsum(rng.uniform(1e-5, 1.0, n))
+        x = rng.normal(size=n)
+        for scale in (0.0, 0.4, 3.0, 1e3):
+            radius = scale * rng.uniform(0.0, 1.0, n)
+            want = x.copy()
+            for k in range(n):
+                lo = max(int(np.searchsorted(pos, pos[k] - radius[k])) - 1, 0)
+                hi = min(int(np.searchsorted(pos, pos[k] + radius[k], "right")), n - 1)
+                want[lo:hi + 1] = np.minimum(want[lo:hi + 1], x[k])
+            np.testing.assert_array_equal(spread_min(pos, x, radius), want)
+
+
+def test_scurve_law_regains_its_speed_between_two_slow_corners() -> None:
+    # A 2 m joint line at 1 m/s, A = 4 m/s², J = 16 m/s³ (τ = A / J = 0.25 s), with two
+    # 1 cm stretches capped at 0.05 m/s (tight corners) 1 m apart. The s-curve law runs
+    # at its mean trapezoid speed over τ, which covers τ v of path: next to a corner at
+    # 0.05 m/s that is 1.25 cm, not τ × 1 m/s = 25 cm. Closed form: from 0.05 m/s the
+    # trapezoid is back at 1 m/s after (1 − 0.05²) / (2 A) = 12.5 cm, the s-curve lags it
+    # by at most τ v = 25 cm: midway between the corners (50 cm from each) the law runs
+    # at the programmed speed. Holding every cap over 25 cm instead kept the whole stretch
+    # at 0.05 m/s (the pick-and-place program's second move: 9.7 s against 2.1 s without
+    # jerk limits).
+    robot = irb1600(simplified=True)
+    s = np.linspace(0.0, 2.0, 801)
+    n = s.shape[0]
+    jp = JointPath(s, Q0 + s[:, None] * D, np.tile(D, (n, 1)), np.zeros((n, 3)))
+    v, acc, jerk, v_corner = 1.0, 4.0, 16.0, 0.05
+    caps = np.full(n, np.inf)
+    for c in (0.5, 1.5):
+        caps[np.abs(s - c) <= 0.005] = v_corner**2
+    problem = Problem.from_path(robot, jp, jerk_max=20 * jerk * np.abs(D))
+    problem = problem.with_(path_box=PathBox(np.zeros(n), caps))
+    sol = industrial.solve(problem, speed=v, acceleration=acc, jerk=jerk)
+    assert sol.status is Status.FEASIBLE, sol.reason
+    assert sol.verification is not None and sol.verification.passed, sol.verification
+    assert sol.profile is not None
+    speed = np.sqrt(np.asarray(sol.profile.b))
+    assert np.all(speed[np.isfinite(caps)] <= v_corner * (1 + 1e-6))
+    assert speed[np.argmin(np.abs(s - 1.0))] >= v * (1 - 1e-6)

@@ -1,6 +1,6 @@
 """Grid helpers of the industrial planner: pure functions over the path grid.
 
-Distance windows (a running minimum over a distance, not a node count), the path's
+Distance windows (each value held over its own distance, not a node count), the path's
 interior derivatives free of the interpolant's round-off on very short intervals, and
 the jerk-limited ramp from rest as the controller samples it (issue 17). Private to
 :mod:`joulepath.timelaw.methods._industrial_planner`.
@@ -15,7 +15,7 @@ import numpy as np
 
 from joulepath.joint_path import JointPath
 
-__all__ = ["inside", "ramp_from_rest", "window_min"]
+__all__ = ["inside", "ramp_from_rest", "spread_min"]
 
 
 def inside(path: JointPath, frac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -45,33 +45,47 @@ def inside(path: JointPath, frac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return dq, ddq
 
 
-def window_min(pos: np.ndarray, x: np.ndarray, reach: float) -> np.ndarray:
-    """Least x over every point within ``reach`` of each point, and one more each side.
+def spread_min(pos: np.ndarray, x: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    """Each value spread over its own distance: min x_k over every k that reaches i.
+
+    Point k reaches every point within ``radius[k]`` of it, and one more each side (a
+    distance, not a node count: a 0.03 mm interval at a blend's end must not widen it
+    over a whole seam, as a fixed number of neighbours would). Used where a
+    value's reach depends on the value itself: a speed cap v² holds the S-curve law
+    below it over the distance the law covers in its averaging window, τ v, not τ times
+    the path's top speed.
 
     Args:
-        pos: increasing positions, (M,) [m] (grid nodes or interval midpoints).
+        pos: increasing positions, (M,) [m].
         x: values at them, (M,).
-        reach: distance [m].
+        radius: each value's reach, (M,) [m], ≥ 0.
 
     Returns:
-        (M,): min x_j over |pos_j − pos_i| ≤ reach, widened by one index on each side
-        (a distance window: grids with very short intervals, as next to a blend's
-        ends, do not widen it, as a fixed number of neighbours would).
+        (M,): min(x_i, min x_k over k with i in [lo_k, hi_k]), lo_k, hi_k the first and
+        last index within radius[k] of pos[k], widened by one.
     """
     m = x.shape[0]
-    lo = np.maximum(np.searchsorted(pos, pos - reach, side="left") - 1, 0)
-    hi = np.minimum(np.searchsorted(pos, pos + reach, side="right"), m - 1)
+    lo = np.maximum(np.searchsorted(pos, pos - radius, side="left") - 1, 0)
+    hi = np.minimum(np.searchsorted(pos, pos + radius, side="right"), m - 1)
+    lo = np.minimum(lo, np.arange(m))
+    hi = np.maximum(hi, np.arange(m))
     level = np.floor(np.log2(hi - lo + 1)).astype(int)
-    out = np.empty(m)
-    table = x.astype(float)  # table[i] = min x[i : i + 2^l] at level l
-    for lev in range(int(level.max()) + 1):
-        if lev > 0:
-            w = 1 << (lev - 1)
-            table = np.minimum(table[:-w], table[w:])
+    top = int(level.max()) if m else 0
+    # tables[l][i]: the least value applied to all of i … i + 2^l − 1 (a sparse table
+    # written from the top: every range is two blocks of its level, then pushed down)
+    tables = [np.full(m, np.inf) for _ in range(top + 1)]
+    for lev in range(top + 1):
         sel = level == lev
         if np.any(sel):
-            out[sel] = np.minimum(table[lo[sel]], table[hi[sel] - (1 << lev) + 1])
-    return out
+            np.minimum.at(tables[lev], lo[sel], x[sel])
+            np.minimum.at(tables[lev], hi[sel] - (1 << lev) + 1, x[sel])
+    for lev in range(top, 0, -1):
+        w = 1 << (lev - 1)
+        t = tables[lev][: m - (1 << lev) + 1]
+        below = tables[lev - 1]
+        below[: t.shape[0]] = np.minimum(below[: t.shape[0]], t)
+        below[w: w + t.shape[0]] = np.minimum(below[w: w + t.shape[0]], t)
+    return np.minimum(np.asarray(x, dtype=float), tables[0])
 
 
 def ramp_from_rest(ds: np.ndarray, target: float, acc: np.ndarray, jerk: np.ndarray,

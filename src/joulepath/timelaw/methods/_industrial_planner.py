@@ -16,7 +16,11 @@ from typing import Any
 import numpy as np
 
 from joulepath.profile import Profile
-from joulepath.timelaw.methods._industrial_grid import inside, ramp_from_rest, window_min
+from joulepath.timelaw.methods._industrial_grid import (
+    inside,
+    ramp_from_rest,
+    spread_min,
+)
 from joulepath.timelaw.problem import Problem
 from joulepath.trajectory import MAX_SAMPLES, MERGE_FRACTION
 
@@ -477,10 +481,9 @@ class Planner:
             jerk = self.jerk_for(acc)
             tau = self.tau_for(acc)
             for attempt in range(3):
-                reach = tau * math.sqrt(float(np.max(w))) + float(np.max(self.ds))
                 inner = w.copy()  # b = 0 at the ends whatever their caps
                 inner[[0, -1]] = _B_CEILING
-                we = window_min(self.s, inner, reach)
+                we = self._cap_window(inner, tau)
                 we[[0, -1]] = 0.0
                 b_trap = _passes(we, up, dn, self.ds)
                 swing = self._swing(b_trap, tau)
@@ -548,6 +551,35 @@ class Planner:
             z = int(last[0])
             out[z:] = out[z] * (self.s[-1] - self.s[z:]) / (self.s[-1] - self.s[z])
         return out
+
+    def _cap_window(self, w: np.ndarray, tau: float) -> np.ndarray:
+        """The trapezoid's cap that keeps its average over τ below the caps ``w``, (N,).
+
+        The S-curve law at σ(t) runs at the trapezoid's mean speed over [t − τ, t], and
+        that stretch of path holds σ(t) and is τ v(t) long. So the law's speed stays
+        within √w_k at node k if the trapezoid's does within τ √w_k (plus one interval)
+        of it: if it ran faster somewhere there, the stretch would still have to cross
+        a distance ≥ τ √w_k at speeds ≤ √w_k, taking ≥ τ. Each cap is spread over its
+        own distance (:func:`spread_min`), not over τ times the path's top speed (which
+        held a fly-by's whole air part at the speed of its tightest blend: 9.7 s against
+        2.1 s without jerk limits on the pick-and-place program's second move).
+
+        Args:
+            w: caps on b at the nodes, (N,) [m²/s²].
+            tau: the averaging window [s].
+        """
+        radius = tau * np.sqrt(np.maximum(w, 0.0)) + float(np.max(self.ds))
+        return spread_min(self.s, w, radius)
+
+    def _interval_reach(self, plan: Plan) -> np.ndarray:
+        """Per interval, the path the averaged law covers in τ around it, (N − 1,) [m].
+
+        τ times the interval's faster end (the averaged law's speed; its acceleration
+        there is the trapezoid's mean over that stretch), plus two intervals; the
+        corrections only slow the law, so the next build's stretches are no longer.
+        """
+        v = np.sqrt(np.maximum(plan.b, 0.0))
+        return plan.tau * np.maximum(v[:-1], v[1:]) + 2 * float(np.max(self.ds))
 
     def _swing(self, b: np.ndarray, tau: float) -> float:
         """max_t |a(t) − a(t − τ)| of a constant-acceleration-per-interval law [m/s²]."""
@@ -649,8 +681,7 @@ class Planner:
         f = JERK_TARGET / worst[hot]
         for lo, hi, fk in zip(k_lo, k_hi, f, strict=True):
             factor[lo:hi] = np.minimum(factor[lo:hi], fk)
-        reach = plan.tau * float(np.sqrt(np.max(plan.b))) + 2 * float(np.max(self.ds))
-        spread = window_min(self.mid, factor, reach)
+        spread = spread_min(self.mid, factor, self._interval_reach(plan))
         acc = plan.acc if plan.acc > 0 else MAX_DEFAULT_ACCELERATION
         touched = spread < 1.0
         self.jerk_soft |= touched
@@ -693,9 +724,9 @@ class Planner:
         if plan.tau > 0:
             # The averaged law's acceleration is a mean of the trapezoid's over the window:
             # cap the trapezoid on every interval within reach of the offending one.
-            reach = plan.tau * float(np.sqrt(np.max(plan.b))) + 2 * float(np.max(self.ds))
-            new_up = window_min(self.mid, new_up, reach)
-            new_dn = window_min(self.mid, new_dn, reach)
+            reach = self._interval_reach(plan)
+            new_up = spread_min(self.mid, new_up, reach)
+            new_dn = spread_min(self.mid, new_dn, reach)
         self.up = np.minimum(self.up, new_up)
         self.dn = np.minimum(self.dn, new_dn)
         return True
