@@ -534,8 +534,11 @@ class Planner:
                                       self.dt_c, hold=self.dt_c)[::-1]
                 break
         out = np.minimum(np.minimum(b, fwd), bwd)
-        up_end = np.flatnonzero(~np.isfinite(fwd))
-        dn_end = np.flatnonzero(np.isfinite(bwd))
+        # the ramps' extent: as far as they hold the law (beyond the first node where the
+        # s-curve law is below them they are no longer what shapes it)
+        up_end = np.flatnonzero(~np.isfinite(fwd) | (fwd > b))
+        up_end = up_end[up_end > 0]
+        dn_end = np.flatnonzero(np.isfinite(bwd) & (bwd <= b))
         self.ramp_extent = (float(self.s[up_end[0] - 1]) if up_end.shape[0] else math.inf,
                             float(self.s[dn_end[0]]) if dn_end.shape[0] else -math.inf)
         # The last sample window is the remainder of the cycle time over Δt_c, as short
