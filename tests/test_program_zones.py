@@ -241,6 +241,39 @@ def test_a_zone_before_a_wait_a_gripload_or_a_tool_change_is_a_stop_and_says_why
         pytest.approx([0.02, 0.01, 0.01, 0.01])
 
 
+def test_the_movabsj_module_names_each_samples_own_tool(robot) -> None:
+    """A program whose last move has another tooldata: its MoveAbsJ samples name that
+    tool (read back by the RAPID reader), the samples before it the first tool."""
+    other_tool = np.eye(4)
+    other_tool[2, 3] = 0.05
+    prog = Program("tools", (
+        Air(PoseTarget(ABOVE, TOOL_DOWN), _src(1), speed=1.5),
+        Process(None, PoseTarget(DOWN, TOOL_DOWN), 0.2, _src(2)),
+        Air(JointTarget(Q0), _src(3), speed=1.5, tool=other_tool),
+    ), start=Q0)
+    bl = baseline(resolve(prog, robot, n=20), Electrical("regen"))
+    plan = _controller_plan(bl)
+    traj = cycle_trajectory(plan)
+    back = parse_rapid(absj_module_text(traj, plan, module="Tools"), "tools.mod")
+    # the last move starts after the first two moves (no wait between them)
+    t_last = bl.moves[0].time + bl.moves[1].time
+    clock, seen = 0.0, []
+    for st in back.steps:
+        if isinstance(st, Air) and st.duration is not None:
+            clock += st.duration
+            seen.append((clock, np.asarray(st.tool)))
+        elif isinstance(st, Wait):
+            clock += st.duration
+    assert len(seen) > 10
+    dt = float(traj.t[1] - traj.t[0])
+    for t_end, tool in seen:
+        if abs(t_end - t_last) <= 1.5 * dt:
+            continue  # the sample across the change: either tool
+        want = other_tool if t_end > t_last else np.eye(4)
+        np.testing.assert_allclose(tool, want, atol=1e-9)
+    assert any(t_end > t_last + 2 * dt for t_end, _ in seen)
+
+
 # --- fly-by between process moves (MoveL -> MoveC -> MoveL) --------------------------
 
 A = np.array([0.60, -0.20, 0.35])

@@ -32,7 +32,7 @@ import numpy as np
 
 from joulepath.dynamics.rnea_batch import rnea_batch
 from joulepath.friction.at_rest import path_friction
-from joulepath.program.model import Event, Load
+from joulepath.program.model import Air, Event, Load, Process
 from joulepath.program.optimize import MovePlan, ProgramPlan, WaitPlan
 from joulepath.program.resolve import ResolvedEvent, ResolvedMove, ResolvedWait
 from joulepath.program.timeline import event_times
@@ -379,7 +379,8 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
     jointtarget, degrees to :data:`ABSJ_DECIMALS` decimals) with ``\T`` the time since
     the sample before, zone ``z0`` (fly-by), ``fine`` before a standstill and at the
     end; a run of samples standing still (joints within :data:`STILL_TOL`) is one
-    ``WaitTime`` of its duration. The tool is the first move's tooldata (TCP and load).
+    ``WaitTime`` of its duration. Each ``MoveAbsJ`` names the tooldata (TCP and tool
+    load) of the move its sample belongs to, one declaration per distinct tool.
     The payload history and the I/O are program.mod's: every ``GripLoad``, ``SetDO`` and
     ``PulseDO`` of the program (:func:`cycle_events`, in program order) stands before
     the first sample after its time in the cycle (a standstill that holds it is cut
@@ -393,7 +394,7 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
 
     Args:
         traj: the cycle (:func:`cycle_trajectory`), (M,) samples.
-        plan: the optimised program (its robots and first tool).
+        plan: the optimised program (its robots and tools).
         module: the module's name.
         title: its first comment line.
 
@@ -413,16 +414,33 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
         k, j = (int(x[0]) for x in np.nonzero(over))
         raise LimitViolation(robot.joint_names[j], "velocity", float(rate[k, j]),
                              float(robot.limits.qd_max[j]))
-    step = first.step
-    tool = np.asarray(step.tool, dtype=float)
-    decl = (f"    PERS tooldata tJpA:=[TRUE,[[{_vec(1e3 * tool[:3, 3])}],"
-            f"[{_vec(_quat(tool[:3, :3]), 9)}]],{_loaddata(step.tool_load)}];")
+    tools: dict[bytes, str] = {}
+    tool_decls: list[str] = []
+
+    def tool_name(step: Process | Air) -> str:
+        tool = np.asarray(step.tool, dtype=float)
+        tl = step.tool_load
+        key = tool.tobytes() + (b"" if tl is None else np.concatenate(
+            [[tl.mass], tl.com, np.ravel(tl.inertia)]).tobytes())
+        if key not in tools:
+            tools[key] = "tJpA" if not tools else f"tJpA{len(tools) + 1}"
+            tool_decls.append(f"    PERS tooldata {tools[key]}:=[TRUE,[[{_vec(1e3 * tool[:3, 3])}],"
+                              f"[{_vec(_quat(tool[:3, :3]), 9)}]],{_loaddata(tl)}];")
+        return tools[key]
+
+    # each moving sample is written with the tooldata of the move it ends in (a tool
+    # change is a stop, so a move has one tool; a sample that ends in a standstill keeps
+    # the move before it)
+    moving = [(pc.t0, pc.move.move.step) for pc in _pieces(plan) if pc.move is not None]
+    starts = np.array([m[0] for m in moving])
     still = np.all(np.abs(np.diff(q, axis=0)) <= STILL_TOL, axis=1)  # (M − 1,)
-    body = [f"        MoveAbsJ {_absj_target(q[0])}, v1000, fine, tJpA;  ! cycle start"]
+    body = [f"        MoveAbsJ {_absj_target(q[0])}, v1000, fine, "
+            f"{tool_name(first.step)};  ! cycle start"]
     loads: dict[bytes, str] = {}
     load_decls: list[str] = []
     pending = cycle_events(plan)
     tol = 1e-9 * max(float(dt[0]) if dt.size else 1.0, 1e-12)
+    owner = np.maximum(np.searchsorted(starts, t[1:] - tol, side="right") - 1, 0)
 
     def zero_time(st: Event | Load) -> str:
         return grip(st.payload) if isinstance(st, Load) else _event_line(st)
@@ -462,7 +480,8 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
         last = k + 1 == dt.shape[0] or still[k + 1]
         flush(float(t[k]), float(t[k + 1]), wait=False)
         body.append(f"        MoveAbsJ {_absj_target(q[k + 1])}, v5000\\T:="
-                    f"{_num(float(dt[k]), 9)}, {'fine' if last else 'z0'}, tJpA;")
+                    f"{_num(float(dt[k]), 9)}, {'fine' if last else 'z0'}, "
+                    f"{tool_name(moving[int(owner[k])][1])};")
         n_moves += 1
         k += 1
     body += [zero_time(st) for _, st in pending]  # a change at the cycle's end
@@ -478,7 +497,7 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
     ]
     mod = _rapid_name(module, "Jp")
     lines = [f"MODULE {mod}"] + ["    ! " + _ascii(h) for h in head] + [
-        "", decl, *load_decls, "", "    PROC main()"]
+        "", *tool_decls, *load_decls, "", "    PROC main()"]
     lines += body + ["    ENDPROC", "ENDMODULE", ""]
     return "\n".join(lines)
 
