@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from types import ModuleType
 
 import numpy as np
@@ -18,6 +19,7 @@ from joulepath.profile import Profile
 from joulepath.robot import Robot
 from joulepath.timelaw import CycleTime, Problem, Solution, Status, verify
 from joulepath.timelaw.methods import time_optimal, topp
+from joulepath.timelaw.path_box import PathBox
 from joulepath.timelaw.solvers._topp_common import active_constraints
 from joulepath.trajectory import sample_trajectory
 
@@ -393,3 +395,62 @@ def test_min_speed_above_fastest_profile_is_infeasible(irb3: Robot, circle_path:
     sol = method.solve(cyclic.with_(min_speed=delta))
     assert sol.status is Status.INFEASIBLE
     assert f"min_speed {delta:.4g} m/s is above the fastest possible path speed" in sol.reason
+
+
+# ----------------------------------------------------------------- fixed speeds (lo = hi)
+
+
+@pytest.mark.parametrize(("n", "m"), [(41, 14), (41, 32), (61, 39), (61, 48)])
+def test_toppra_with_speeds_fixed_on_the_first_nodes(
+        irb3: Robot, thesis_joint_path: Callable[[int], JointPath], n: int, m: int,
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A path box with lo = hi on nodes 0 … m−1 (a fly-by's kept process part): toppra's
+    controllable sets there are points, which its stage LPs can round to [x_lo, x_hi]
+    with x_lo > x_hi by a few ulps; its forward pass then found no step into them
+    ("Error: Unknown issue", issue 17/18). These four boxes each hit such a set before
+    the fix (counted below, so that the test keeps exercising it).
+
+    Oracles: the fixed law b_f = 0.8 b* (b* the unboxed time-optimal law; a uniform
+    slow-down of a law within the limits, checked by ``verify``) is a law of the boxed
+    problem, so T ≤ T(b_f) = T*/√0.8, and the box only adds constraints, so T ≥ T*;
+    every free node rides on a limit (raising ṡ there alone breaks one, recomputed with
+    RNEA by :func:`raised_utilisation`); the fixed nodes keep b_f; our own pass agrees.
+    """
+    joined: list[int] = []
+    closed = time_optimal._closed_sets
+
+    def counting(k_sets: np.ndarray) -> np.ndarray:
+        joined.append(int(np.count_nonzero(k_sets[:, 0] > k_sets[:, 1])))
+        return closed(k_sets)
+
+    monkeypatch.setattr(time_optimal, "_closed_sets", counting)
+    free = Problem.from_path(irb3, thesis_joint_path(n))
+    fastest = topp.solve(free)
+    assert fastest.profile is not None
+    t_star, b_f = fastest.cycle_time, 0.8 * fastest.profile.b
+    lo, hi = np.zeros(n), np.full(n, np.inf)
+    lo[:m] = hi[:m] = b_f[:m]
+    boxed = free.with_(path_box=PathBox(lo, hi))
+    assert verify(boxed, Profile(free.s, b_f)).passed
+    sol = time_optimal.solve(boxed)
+    assert_verified(sol)
+    assert sum(joined) > 0  # a point set reversed by rounding was met (and joined)
+    assert sol.profile is not None
+    b = sol.profile.b
+    assert t_star * (1 - 1e-9) <= sol.cycle_time <= t_star / np.sqrt(0.8) * (1 + 1e-9)
+    np.testing.assert_allclose(b[:m], b_f[:m], rtol=1e-12)
+    inner_free = np.arange(m, n - 1) - 1  # raised_utilisation's rows are nodes 1 … n−2
+    assert np.min(raised_utilisation(boxed, b, 1e-4)[inner_free]) > 1.0 + 1e-7
+    own = topp.solve(boxed)
+    assert own.ok, own.reason
+    assert sol.cycle_time == pytest.approx(own.cycle_time, rel=1e-6)
+
+
+def test_closed_sets_join_only_rounding_reversals() -> None:
+    """A point reversed by ulps is joined at its midpoint; a set reversed by more (empty:
+    no law reaches the node) and ordinary sets are left as they are."""
+    b = 5.411595062444689e-03
+    sets = np.array([[0.0, 1.0], [b + 4.3e-18, b], [2e-3, 1e-3], [b, b]])
+    out = time_optimal._closed_sets(sets)
+    np.testing.assert_array_equal(out[[0, 2, 3]], sets[[0, 2, 3]])
+    assert out[1, 0] == out[1, 1] == pytest.approx(b, rel=1e-15)

@@ -400,9 +400,40 @@ def _memoise_sets(inst: Any) -> None:
                 memo[key] = np.array(raw(sdmin, sdmax), dtype=float)
                 if np.all(np.isfinite(memo[key])):
                     first.append(memo[key])
-        return memo[key].copy()
+        return _closed_sets(memo[key])
 
     inst.compute_controllable_sets = sets
+
+
+#: A controllable set whose ends cross by at most this fraction of their size is a point
+#: that rounding reversed (:func:`_closed_sets`); in the case found (issue 17/18) a
+#: 5.4e-3 m²/s² point's ends crossed by 4.3e-18 m²/s² (8e-16 relative).
+SET_ROUNDING = 1e-12
+
+
+def _closed_sets(k_sets: np.ndarray) -> np.ndarray:
+    """The controllable sets with the ends of rounding-reversed points joined, (N+1, 2).
+
+    Where a node's speed is fixed (a path box with lo = hi: a fly-by's kept process part),
+    K_k is one point. toppra's seidel solver finds its two ends by two 2-D LPs (max x and
+    min x) whose optimum it computes on the line of the row it projected on last; with a
+    steep acceleration row (large q'' against q') that point's x is off the fixed value
+    by a few ulps, so K_k can come out as [x_lo, x_hi] with x_lo > x_hi. Its backward pass
+    goes on (a parallel row pair there has a 1e-8 tolerance), but its forward step for
+    stage k−1 (x_{k−1} given: a 1-D LP in u, x_{k−1} + 2Δu ∈ K_k) compares the u interval's
+    ends without one: the interval is empty, the step is retried 10 times at a lower
+    x_{k−1} (off its own fixed value, so again empty) and the pass ends as "Error:
+    Unknown issue". A reversal is set to its ends' midpoint (within ulps of the fixed
+    value); a set reversed by more than :data:`SET_ROUNDING` of its size is left as it
+    is (an empty set stays empty).
+    """
+    out = np.array(k_sets, dtype=float)
+    lo, hi = out[:, 0], out[:, 1]
+    rev = (lo > hi) & (lo - hi <= SET_ROUNDING * np.maximum(np.abs(lo), np.abs(hi)))
+    if np.any(rev):
+        mid = 0.5 * (lo[rev] + hi[rev])
+        out[rev, 0] = out[rev, 1] = mid
+    return out
 
 
 def _spliced_sets(inst: Any, sdmin: float, sdmax: float, ref: np.ndarray) -> np.ndarray:
