@@ -400,41 +400,42 @@ def test_min_speed_above_fastest_profile_is_infeasible(irb3: Robot, circle_path:
 # ----------------------------------------------------------------- fixed speeds (lo = hi)
 
 
-@pytest.mark.parametrize(("n", "m"), [(41, 14), (41, 32), (61, 39), (61, 48)])
-def test_toppra_with_speeds_fixed_on_the_first_nodes(
-        irb3: Robot, thesis_joint_path: Callable[[int], JointPath], n: int, m: int,
-        monkeypatch: pytest.MonkeyPatch) -> None:
-    """A path box with lo = hi on nodes 0 … m−1 (a fly-by's kept process part): toppra's
-    controllable sets there are points, which its stage LPs can round to [x_lo, x_hi]
-    with x_lo > x_hi by a few ulps; its forward pass then found no step into them
-    ("Error: Unknown issue", issue 17/18). These four boxes each hit such a set before
-    the fix (counted below, so that the test keeps exercising it).
+def _fixed_box(irb3: Robot, path: JointPath, m: int) -> tuple[Problem, float, np.ndarray]:
+    """The problem with b fixed (lo = hi) on nodes 0 … m−1 to b_f = 0.8 b*, T* and b_f.
 
-    Oracles: the fixed law b_f = 0.8 b* (b* the unboxed time-optimal law; a uniform
-    slow-down of a law within the limits, checked by ``verify``) is a law of the boxed
-    problem, so T ≤ T(b_f) = T*/√0.8, and the box only adds constraints, so T ≥ T*;
-    every free node rides on a limit (raising ṡ there alone breaks one, recomputed with
-    RNEA by :func:`raised_utilisation`); the fixed nodes keep b_f; our own pass agrees.
+    b* is our own pass's unboxed time-optimal law; b_f, its uniform slow-down, is a law
+    within the limits (``verify``) and so a law of the boxed problem.
     """
-    joined: list[int] = []
-    closed = time_optimal._closed_sets
-
-    def counting(k_sets: np.ndarray) -> np.ndarray:
-        joined.append(int(np.count_nonzero(k_sets[:, 0] > k_sets[:, 1])))
-        return closed(k_sets)
-
-    monkeypatch.setattr(time_optimal, "_closed_sets", counting)
-    free = Problem.from_path(irb3, thesis_joint_path(n))
+    free = Problem.from_path(irb3, path)
     fastest = topp.solve(free)
     assert fastest.profile is not None
-    t_star, b_f = fastest.cycle_time, 0.8 * fastest.profile.b
-    lo, hi = np.zeros(n), np.full(n, np.inf)
+    b_f = 0.8 * fastest.profile.b
+    lo, hi = np.zeros(path.n), np.full(path.n, np.inf)
     lo[:m] = hi[:m] = b_f[:m]
     boxed = free.with_(path_box=PathBox(lo, hi))
     assert verify(boxed, Profile(free.s, b_f)).passed
+    return boxed, fastest.cycle_time, b_f
+
+
+@pytest.mark.parametrize(("n", "m"), [(41, 14), (41, 32), (61, 39), (61, 48)])
+def test_toppra_with_speeds_fixed_on_the_first_nodes(
+        irb3: Robot, thesis_joint_path: Callable[[int], JointPath], n: int, m: int) -> None:
+    """A path box with lo = hi on nodes 0 … m−1 (a fly-by's kept process part): toppra's
+    controllable sets there are points, which its stage LPs can round to [x_lo, x_hi]
+    with x_lo > x_hi by a few ulps; its forward pass then found no step into them
+    ("Error: Unknown issue", issue 17/18). On the machine where this was written each
+    of these four boxes met such a set and all four failed before the fix (rounding:
+    another CPU may meet them elsewhere; the next test forces one).
+
+    Oracles: b_f = 0.8 b* is a law of the boxed problem, so T ≤ T(b_f) = T*/√0.8, and
+    the box only adds constraints, so T ≥ T*; every free node rides on a limit (raising
+    ṡ there alone breaks one, recomputed with RNEA by :func:`raised_utilisation`); the
+    fixed nodes keep b_f (``verify`` does not check a box without a band); our own pass
+    agrees.
+    """
+    boxed, t_star, b_f = _fixed_box(irb3, thesis_joint_path(n), m)
     sol = time_optimal.solve(boxed)
     assert_verified(sol)
-    assert sum(joined) > 0  # a point set reversed by rounding was met (and joined)
     assert sol.profile is not None
     b = sol.profile.b
     assert t_star * (1 - 1e-9) <= sol.cycle_time <= t_star / np.sqrt(0.8) * (1 + 1e-9)
@@ -444,6 +445,40 @@ def test_toppra_with_speeds_fixed_on_the_first_nodes(
     own = topp.solve(boxed)
     assert own.ok, own.reason
     assert sol.cycle_time == pytest.approx(own.cycle_time, rel=1e-6)
+
+
+def test_toppra_with_every_fixed_set_reversed_by_rounding(
+        irb3: Robot, thesis_joint_path: Callable[[int], JointPath],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The reversal forced: every fixed node's set K_k = [b, b] handed on as
+    [b (1 + 4e-16), b] (2 ulps), on any CPU. Unjoined, toppra's forward pass fails
+    there (the failure of issue 17/18); joined, the answer is the one without the
+    forced reversal."""
+    from toppra.algorithm.reachabilitybased.reachability_algorithm import (
+        ReachabilityAlgorithm,
+    )
+
+    n, m = 41, 14
+    boxed, _, _ = _fixed_box(irb3, thesis_joint_path(n), m)
+    plain = time_optimal.solve(boxed)
+    assert_verified(plain)
+    raw = ReachabilityAlgorithm.compute_controllable_sets
+
+    def reversed_sets(self: ReachabilityAlgorithm, sdmin: float, sdmax: float) -> np.ndarray:
+        k_sets = np.array(raw(self, sdmin, sdmax), dtype=float)
+        top = k_sets[1:m, 1]
+        k_sets[1:m, 0] = top * (1.0 + 4e-16)
+        assert np.all(k_sets[1:m, 0] > k_sets[1:m, 1])
+        return k_sets
+
+    monkeypatch.setattr(ReachabilityAlgorithm, "compute_controllable_sets", reversed_sets)
+    joined = time_optimal.solve(boxed)
+    assert_verified(joined)
+    assert joined.cycle_time == pytest.approx(plain.cycle_time, rel=1e-12)
+    monkeypatch.setattr(time_optimal, "SET_ROUNDING", -1.0)  # the join off: as before
+    unjoined = time_optimal.solve(boxed)
+    assert unjoined.status is Status.INFEASIBLE
+    assert "toppra: Error: Unknown issue" in unjoined.reason
 
 
 def test_closed_sets_join_only_rounding_reversals() -> None:
