@@ -11,7 +11,7 @@ tool:
   payload_mass: 1.5 kg                 # the gripper
   payload_com: [0.0, 0.0, 50 mm]
 # Jerk: off (explicitly). With the IRB 1600's jerk estimates on (the default) this
-# program does not fit its takt: the jerk-limited controller-like run takes 20.35 s against
+# program does not fit its takt: the jerk-limited controller-like run takes 11.55 s against
 # the 7 s takt, and the three moves' jerk-limited minimum times plus the waits alone
 # are 7.57 s
 # (docs/programs.md, "Jerk in programs"), so the example keeps the takt of the cell and
