@@ -10,12 +10,11 @@ program:
   rapid: weld_cell.mod                 # also at examples/programs/weld_cell.mod
   routine: main
   takt: 40 s
-# Jerk: off (explicitly). With the IRB 1600's jerk estimates on (the default) this
-# program does not fit its takt: the jerk-limited controller-like run takes 41.74 s against
-# the 40 s takt
-# (docs/programs.md, "Jerk in programs"), so the example keeps the takt of the cell and
-# plans without jerk rows; the report and summary.json measure the cycle's sampled jerk
-# against the robot's limits and say by how much it exceeds them.
+# Jerk: off (explicitly). With the IRB 1600's jerk estimates on (the default) the
+# jerk-limited controller-like run takes 38.39 s of the 40 s takt and the plan saves
+# 5.66 %, but planning takes minutes (docs/programs.md, "Jerk in programs"), so the
+# example plans without jerk rows; the report and summary.json measure the cycle's
+# sampled jerk against the robot's limits and say by how much it exceeds them.
 limits: {jerk: off}
 energy_model: electrical
 cycle_time: {kind: industrial}
