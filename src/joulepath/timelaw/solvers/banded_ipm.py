@@ -190,6 +190,17 @@ class Options:
 #: 5 at N = 500 (62 → 57, two tightening rounds) (docs/jerk.md, ejerk).
 FLOOR_EXIT_WINDOW = 1
 
+#: With :attr:`Options.floor_exit` set, a barrier level above μ_min also ends (μ falls)
+#: where only the stationarity part of the error sits at its floor (at most
+#: ``floor_exit``, primal infeasibility and complementarity within ``tol``) and makes no
+#: new low over :data:`FLOOR_EXIT_WINDOW` iterations, not only where the whole error is
+#: acceptable: with jerk rows the |P| kinks' stationarity floor (1e-5 … 1e-4) lies
+#: above ``acceptable_tol``, so κμ was never reached and the level spent its budget.
+#: Measured on a fly-by of pick_place_program.yaml (N = 346, T = T_fix an equality):
+#: 290 iterations at μ = 2.3e-9 with the error at 1e-5 … 2e-4, then the iteration limit
+#: and the IPOPT fallback (docs/program_speed.md).
+FLOOR_LEVEL_STATIONARITY = True
+
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
 #: remedy of an indefinite Newton matrix (see solve). Partial lifts (1/16, 1/4, 1)
@@ -997,7 +1008,11 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         # With the floor exit on, a level whose error is acceptable but has made no new
         # low for FLOOR_EXIT_WINDOW iterations ends as well: its error floor lies above
         # κμ (N = 8000, jerk rows: 1.7e-7 at μ = 4e-9, the level's budget spent there).
-        floor_level = (opt.floor_exit is not None and not at_min and err <= opt.acceptable_tol
+        floor_level = (opt.floor_exit is not None and not at_min
+                       and (err <= opt.acceptable_tol
+                            or (FLOOR_LEVEL_STATIONARITY
+                                and last_parts[0] <= opt.floor_exit
+                                and max(last_parts[1], last_parts[2]) <= opt.tol))
                        and len(history) > FLOOR_EXIT_WINDOW
                        and min(history[-FLOOR_EXIT_WINDOW:])
                        > opt.progress_factor * min(history[:-FLOOR_EXIT_WINDOW]))
