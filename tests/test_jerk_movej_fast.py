@@ -13,8 +13,10 @@ import numpy as np
 import pytest
 
 from joulepath import JointPath
+from joulepath.profile import Profile
 from joulepath.robots import irb1600
 from joulepath.timelaw import CycleTime, Problem
+from joulepath.timelaw.jerk import jerk_utilisation
 from joulepath.timelaw.methods import energy_optimal
 from joulepath.timelaw.methods.tmin import minimum_time_of
 
@@ -60,3 +62,56 @@ def test_a_ramp_to_a_near_zero_speed_cap_stays_within_it() -> None:
     reached = b[np.isfinite(b)]
     assert b[0] == 0.0 and np.all(np.diff(reached) >= 0.0)
     assert np.all(reached <= target)
+
+
+def test_a_flyby_into_pinned_speeds_starts_from_the_jerk_limited_law_at_ipopts_energy(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # A fly-by into a process line: the band pins the speeds of the path's last fifth
+    # (here to the jerk-limited time-optimal law's own speeds there, so that law is this
+    # problem's T_min law too), a floor of 1 % of its top speed elsewhere. The
+    # second-order law slowed to T (b = max(c b*, b_lo)) steps at the pinned edge, and
+    # the interior-point method stagnated from starts that far outside the jerk rows
+    # (pick_place_program.yaml's fly-bys, docs/program_speed.md); the jerk-limited law
+    # slowed smoothly stays near them.
+    from joulepath.timelaw.path_box import PathBox
+    from joulepath.timelaw.solvers._nlp import PathNLP
+
+    robot = irb1600()
+    n = 40
+    q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+    q1 = np.radians([40.0, 10.0, 5.0, 0.0, 30.0, 0.0])
+    jp = JointPath.from_waypoints(np.array([q0, q1]), n=n)
+    free = Problem.from_path(robot, jp, boundary="rest", jerk_max=robot.limits.jerk)
+    law = minimum_time_of(free, jerk=True)
+    assert law.t_min is not None and law.profile is not None
+    b = law.profile.b
+    pinned = np.arange(n) >= int(0.8 * n)
+    lo = np.where(pinned, b, (0.01 * np.sqrt(np.max(b))) ** 2)
+    hi = np.where(pinned, b, np.inf)
+    lo[0] = hi[0] = 0.0
+    banded = free.with_(path_box=PathBox(lo, hi, band_min=np.sqrt(lo), band_max=np.sqrt(hi)))
+    real = energy_optimal.known_minimum_time
+    # the caller's cached T_min law, as a program's front has it (computing it for the
+    # banded problem costs ~4 s here)
+    monkeypatch.setattr(energy_optimal, "known_minimum_time",
+                        lambda p, jerk=True: law if jerk else real(p, jerk=False))
+    p = banded.with_(cycle_time=CycleTime.fixed(1.3 * law.t_min))
+    v_lo, v_hi = PathNLP.speed_box(p)
+    start = energy_optimal._jerk_start(p, v_lo, v_hi)
+    assert start is not None
+    assert np.all(start >= v_lo) and np.all(start <= v_hi)
+    assert Profile(p.s, start**2).times[-1] == pytest.approx(1.3 * law.t_min, rel=1e-9)
+    slowed = energy_optimal._time_optimal_start(p)
+    assert slowed is not None
+    # measured 3.9 against 31.6 × the rows' bounds
+    assert np.max(jerk_utilisation(p, start)) < 0.25 * np.max(jerk_utilisation(p, slowed))
+
+    sol = energy_optimal.solve(p, fallback=False)
+    assert sol.ok and sol.info.get("backend") == "fast", sol.reason
+    assert sol.info.get("fast_start") == "jerk_time_optimal"
+    state = sol.info["ipm_state"]
+    rows = ((set(state["jerk_joints"].tolist()), state["jerk_scale"]) if "jerk_scale" in state
+            else (set(range(p.robot.dof)), np.ones((p.path.n, p.robot.dof))))
+    ref = energy_optimal._solve_ipopt(p, jerk_fixed=rows)
+    assert ref.ok, ref.reason
+    assert sol.energy == pytest.approx(ref.energy, rel=1e-6)

@@ -260,7 +260,12 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     t_start = time.perf_counter()
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
-    if warm_start is None and banded_ipm.SCALED_START:
+    first = "guess"
+    if warm_start is None and JERK_START and problem.jerk_max is not None:
+        js = _jerk_start(problem, lo, hi)
+        if js is not None:
+            v0, first = js, "jerk_time_optimal"
+    if first == "guess" and warm_start is None and banded_ipm.SCALED_START:
         v0 = banded_ipm.scaled_start(problem, v0, lo, hi)
     cold = warm_start is None and warm_state is None and structure is None
     try:
@@ -269,6 +274,7 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
             att = hinted
         else:
             att = _attempt(problem, v0, lo, hi, smoothing, structure, warm_state)
+            att.start = first
             if hinted is not None:  # its iterations count
                 att.spent_after(hinted)
         if not att.success and TIME_OPTIMAL_START and warm_start is None:
@@ -279,10 +285,11 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 again = _attempt(problem, start, lo, hi, smoothing, structure, None)
                 again.start = "time_optimal"
                 again.spent_after(att)
-                again.message += f" (from the constant-speed start: {att.message})"
+                named = "constant-speed" if first == "guess" else "jerk-limited time-optimal"
+                again.message += f" (from the {named} start: {att.message})"
                 att = again
         if att.success and problem.jerk_max is not None:
-            start = v0 if att.start == "guess" else _time_optimal_start(problem)
+            start = v0 if att.start == first else _time_optimal_start(problem)
             _tighten_jerk(problem, att, v0 if start is None else start, lo, hi, smoothing)
     except banded_ipm.Unsupported as e:
         return None, f"not supported by the fast solver: {e}"
@@ -348,24 +355,48 @@ def _accept_jerk(problem: Problem, st: banded_ipm.Structure, res: banded_ipm.Res
 
     Only where the jerk rows are written, the answer stands at the acceptable tolerance
     or stagnated at the last barrier level, its stationarity error is at most
-    :data:`JERK_FLOOR_ERROR`, its primal infeasibility and complementarity at most
-    :data:`JERK_FEASIBLE`, and a fixed cycle time holds (a first solve's T ≤ T_fix row
-    could still be slack).
+    :data:`JERK_FLOOR_ERROR`, its complementarity at most :data:`JERK_FEASIBLE`, a fixed
+    cycle time holds to 1e-6 relative (a first solve's T ≤ T_fix row could still be
+    slack), and its primal infeasibility is at most :data:`JERK_FEASIBLE` or, where that
+    residual is the equality T = T_fix's, the limit and jerk rows themselves hold to
+    JERK_FEASIBLE (:func:`_rows_violation`). A fly-by of pick_place_program.yaml at its
+    own time (N = 346, T = 3.77 s, the equality written): stationarity 1.2e-5, the
+    rows within their bounds, T off by 1.05e-8 relative; its short steps did not close
+    that, and at 1.1e-8 the answer was refused, then the iteration limit of two more
+    starts and the IPOPT fallback (19 s).
     """
     if not (JERK_ACCEPTABLE and st.jerk is not None and st.jerk.r and not res.success):
         return
     at_floor = res.message == "converged to the acceptable tolerance only" or (
         res.message.startswith("stagnated") and res.mu <= 1e-10)
     dual, primal, comp = res.error_parts
-    if not at_floor or dual > JERK_FLOOR_ERROR or max(primal, comp) > JERK_FEASIBLE:
+    if not at_floor or dual > JERK_FLOOR_ERROR or comp > JERK_FEASIBLE:
         return
     ct = problem.cycle_time
     if ct.kind == "fixed" and ct.value is not None and \
             abs(st.cycle_time(res.v) / ct.value - 1.0) > 1e-6:
         return
+    if primal > JERK_FEASIBLE and _rows_violation(st, res.v) > JERK_FEASIBLE:
+        # the primal part may be the equality T = T_fix alone (its residual at 1e-8
+        # relative, checked to 1e-6 above); the limits themselves must hold
+        return
     res.success = True
     res.message = (f"converged to the acceptable tolerance (jerk rows, stationarity "
                    f"{dual:.1e}, primal {primal:.0e}, complementarity {comp:.0e})")
+
+
+def _rows_violation(st: banded_ipm.Structure, v: np.ndarray) -> float:
+    """How far speeds v (N,) [m/s] leave the structure's limit and jerk rows (|r| ≤ 1).
+
+    0 inside; the largest |r| − 1 beyond (rows scaled to their bounds, as the solver
+    writes them). A fixed T's equality residual is not part of it (see
+    :func:`_accept_jerk`).
+    """
+    b = np.maximum(np.asarray(v, dtype=float), 0.0) ** 2
+    worst = float(np.max(np.abs(st.row_values(b)), initial=0.0))
+    if st.jerk is not None and st.jerk.r:
+        worst = max(worst, float(np.max(np.abs(st.jerk.values(b)), initial=0.0)))
+    return max(worst - 1.0, 0.0)
 
 
 #: With jerk rows, the first solve's stall window (iterations of a flat error before
@@ -415,6 +446,98 @@ def _jerk_options(problem: Problem, st: banded_ipm.Structure,
                                mu_min=max(options.mu_min, floor / mu_unit))
 
 
+#: With jerk rows, the T = T_fix equality solve (where the energy falls with speed, the
+#: electrical model's drive losses) gets the first solve's jerk settings
+#: (:func:`_jerk_options`: the floor exit, the absolute μ_min) on top of
+#: :data:`banded_ipm.EQUALITY_OPTIONS`. Without them it ran on past the |P| kinks'
+#: stationarity floor: a fly-by of pick_place_program.yaml (N = 346, 1.3 T_min) spent
+#: 400 iterations at its floor (stationarity 1e-5, primal 5e-9) and ended at the
+#: iteration limit, then the IPOPT fallback. Grids below
+#: :data:`banded_ipm.COARSE_FROM` only (finer ones keep the coarse-grid continuation).
+JERK_EQUALITY = True
+
+
+def _jerk_equality_options(problem: Problem, st: banded_ipm.Structure
+                           ) -> banded_ipm.Options | None:
+    """The equality solve's options where jerk rows are written (see :data:`JERK_EQUALITY`).
+
+    None (the solver's default, :func:`banded_ipm._solve_equality`) without jerk rows,
+    with JERK_EQUALITY off or on a grid of :data:`banded_ipm.COARSE_FROM` points or more.
+    """
+    if not (JERK_EQUALITY and JERK_ACCEPTABLE and st.jerk is not None and st.jerk.r
+            and problem.path.n < banded_ipm.COARSE_FROM):
+        return None
+    return _jerk_options(problem, st, banded_ipm.EQUALITY_OPTIONS)
+
+
+#: Where a tightening round from the attempt's start does not converge, solve it once
+#: more from the last answer (which meets every row but the few tightened ones, by a
+#: few per cent there, late in the rounds).
+TIGHTEN_FROM_LAST = True
+
+
+#: Solve a tightening round first from the last answer with its duals, the barrier
+#: restarted at :data:`TIGHTEN_WARM_MU` (per interval of a 1000-interval grid, as the
+#: solver's μ): the rows changed at a few nodes only, and a cold solve from the start
+#: spent its 80-300 iterations walking the whole barrier path again. Measured on the
+#: fly-bys of pick_place_program.yaml at their own time (N = 223 / 346, 1.3 T_min, four
+#: problems): 0.34 / 3.46 / 1.30 s CPU → 0.18 / 2.12 / 0.60 s for three, 0.91 → 1.16 s
+#: for one, the answers within 1.1e-8 of IPOPT's on the same rows. Where it does not
+#: converge, the round is solved cold as before.
+TIGHTEN_WARM = True
+TIGHTEN_WARM_MU = 1e-8
+
+
+def _warm_round(problem: Problem, st: banded_ipm.Structure, res: banded_ipm.Result,
+                senses: int, lo: np.ndarray, hi: np.ndarray, smoothing: float
+                ) -> banded_ipm.Result | None:
+    """A tightening round solved from the last answer ``res``, warm (:data:`TIGHTEN_WARM`).
+
+    The barrier restarts at :data:`TIGHTEN_WARM_MU` (per interval of a 1000-interval
+    grid) or the answer's own μ if higher; the cycle time is written as the last solve
+    that answered wrote it (``senses`` 2: the equality T = T_fix, with
+    :func:`_jerk_equality_options`; else T ≤ T_fix, which must then bind). The caller
+    counts the work and, where it did not converge, solves the round cold.
+
+    Returns:
+        The result (successful or not), or None where it is not tried (no duals kept, a
+        free cycle time, no jerk options).
+    """
+    if not res.state or "z" not in res.state:
+        return None
+    fixed = problem.cycle_time.kind == "fixed" and problem.cycle_time.value is not None
+    if not fixed:
+        return None
+    n = problem.path.n
+    mu_unit = min(1.0, banded_ipm.Options().mu_intervals / max(n - 1, 1))
+    warm = dict(res.state)
+    warm["mu"] = np.array(max(float(res.state["mu"]), TIGHTEN_WARM_MU * mu_unit))
+    if senses == 2:
+        opts = _jerk_equality_options(problem, st)
+        if opts is None:
+            return None
+        sense = 0.0
+    else:
+        opts = _jerk_options(problem, st, banded_ipm.FIRST_OPTIONS)
+        sense = 1.0
+    if opts is None:
+        return None
+    opts = dataclasses.replace(opts, time_exit=None)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        try:
+            out = banded_ipm._exact(banded_ipm.solve(
+                problem, st, np.maximum(res.v, 0.0), lo, hi, smoothing=smoothing,
+                sense=sense, options=opts, warm=warm))
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+            return None
+    _accept_jerk(problem, st, out)
+    if out.success and sense > 0 and abs(st.cycle_time(out.v) / float(
+            problem.cycle_time.value) - 1.0) > 1e-6:  # type: ignore[arg-type]
+        out.success = False
+        out.message = "the cycle-time row does not bind"
+    return out
+
+
 def _tighten_jerk(problem: Problem, att: _Attempt, v0: np.ndarray, lo: np.ndarray,
                   hi: np.ndarray, smoothing: float) -> None:
     """Tighten the jerk rows where the sampled jerk exceeds a limit, and solve again.
@@ -461,16 +584,39 @@ def _tighten_jerk(problem: Problem, att: _Attempt, v0: np.ndarray, lo: np.ndarra
             rows = (set(st.limit_rows) if st.limit_rows is not None else _all_rows(problem))
             st = banded_ipm.Structure(problem, rows | {("jerk", j) for j in need})
         st = st.with_jerk_scale(problem, scale)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            res2, att.senses = banded_ipm.solve_time_law(
-                problem, st, v0, lo, hi, smoothing=smoothing,
-                options=_jerk_options(problem, st, options))
-        _accept_jerk(problem, st, res2)
-        att.iterations += res2.iterations
-        att.ipm_time += res2.solve_time
-        att.rounds += 1
+        starts = [("the start", v0)]
+        if TIGHTEN_FROM_LAST:
+            last = ("the last answer", np.maximum(res.v, 0.0))
+            starts = [*starts, last]
+        tried = []
+        warm_eq = _warm_round(problem, st, res, att.senses, lo, hi, smoothing) \
+            if TIGHTEN_WARM else None
+        if warm_eq is not None:
+            att.iterations += warm_eq.iterations
+            att.ipm_time += warm_eq.solve_time
+            att.rounds += 1
+            if not warm_eq.success:
+                tried.append(f"warm from the last answer: {warm_eq.message}")
+                warm_eq = None
+        for label, start in ([] if warm_eq is not None else starts):
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                res2, senses = banded_ipm.solve_time_law(
+                    problem, st, start, lo, hi, smoothing=smoothing,
+                    options=_jerk_options(problem, st, options),
+                    equality_options=_jerk_equality_options(problem, st))
+            _accept_jerk(problem, st, res2)
+            att.iterations += res2.iterations
+            att.ipm_time += res2.solve_time
+            att.rounds += 1
+            att.senses = senses
+            if res2.success:
+                break
+            tried.append(f"from {label}: {res2.message}")
+        if warm_eq is not None:
+            res2, label = warm_eq, "the last answer, warm"
+        again = f", from {label} ({'; '.join(tried)})" if tried and res2.success else ""
         att.res, att.structure = res2, st
-        att.message = f"{res2.message} (jerk rows tightened, round {att.rounds})"
+        att.message = f"{res2.message} (jerk rows tightened, round {att.rounds}{again})"
         if not res2.success:
             return
     att.res.success = False
@@ -533,7 +679,8 @@ def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
             try:
                 res, out.senses = banded_ipm.solve_time_law(
                     problem, st, v0, lo, hi, smoothing=smoothing, warm=warm_state,
-                    options=_jerk_options(problem, st, options))
+                    options=_jerk_options(problem, st, options),
+                    equality_options=_jerk_equality_options(problem, st))
                 _accept_jerk(problem, st, res)
                 out.iterations += res.iterations
                 out.ipm_time += res.solve_time
@@ -612,7 +759,7 @@ def _hinted(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     if not USE_FLOOR_HINT or reuse is None or reuse.floor_hint is None:
         return None
     kind, options, eq_options = reuse.floor_hint
-    start = v0 if kind == "guess" else _time_optimal_start(problem)
+    start = v0 if kind in ("guess", "jerk_time_optimal") else _time_optimal_start(problem)
     if start is None:
         return None
     st = reuse.fast_structure()
@@ -643,6 +790,112 @@ def _beyond_the_band(problem: Problem) -> str:
         return (f"cycle time {ct.value:.6g} s is above the slowest law the process speed "
                 f"band allows ({slowest:.6g} s at the band's minimum)")
     return ""
+
+
+#: With jerk rows and a fixed T, start the fast solver from the *jerk-limited*
+#: time-optimal law (:func:`~joulepath.timelaw.methods.tmin.minimum_time_of` with jerk,
+#: where a caller already computed it: a program's fronts do) slowed to T by a smooth
+#: time warp (:func:`_jerk_start`), which keeps its jerk near the rows, instead of the
+#: constant-speed guess or the second-order law slowed to T: those violate the jerk rows
+#: many times over, and the interior-point method, whose slacks then start far outside
+#: the rows, stagnated at the first barrier level. Measured on the fly-by moves of
+#: pick_place_program.yaml at their own time (N = 223, 1.3 T_min): the rows at 37.9 ×
+#: (guess) and 21.8 × (second-order law slowed, a step at the process band's edge) at the
+#: start, both stagnated at μ = 1e-5 and fell back to IPOPT; from this start (2.1 ×) the
+#: first solve and 6 tightening rounds converged (bench/diag_program_jerk_solves.py,
+#: docs/program_speed.md). False: the starts as before.
+JERK_START = True
+
+#: Widths δ of the slow-down's edges tried in turn (fractions of a run of free nodes, see
+#: :func:`_jerk_start`): 1/2 is a bump over the whole run; narrower edges slow more of
+#: it (a plateau at the floor), where a long T asks for it.
+JERK_START_WIDTHS = (0.5, 0.25, 0.125, 0.0625, 0.03125)
+
+
+def _jerk_start(problem: Problem, lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
+    """Speeds (N,) of the jerk-limited time-optimal law slowed smoothly to T, or None.
+
+    v = (1 − c w) v* + c w f on each run of free nodes: v*(s) the jerk-limited T_min law
+    (only if already computed: :func:`~joulepath.timelaw.methods.tmin.known_minimum_time`),
+    f the run's highest speed floor, w(σ) = S(σ/δ) S((1 − σ)/δ) a plateau over the run
+    (σ its progress, S the smoothstep 10x³ − 15x⁴ + 6x⁵ clipped to [0, 1], flat to second
+    order where the run meets a node the speed box fixes: rest ends, a process band's
+    pinned speeds), c ∈ [0, 1) by bisection so that the law lasts T, δ = 1/2 (a bump) or
+    narrower (1/4 … 1/32) where a bump cannot slow it enough. The slow-down is smooth in
+    s, so the law's jerk stays near v*'s (which meets the rows), unlike a uniform
+    slow-down clipped at a band's floor; a blend of v* and f it stays above every floor.
+    None: rest-to-rest moves only; no fixed T, no known jerk-limited law, T below its
+    T_min or beyond what the floors allow.
+
+    Args:
+        problem: the problem (fixed T, jerk limits).
+        lo: lower speed bounds (N,) [m/s].
+        hi: upper speed bounds (N,) [m/s].
+    """
+    ct = problem.cycle_time
+    if ct.kind != "fixed" or ct.value is None or problem.boundary != "rest":
+        return None
+    m = known_minimum_time(problem, jerk=True)
+    if m is None or m.t_min is None or m.profile is None or ct.value < m.t_min:
+        return None
+    s = problem.s
+    if m.profile.b.shape != s.shape:
+        return None
+    v_star = np.clip(np.sqrt(np.maximum(m.profile.b, 0.0)), lo, hi)
+    fixed = lo >= hi
+    n = s.size
+    runs: list[tuple[int, int]] = []
+    k = 0
+    while k < n:
+        if fixed[k]:
+            k += 1
+            continue
+        a = k
+        while k < n and not fixed[k]:
+            k += 1
+        runs.append((a, k - 1))  # a free run a..k-1 between fixed nodes (or the ends)
+    if not runs:
+        return None
+    floor = np.zeros(n)
+    for a, b in runs:
+        floor[a:b + 1] = float(np.max(lo[a:b + 1]))
+    ds2 = 2.0 * np.diff(s)
+    t_fix = float(ct.value)
+
+    def smoothstep(x: np.ndarray) -> np.ndarray:
+        x = np.clip(x, 0.0, 1.0)
+        return x**3 * (10.0 - 15.0 * x + 6.0 * x**2)
+
+    for delta in JERK_START_WIDTHS:
+        w = np.zeros(n)
+        for a, b in runs:
+            if a == 0 or b == n - 1:
+                w[a:b + 1] = 1.0
+                continue
+            sig = (s[a:b + 1] - s[a - 1]) / (s[b + 1] - s[a - 1])
+            w[a:b + 1] = smoothstep(sig / delta) * smoothstep((1.0 - sig) / delta)
+
+        def law(c: float, w: np.ndarray = w) -> np.ndarray:
+            return np.clip((1.0 - c * w) * v_star + c * w * floor, lo, hi)
+
+        def duration(c: float) -> float:
+            v = law(c)
+            with np.errstate(divide="ignore"):
+                return float(np.sum(ds2 / (v[:-1] + v[1:])))
+
+        c_lo, c_hi = 0.0, 1.0 - 1e-12
+        if duration(c_hi) < t_fix:
+            continue
+        for _ in range(60):
+            mid = 0.5 * (c_lo + c_hi)
+            if duration(mid) < t_fix:
+                c_lo = mid
+            else:
+                c_hi = mid
+        v = law(c_hi)
+        if abs(duration(c_hi) / t_fix - 1.0) <= 1e-9:
+            return v
+    return None
 
 
 def _time_optimal_start(problem: Problem) -> np.ndarray | None:
