@@ -36,7 +36,7 @@ import numpy as np
 from bench_program_jerk import variant
 
 from joulepath.commands.program import run_program
-from joulepath.timelaw.methods import energy_optimal
+from joulepath.timelaw.methods import energy_optimal, tmin
 from joulepath.timelaw.methods.tmin import known_minimum_time
 
 LOG: list[dict[str, Any]] = []
@@ -86,10 +86,29 @@ def _wrapped(dump: Path | None, check: bool) -> Any:
     return solve
 
 
+TMIN_CPU = [0.0, 0]
+
+
+def _timed_topp() -> None:
+    """Count the CPU of the time-optimal passes behind T_min (tmin's cache misses)."""
+    inner = tmin.topp.solve
+
+    def solve(problem: Any, *a: Any, **kw: Any) -> Any:
+        c0 = time.process_time()
+        try:
+            return inner(problem, *a, **kw)
+        finally:
+            TMIN_CPU[0] += time.process_time() - c0
+            TMIN_CPU[1] += 1
+
+    tmin.topp.solve = solve  # type: ignore[assignment]
+
+
 def main(path: str, dump: Path | None, check: bool) -> None:
     if dump is not None:
         dump.mkdir(parents=True, exist_ok=True)
     energy_optimal.solve = _wrapped(dump, check)  # type: ignore[assignment]
+    _timed_topp()
     with tempfile.TemporaryDirectory() as tmp:
         scenario = variant(path, Path(tmp), own_time=True, jerk_off=False)
         t0, c0 = time.perf_counter(), time.process_time()
@@ -104,6 +123,8 @@ def main(path: str, dump: Path | None, check: bool) -> None:
           f"{plan.cycle_time:.3f} s; {len(LOG)} solves")
     for k, c in sorted(by.items()):
         print(f"  asked {k[0]} answered by {k[1]}: {c} solves, {cpu_by[k]:.1f} s CPU")
+    print(f"  T_min passes (tmin's time-optimal pass, jerk post-pass included): "
+          f"{TMIN_CPU[1]}, {TMIN_CPU[0]:.1f} s CPU")
     if CHECKS:
         gaps = np.array(CHECKS)
         print(f"  fast against IPOPT on the same rows: {gaps.size} solves, relative energy "
