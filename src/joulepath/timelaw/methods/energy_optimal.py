@@ -114,6 +114,8 @@ class Reuse:
         floor_hint: how the last point was answered when it took the floor retry (see
             :data:`FLOOR_MU_MIN`): its start and settings, tried first on the next
             point (:data:`USE_FLOOR_HINT`).
+        jerk_laws: (T, speeds (N,) [m/s]) of the points the fast solver answered with
+            jerk rows, for the next points' start (:data:`JERK_START_NEIGHBOUR`).
     """
 
     problem: Problem
@@ -121,6 +123,7 @@ class Reuse:
     nlps: dict[tuple[object, ...], PathNLP] = dataclasses.field(default_factory=dict)
     share_structure: bool = False
     floor_hint: tuple[str, banded_ipm.Options, banded_ipm.Options] | None = None
+    jerk_laws: list[tuple[float, np.ndarray]] = dataclasses.field(default_factory=list)
 
     def check(self, problem: Problem) -> None:
         """Raise InvalidInput unless ``problem`` differs from :attr:`problem` in T only."""
@@ -262,7 +265,7 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
     first = "guess"
     if warm_start is None and JERK_START and problem.jerk_max is not None:
-        js = _jerk_start(problem, lo, hi)
+        js = _jerk_start(problem, lo, hi, reuse)
         if js is not None:
             v0, first = js, "jerk_time_optimal"
     if first == "guess" and warm_start is None and banded_ipm.SCALED_START:
@@ -296,6 +299,9 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     if reuse is not None and cold:
         reuse.floor_hint = ((att.start, *att.floor) if att.success and att.floor is not None
                             else None)
+    if (JERK_START_NEIGHBOUR and reuse is not None and att.success and att.res is not None
+            and problem.jerk_max is not None and problem.cycle_time.value is not None):
+        reuse.jerk_laws.append((float(problem.cycle_time.value), np.maximum(att.res.v, 0.0)))
     if att.fatal:
         return None, att.fatal
     res, st, iterations, rounds, ipm_time, senses = (att.res, att.structure, att.iterations,
@@ -806,17 +812,27 @@ def _beyond_the_band(problem: Problem) -> str:
 #: docs/program_speed.md). False: the starts as before.
 JERK_START = True
 
+#: In a Pareto front (a :class:`Reuse`), the warp of :func:`_jerk_start` starts from the
+#: fast answer of the nearest point at or below T already solved (its law meets the
+#: rows after its tightening rounds, and lies nearer this point's optimum) instead of
+#: the T_min law. pick_place_program.yaml at its own time: its 24 fly-by solves 35.5 →
+#: 26.7 s CPU, the plan 52.1 → 43.7 s (docs/program_speed.md).
+JERK_START_NEIGHBOUR = True
+
 #: Widths δ of the slow-down's edges tried in turn (fractions of a run of free nodes, see
 #: :func:`_jerk_start`): 1/2 is a bump over the whole run; narrower edges slow more of
 #: it (a plateau at the floor), where a long T asks for it.
 JERK_START_WIDTHS = (0.5, 0.25, 0.125, 0.0625, 0.03125)
 
 
-def _jerk_start(problem: Problem, lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
+def _jerk_start(problem: Problem, lo: np.ndarray, hi: np.ndarray,
+                reuse: Reuse | None = None) -> np.ndarray | None:
     """Speeds (N,) of the jerk-limited time-optimal law slowed smoothly to T, or None.
 
     v = (1 − c w) v* + c w f on each run of free nodes: v*(s) the jerk-limited T_min law
-    (only if already computed: :func:`~joulepath.timelaw.methods.tmin.known_minimum_time`),
+    (only if already computed: :func:`~joulepath.timelaw.methods.tmin.known_minimum_time`;
+    with ``reuse``, the fast answer of the nearest point at or below T already solved,
+    :data:`JERK_START_NEIGHBOUR`),
     f the run's highest speed floor, w(σ) = S(σ/δ) S((1 − σ)/δ) a plateau over the run
     (σ its progress, S the smoothstep 10x³ − 15x⁴ + 6x⁵ clipped to [0, 1], flat to second
     order where the run meets a node the speed box fixes: rest ends, a process band's
@@ -831,6 +847,7 @@ def _jerk_start(problem: Problem, lo: np.ndarray, hi: np.ndarray) -> np.ndarray 
         problem: the problem (fixed T, jerk limits).
         lo: lower speed bounds (N,) [m/s].
         hi: upper speed bounds (N,) [m/s].
+        reuse: the front's :class:`Reuse` (its ``jerk_laws``), or None.
     """
     ct = problem.cycle_time
     if ct.kind != "fixed" or ct.value is None or problem.boundary != "rest":
@@ -842,6 +859,10 @@ def _jerk_start(problem: Problem, lo: np.ndarray, hi: np.ndarray) -> np.ndarray 
     if m.profile.b.shape != s.shape:
         return None
     v_star = np.clip(np.sqrt(np.maximum(m.profile.b, 0.0)), lo, hi)
+    if JERK_START_NEIGHBOUR and reuse is not None:
+        below = [(t, v) for t, v in reuse.jerk_laws if t <= ct.value and v.shape == s.shape]
+        if below:
+            v_star = np.clip(max(below, key=lambda tv: tv[0])[1], lo, hi)
     fixed = lo >= hi
     n = s.size
     runs: list[tuple[int, int]] = []
