@@ -10,6 +10,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -307,3 +309,105 @@ def test_jerk_stage_from_toppra_without_its_dense_check_gives_the_same_optimum(
     assert fast.cycle_time == pytest.approx(checked.cycle_time, rel=1e-6)
     t_plain = time_optimal.solve(prob.with_(jerk_max=None)).cycle_time
     assert t_plain <= fast.cycle_time and t_plain <= checked.cycle_time
+
+
+def _program_move(tmp_path: Any, name: str, n: int) -> Problem:
+    """A move of pick_place_program.yaml with jerk on, its own time, parts of n points."""
+    import shutil
+    from pathlib import Path
+
+    from joulepath.commands.program import (
+        _cycle_time,
+        build_robot,
+        energy_model_of,
+        jerk_limits,
+        load_scenario,
+    )
+    from joulepath.program.baseline import baseline
+    from joulepath.program.load import load_program
+    from joulepath.program.resolve import resolve
+
+    src = Path(__file__).resolve().parents[1] / "scenarios" / "programs"
+    for f in src.iterdir():
+        if f.is_file():
+            shutil.copy(f, tmp_path / f.name)
+    text = (src / "pick_place_program.yaml").read_text().splitlines()
+    keep = [ln for ln in text if not ln.strip().startswith(("limits: {jerk: off}", "takt:"))]
+    scn = tmp_path / "pick_place_program.yaml"
+    scn.write_text("\n".join(keep) + "\n")
+    sc = load_scenario(scn)
+    prog = load_program(sc, scn.parent)
+    robot = build_robot(sc, scn.parent)
+    bl = baseline(resolve(prog, robot, n=n), energy_model_of(sc),
+                  cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed,
+                  jerk=jerk_limits(sc, robot))
+    move = next(m for m in bl.moves if m.move.name == name)
+    return move.problem.with_(cycle_time=CycleTime.free())
+
+
+def test_a_program_fly_by_is_answered_by_the_banded_stage_at_ipopts_minimum_time(
+        tmp_path: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    # pick_place_program's first fly-by (air0 + the kept process1, lo = hi on its 30
+    # nodes), parts of 30 points: from the uniform slow-down the first barrier level
+    # needs more than the solver's 25 iterations, the error falling all the way. The
+    # old budget (and the start clipped into the box alone) stagnated there and IPOPT
+    # answered. Oracle: IPOPT's post-pass from the same TOPP-RA profile (T within 1e-6
+    # or faster), the independent verification, the kept nodes exactly at their law.
+    from joulepath.timelaw.methods import topp
+
+    pr = _program_move(tmp_path, "air0+process1", 30)
+    box = pr.path_box
+    assert box is not None
+    fixed = box.b_lo == box.b_hi
+    assert fixed.sum() == 30 and not box.has_band
+    plain = topp.solve(pr.with_(jerk_max=None))
+    assert plain.profile is not None
+
+    def no_planner(problem: Problem) -> None:
+        raise AssertionError("the industrial start is tried on a box without a band")
+
+    monkeypatch.setattr(_time_ipm, "_industrial_start", no_planner)
+    with monkeypatch.context() as m:
+        m.setattr(_time_ipm, "MU_BUDGET", None)
+        m.setattr(_time_ipm, "JOIN_START", False)
+        old, old_info = _time_ipm.jerk_time_optimal(pr, plain.profile)
+    assert old is None and "25 iterations at mu" in old_info["jerk"]
+    fast, info = _time_ipm.jerk_time_optimal(pr, plain.profile)
+    assert fast is not None, info["jerk"]
+    ver = verify(pr, fast)
+    assert ver.passed, ver.violations
+    assert np.allclose(fast.b[fixed], box.b_lo[fixed], rtol=1e-12, atol=0.0)
+    monkeypatch.setattr(_topp_finish, "JERK_FAST", False)
+    ref, ref_info = _topp_finish.jerk_post_pass(pr, plain.profile)
+    assert ref is not None and "IPOPT" in ref_info["jerk"]
+    assert fast.cycle_time <= ref.cycle_time * (1.0 + 1e-6)
+
+
+def test_the_joined_start_holds_a_fixed_runs_speed_until_the_start_reaches_it() -> None:
+    # A start below a run of fixed nodes (lo = hi) on both sides of it. Oracles by
+    # construction: the fixed nodes at their value; each free neighbour at
+    # min(the run's edge value, top) until the first one the start reaches; every other
+    # node the start clipped; nowhere above top or the cap; without fixed nodes, the clip.
+    n = 12
+    lo = np.full(n, 0.1)
+    hi = np.full(n, 2.0)
+    lo[[0, -1]] = hi[[0, -1]] = 0.0
+    lo[5:8] = hi[5:8] = np.array([1.0, 1.1, 1.2])   # fixed: b = 1, 1.21, 1.44
+    top = np.array([0.0, 0.5, 1.5, 2.0, 3.0, 1.0, 1.21, 1.44, 1.3, 2.5, 0.9, 0.0])
+    b = 0.5 * top
+    v = _time_ipm.joined_start(b, lo, hi, top)
+    bj = v**2
+    assert np.allclose(bj[5:8], [1.0, 1.21, 1.44], rtol=1e-14)
+    # left of the run: hold 1.0 back while the start is below it (b = 1.5 at node 4)
+    assert bj[4] == pytest.approx(1.5)            # the start already above: untouched
+    # right: hold 1.44 capped by top (1.3 at node 8), node 9 reached (1.25 < 1.44 → 1.44)
+    assert bj[8] == pytest.approx(1.3)
+    assert bj[9] == pytest.approx(1.44)
+    assert bj[10] == pytest.approx(0.9)           # min(1.44, top) = top
+    assert bj[11] == 0.0
+    assert np.all(bj <= np.maximum(top, lo**2) * (1 + 1e-14)) and np.all(bj <= hi**2 + 1e-14)
+    np.testing.assert_allclose(bj[:4], np.clip(b[:4], lo[:4]**2, hi[:4]**2))
+    free_lo = np.full(n, 0.1)
+    free_lo[[0, -1]] = 0.0
+    np.testing.assert_array_equal(_time_ipm.joined_start(b, free_lo, hi, top),
+                                  np.clip(np.sqrt(b), free_lo, hi))

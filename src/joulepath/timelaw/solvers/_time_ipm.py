@@ -76,6 +76,19 @@ INTERIOR_PRESET: float | None = 0.9
 #: N = 1000: 1.5 → 1.8 saved 6 of 36 iterations at equal T (to 3e-11).
 MU_POWER: float | None = None
 
+#: Iterations one barrier level of the jerk-limited minimum-time solves may take
+#: (:attr:`banded_ipm.Options.mu_budget`, the solver's 25 otherwise; None: the
+#: solver's own). The stall rule (the error not halved over 8 iterations with a flat
+#: objective) still ends a level that makes no progress; this only lets one that does
+#: go on. The shipped programs' fly-bys start far from their optimum (the uniform
+#: slow-down of TOPP-RA's profile, 1.2–2 × the answer's T) and their first level, at
+#: μ = 1e-5, takes 31–42 iterations of steps cut to 0.04–0.3 by the rows, the error
+#: falling all the way: with 25 the solve stopped there ("stagnated (25 iterations at
+#: mu 1.0e-05 …)") and IPOPT answered, 0.6–6 s CPU a move (docs/jerk_time_optimal.md,
+#: "The jerk stage on the programs' moves"). The thesis circles never spend 25 at one
+#: level: their T and iterations are unchanged bit for bit.
+MU_BUDGET: int | None = 60
+
 
 def _solve(free: Problem, st: banded_ipm.Structure, v0: np.ndarray, lo: np.ndarray,
            hi: np.ndarray, options: banded_ipm.Options | None, preset: np.ndarray | None
@@ -89,6 +102,8 @@ def _solve(free: Problem, st: banded_ipm.Structure, v0: np.ndarray, lo: np.ndarr
     """
     if MU_POWER is not None:
         options = replace(options or banded_ipm.Options(), mu_power=MU_POWER)
+    if MU_BUDGET is not None:
+        options = replace(options or banded_ipm.Options(), mu_budget=MU_BUDGET)
     if preset is None or INTERIOR_PRESET is None:
         return banded_ipm.solve(free, st, v0, lo, hi, smoothing=0.0, options=options)
     inner = banded_ipm._interior_rows(free, st)
@@ -417,7 +432,8 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
             if fine_best is None or fine.cycle_time < fine_best.cycle_time:
                 fine_best, fine_w = fine, frac
         best, best_w = fine_best, fine_w
-    if problem.path_box is not None and np.any(problem.path_box.b_lo > 0):
+    box = problem.path_box
+    if box is not None and np.any(box.b_lo > 0) and (box.has_band or not INDUSTRIAL_BAND_ONLY):
         # A process band's floor: a uniform slow-down leaves the band, and the start
         # clipped back into it has a corner at every node it touches. The industrial
         # baseline (S-curve ramps, nominal speed inside the band) meets every limit.
@@ -445,6 +461,60 @@ def _inside(problem: Problem, st: banded_ipm.Structure, b: np.ndarray, *, strict
     if np.any(b > hi**2 * (1.0 + 1e-9)):
         return False
     return not strict or float(np.max(np.abs(st.row_values(b)))) <= 0.99
+
+
+#: Try the industrial law as a start (:func:`_industrial_start`) only where the path
+#: box's floor is a process band's (False: wherever the box has a floor, the first
+#: version). A fly-by's box has a floor without a band (its kept parts fixed, lo = hi,
+#: and its process parts' floor): on every jerk-on fly-by of the two shipped programs
+#: the industrial planner ran 244+ builds with their sampled-jerk checks and then failed
+#: (NaN ramp targets, a division by zero, "did not bring the law within the limits"),
+#: 2.8–19.6 s CPU of a stage that otherwise takes 0.1–0.4 s, and the joined start
+#: (:func:`joined_start`) converges there. On the glue bead's band it is the start
+#: taken (9–10 iterations, planner < 0.05 s).
+INDUSTRIAL_BAND_ONLY = True
+
+#: Join a start that the speed box's floor lifts (fixed nodes, lo = hi, or a floor)
+#: to its free neighbours (:func:`joined_start`) instead of clipping it alone (False:
+#: the first version).
+JOIN_START = True
+
+
+def joined_start(b: np.ndarray, lo: np.ndarray, hi: np.ndarray, top: np.ndarray
+                 ) -> np.ndarray:
+    """Start speeds v0 (N,) [m/s] from a start b (N,) [m²/s²] in the box [lo, hi] (N,).
+
+    A uniform slow-down leaves every node of the box's floor below it (a fly-by's kept
+    part, lo = hi, all of it); clipped back, the start drops from the floor to the
+    slowed law at the run's last node, a step in b whose acceleration and jerk rows miss
+    by 10–40 times their bounds (the fly-bys of the shipped programs) and from which the
+    banded solver's steps are cut to ~1e-3. Here each lifted run's edge speed is held
+    on its free neighbours instead — b_k = min(b_edge, top_k), top the TOPP-RA profile
+    (feasible under the second-order rows, inside the box) — until the start reaches
+    that level, so the join is a corner, not a step.
+    """
+    b = np.asarray(b, dtype=float)
+    floor, ceil = lo**2, hi**2
+    out = np.clip(b, floor, ceil)
+    # the fixed nodes the start lies below (a floor's runs stay clipped: on the glue
+    # bead's band, N = 200, the join made the solve from the slowed start stall)
+    raised = (b < floor) & (lo >= hi)
+    if not raised.any():
+        return np.sqrt(out)
+    n = b.shape[0]
+    edges = np.flatnonzero(np.diff(raised.astype(np.int8)))
+    for e in edges:
+        # e, e + 1 straddle a run's edge: walk from the lifted node into the free ones
+        src, step = (e, 1) if raised[e] else (e + 1, -1)
+        level = floor[src]
+        k = src + step
+        while 0 <= k < n and not raised[k]:
+            target = min(level, float(top[k]), float(ceil[k]))
+            if out[k] >= target:
+                break
+            out[k] = target
+            k += step
+    return np.sqrt(out)
 
 
 def _industrial_start(problem: Problem) -> Profile | None:
@@ -528,9 +598,15 @@ def jerk_time_optimal(problem: Problem, profile: Profile
     other_start = False  # a failed round retried from TOPP-RA's slowed profile
     per_round: list[int] = []
     res: banded_ipm.Result | None = None
+    join = JOIN_START  # off for the rest of the solve once a joined start failed
     while rounds < jerk.ROUNDS + 2:
         rounds += 1
         v0 = np.clip(np.sqrt(start.b), lo, hi)
+        joined = False
+        if join:
+            v_join = joined_start(start.b, lo, hi, profile.b)
+            joined = bool(np.any(v_join != v0))
+            v0 = v_join
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             try:
                 res = _solve(free, st, v0, lo, hi,
@@ -544,6 +620,14 @@ def jerk_time_optimal(problem: Problem, profile: Profile
             # interior rows of a joint whose node rows were left out: write them all
             node_rows = all_rows
             st = structure(scale)
+            continue
+        if not (res.success or res.message.startswith("converged to the acceptable")) \
+                and joined:
+            # the joined start failed: this round again from the start clipped alone
+            # (weld cell fly-by air11+pGrip on a 40-point part grid: from the joined
+            # start the error stays at 1.6, from the clipped one it converges)
+            join = False
+            rounds -= 1
             continue
         if not (res.success or res.message.startswith("converged to the acceptable")) \
                 and scale is not None and RESTART_FROM_ANSWER and not other_start:
