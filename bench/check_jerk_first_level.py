@@ -63,6 +63,9 @@ def cases(circles_only: bool) -> list[tuple[str, Problem]]:
 
 
 def main(circles_only: bool) -> None:
+    # the variants' budgets as written (since jstage the stage's MU_BUDGET overrides it;
+    # its joined start and band-only industrial start stay on)
+    _time_ipm.MU_BUDGET = None
     for name, pr in cases(circles_only):
         start = topp.solve(pr.with_(jerk_max=None)).profile
         assert start is not None
