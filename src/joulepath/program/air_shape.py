@@ -25,6 +25,7 @@ from joulepath.dynamics import PathDynamics
 from joulepath.errors import JoulepathError
 from joulepath.joint_path import JointPath
 from joulepath.placement.keepout import Box
+from joulepath.program.sticky import gave_up
 from joulepath.robot.robot import Robot
 from joulepath.timelaw.methods import energy_optimal
 from joulepath.timelaw.problem import CycleTime, Problem
@@ -33,8 +34,9 @@ from joulepath.timelaw.solution import Solution
 #: Initial simplex step of the offsets [rad].
 STEP = 0.05
 
-#: Once the fast solver fell back to IPOPT on one candidate, price the next ones with
-#: IPOPT directly (the neighbouring shapes are alike; the fallback would run it anyway).
+#: Once the fast solver fell back to IPOPT on :data:`joulepath.program.sticky.STICKY_AFTER`
+#: candidates in a row, price the next ones with IPOPT directly (the neighbouring shapes
+#: are alike; the fallback would run it anyway).
 STICKY_FALLBACK = True
 
 
@@ -135,6 +137,7 @@ def optimise_air(robot: Robot, q0: np.ndarray, q1: np.ndarray, duration: float,
     best: dict[str, object] = {}
     count = [0]
     backend = ["fast"]
+    run = [0]  # fallbacks in a row (joulepath.program.sticky)
 
     def waypoints(x: np.ndarray) -> np.ndarray:
         off = np.zeros((knots, dof))
@@ -152,8 +155,8 @@ def optimise_air(robot: Robot, q0: np.ndarray, q1: np.ndarray, duration: float,
                else energy_optimal.solve(prob, backend=backend[0]))
         if pricer is None and not sol.ok and backend[0] == "ipopt":  # the full chain
             sol = energy_optimal.solve(prob)
-        if STICKY_FALLBACK and sol.info.get("fallback_reason"):
-            backend[0] = "ipopt"  # the fast solver gave up on a neighbour: skip it
+        if gave_up(sol, run) and STICKY_FALLBACK:
+            backend[0] = "ipopt"  # the fast solver gave up on neighbours: skip it
         if not sol.ok:
             return 1e12
         e = float(sol.energy)

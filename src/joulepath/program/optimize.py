@@ -56,6 +56,7 @@ from joulepath.program.baseline import Baseline, MoveBaseline, SolvedMove, WaitB
 from joulepath.program.model import Process
 from joulepath.program.parallel import fork_map
 from joulepath.program.resolve import ResolvedMove
+from joulepath.program.sticky import gave_up
 from joulepath.timelaw.certificate.subgrid import subsample
 from joulepath.timelaw.methods import energy_optimal
 from joulepath.timelaw.methods.tmin import minimum_time
@@ -73,9 +74,10 @@ MAX_EXTENDED = 2
 #: 1.02-1.2 T_min against 0.07-0.3 s at 1.5-4 T_min.
 FRONT_START = 1.3
 
-#: After the fast solver fell back to IPOPT on a move, solve the move's further points
-#: with IPOPT directly (the answer the fallback gives, without the fast attempt first).
-#: Measured on pick_place_program.yaml (grid 100): its two descending process lines fell
+#: After the fast solver fell back to IPOPT on a move :data:`joulepath.program.sticky.
+#: STICKY_AFTER` times in a row, solve the move's further points with IPOPT directly
+#: (the answer the fallback gives, without the fast attempt first). Measured on
+#: pick_place_program.yaml (grid 100, jerk off): its two descending process lines fell
 #: back at every point (flat fronts: the fast solver stagnates on their degenerate
 #: optimum), 1.1-4.5 s CPU a point, most of it the fast attempt.
 STICKY_FALLBACK = True
@@ -272,6 +274,7 @@ class _Move:
         self.reuse = energy_optimal.Reuse(problem)
         self.solved: dict[float, Solution] = {}
         self.backend = "fast"
+        self.fallbacks = [0, 0]  # fallbacks in a row: full grid, search grid (sticky)
         # a fixed move keeps the controller's law: no front, so no T_min needed
         if state is not None:
             t_min = float(state["t_min"])  # type: ignore[arg-type]
@@ -307,7 +310,7 @@ class _Move:
         return {"t_min": self.t_min, "searched": self.coarse is not None,
                 "front": self.front, "solved": self.solved, "backend": self.backend,
                 "warm": self.warm, "coarse_solved": self.coarse_solved,
-                "coarse_backend": self.coarse_backend,
+                "coarse_backend": self.coarse_backend, "fallbacks": self.fallbacks,
                 "floor_hint": (self.reuse.floor_hint, None if self.coarse_reuse is None
                                else self.coarse_reuse.floor_hint)}
 
@@ -319,6 +322,7 @@ class _Move:
         self.warm = state["warm"]  # type: ignore[assignment]
         self.coarse_solved = state["coarse_solved"]  # type: ignore[assignment]
         self.coarse_backend = str(state["coarse_backend"])
+        self.fallbacks = list(state["fallbacks"])  # type: ignore[call-overload]
         # the floor retry's hint (energy_optimal.Reuse.floor_hint): the next solve of
         # the move tries it first, as in a serial run
         hints: tuple[Any, Any] = state["floor_hint"]  # type: ignore[assignment]
@@ -357,10 +361,12 @@ class _Move:
             fixed = self.problem.with_(cycle_time=CycleTime.fixed(key))
             start = self._start(key) if self.warm[0] else None
             sol = _solve_from(fixed, start, self.reuse, self.backend, self.warm)
-            if STICKY_FALLBACK and sol.info.get("fallback_reason"):
+            run = self.fallbacks[:1]
+            if gave_up(sol, run) and STICKY_FALLBACK:
                 # the fast solver gave up on this move: its next points go to the
                 # reference directly (what the fallback would run anyway)
                 self.backend = "ipopt"
+            self.fallbacks[0] = run[0]
             self.solved[key] = sol
         return self.solved[key]
 
@@ -402,8 +408,10 @@ class _Move:
         sol = energy_optimal.solve(fixed, reuse=self.coarse_reuse, backend=self.coarse_backend)
         if not sol.ok and self.coarse_backend == "ipopt":
             sol = energy_optimal.solve(fixed, reuse=self.coarse_reuse)
-        if STICKY_FALLBACK and sol.info.get("fallback_reason"):
+        run = self.fallbacks[1:]
+        if gave_up(sol, run) and STICKY_FALLBACK:
             self.coarse_backend = "ipopt"
+        self.fallbacks[1] = run[0]
         self.coarse_solved[float(t)] = sol
         return sol
 
@@ -729,16 +737,17 @@ def _warm_pricer(law: Profile, duration: float) -> Callable[[Problem], Solution]
 
     The candidates are neighbours of the straight line: its law is a near start. A
     failed warm attempt is followed by the cold chain (:func:`_solve_from`); once that
-    fell back to the reference, the next candidates go to it directly (as
-    :data:`joulepath.program.air_shape.STICKY_FALLBACK`).
+    fell back to the reference (:func:`joulepath.program.sticky.gave_up`), the next
+    candidates go to it directly (as :data:`joulepath.program.air_shape.STICKY_FALLBACK`).
     """
     backend = ["fast"]
     warm = [True]
+    run = [0]
 
     def price(problem: Problem) -> Solution:
         start = carried(law, problem.s, duration) if warm[0] else None
         sol = _solve_from(problem, start, backend=backend[0], warm=warm)
-        if STICKY_FALLBACK and sol.info.get("fallback_reason"):
+        if gave_up(sol, run) and STICKY_FALLBACK:
             backend[0] = "ipopt"
         return sol
 
@@ -749,16 +758,18 @@ def _neighbour_solver(duration: float) -> Callable[[Problem, Solution], Solution
     """Solve a shape candidate from a neighbour's law carried over to it (:func:`carried`).
 
     As :func:`_warm_pricer`: a failed warm attempt is followed by the cold chain, and
-    after one fell back to the reference the next candidates go to it directly.
+    once they fell back to the reference (:func:`joulepath.program.sticky.gave_up`) the
+    next candidates go to it directly.
     """
     backend = ["fast"]
     warm = [True]
+    run = [0]
 
     def solve(problem: Problem, near: Solution) -> Solution:
         law = near.profile
         start = carried(law, problem.s, duration) if warm[0] and law is not None else None
         sol = _solve_from(problem, start, backend=backend[0], warm=warm)
-        if STICKY_FALLBACK and sol.info.get("fallback_reason"):
+        if gave_up(sol, run) and STICKY_FALLBACK:
             backend[0] = "ipopt"
         return sol
 
