@@ -544,12 +544,23 @@ def _warm_round(problem: Problem, st: banded_ipm.Structure, res: banded_ipm.Resu
     return out
 
 
+#: Most tightening rounds of the fast solver's sampled-jerk loop (:func:`_tighten_jerk`):
+#: twice :data:`joulepath.timelaw.jerk.ROUNDS` (the reference's and the time-optimal
+#: post-pass's). Its rounds are warm and cheap (0.02-0.2 s at N = 346), and where 8 did
+#: not suffice the IPOPT fallback cost 8-20 s: the weld cell's N = 346 fly-by
+#: (process16+air17+pOutfeed, jerk on, its own time) needed 8-11 rounds at 6 of its 8
+#: front points; with 8, three fell back (weld_cell_program at its own time 59.7 s CPU),
+#: with 16 all 47 solves of the program were fast (18.7 s CPU, the plan's energy the
+#: same, 646.7086 J; bench/diag_program_jerk_solves.py).
+FAST_TIGHTEN_ROUNDS = 2 * jerk.ROUNDS
+
+
 def _tighten_jerk(problem: Problem, att: _Attempt, v0: np.ndarray, lo: np.ndarray,
                   hi: np.ndarray, smoothing: float) -> None:
     """Tighten the jerk rows where the sampled jerk exceeds a limit, and solve again.
 
     As the reference does (:func:`joulepath.timelaw.jerk.tighten`, at most
-    :data:`joulepath.timelaw.jerk.ROUNDS` solves): the rows model the jerk the
+    :data:`FAST_TIGHTEN_ROUNDS` solves): the rows model the jerk the
     controller samples; where the samples still exceed a limit the rows there are
     scaled down and the problem is solved again from the attempt's start v0 (N,)
     [m/s]. Not from the last answer: it violates the tightened rows by up to 75 %
@@ -574,7 +585,7 @@ def _tighten_jerk(problem: Problem, att: _Attempt, v0: np.ndarray, lo: np.ndarra
         banded_ipm.FIRST_OPTIONS if fixed else banded_ipm.Options(), stall_window=40,
         mu_budget=100, max_iter=200,
         mu_min=FLOOR_MU_MIN if FLOOR_MU_MIN is not None else banded_ipm.Options().mu_min)
-    for _ in range(jerk.ROUNDS):
+    for _ in range(FAST_TIGHTEN_ROUNDS):
         res = att.res
         if st.jerk is not None:
             res.state["jerk_scale"] = st.jerk.scale
@@ -626,7 +637,8 @@ def _tighten_jerk(problem: Problem, att: _Attempt, v0: np.ndarray, lo: np.ndarra
         if not res2.success:
             return
     att.res.success = False
-    att.message = f"sampled jerk still above a limit after {jerk.ROUNDS} tightening rounds"
+    att.message = (f"sampled jerk still above a limit after {FAST_TIGHTEN_ROUNDS} "
+                   "tightening rounds")
 
 
 @dataclasses.dataclass
