@@ -10,11 +10,9 @@ program:
   rapid: weld_cell.mod                 # also at examples/programs/weld_cell.mod
   routine: main
   takt: 40 s
-# Jerk: off (explicitly). With the IRB 1600's jerk estimates on (the default) the
-# jerk-limited controller-like run takes 38.39 s of the 40 s takt and the plan saves
-# 5.66 %, but planning takes minutes (docs/programs.md, "Jerk in programs"), so the
-# example plans without jerk rows; the report and summary.json measure the cycle's
-# sampled jerk against the robot's limits and say by how much it exceeds them.
-limits: {jerk: off}
+# Jerk: on (the default): every move is planned with the IRB 1600's jerk estimates, and
+# the jerk-limited controller-like run takes 38.39 s of the 40 s takt. `limits: {jerk:
+# off}` plans without jerk rows (a larger saving the controller could not run as
+# planned: docs/programs.md, "Jerk in programs").
 energy_model: electrical
 cycle_time: {kind: industrial}
