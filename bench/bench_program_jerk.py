@@ -10,8 +10,9 @@ Prints, per joint, the max |jerk| / limit, the time and the segment where it is,
 energies and the planning CPU time.
 
 Jerk is on by default for programs (each move planned with the robot's jerk limits).
-Under the IRB 1600's estimates the jerk-limited controller-like baseline is longer than
-the shipped takts (7 s, 40 s), which the planner refuses (exit 3); ``--own-time`` plans
+Under the IRB 1600's estimates the pick-and-place's jerk-limited controller-like
+baseline (11.55 s) is longer than its 7 s takt, which the planner refuses (exit 3; the
+weld cell's 38.39 s fits its 40 s); ``--own-time`` plans
 each program at its own cycle time instead (the ``takt:`` line dropped, in a temporary
 copy next to the files it names). ``--jerk-off`` adds ``limits: {jerk: off}`` (the
 planner before jerk rows).
