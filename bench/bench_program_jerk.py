@@ -70,8 +70,9 @@ def variant(path: str, tmp: Path, own_time: bool, jerk_off: bool) -> Path:
     for f in src.parent.iterdir():
         if f.is_file():
             shutil.copy(f, tmp / f.name)
-    # the shipped scenarios say `limits: {jerk: off}` (their takts do not fit the jerk
-    # estimates): dropped here, so the default run is jerk on and --jerk-off adds it back
+    # a shipped scenario may say `limits: {jerk: off}` (the pick-and-place: its takt does
+    # not fit the jerk estimates): dropped here, so the default run is jerk on and
+    # --jerk-off adds it back
     lines = [ln for ln in src.read_text().splitlines()
              if not ln.strip().startswith("limits: {jerk: off}")]
     if own_time:
