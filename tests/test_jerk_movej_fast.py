@@ -19,6 +19,7 @@ from joulepath.timelaw import CycleTime, Problem
 from joulepath.timelaw.jerk import jerk_utilisation
 from joulepath.timelaw.methods import energy_optimal
 from joulepath.timelaw.methods.tmin import minimum_time_of
+from joulepath.timelaw.solution import Solution
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +31,14 @@ def movej() -> Problem:
     return Problem.from_path(robot, jp, boundary="rest", jerk_max=robot.limits.jerk)
 
 
+def _ipopt_on_the_same_rows(p: Problem, sol: Solution) -> Solution:
+    """IPOPT's reference on the fast answer's final jerk rows (its joints and scales)."""
+    state = sol.info["ipm_state"]
+    rows = ((set(state["jerk_joints"].tolist()), state["jerk_scale"]) if "jerk_scale" in state
+            else (set(range(p.robot.dof)), np.ones((p.path.n, p.robot.dof))))
+    return energy_optimal._solve_ipopt(p, jerk_fixed=rows)
+
+
 @pytest.mark.parametrize("factor", [1.05, 2.5])
 def test_fast_jerk_movej_matches_ipopt_on_the_same_rows(movej: Problem, factor: float) -> None:
     # the jerk-limited minimum time (1.32 s; 0.52 s without jerk): below it the rows
@@ -39,10 +48,7 @@ def test_fast_jerk_movej_matches_ipopt_on_the_same_rows(movej: Problem, factor: 
     p = movej.with_(cycle_time=CycleTime.fixed(factor * t_min))
     sol = energy_optimal.solve(p, fallback=False)
     assert sol.ok and sol.info.get("backend") == "fast", sol.reason
-    state = sol.info["ipm_state"]
-    rows = ((set(state["jerk_joints"].tolist()), state["jerk_scale"]) if "jerk_scale" in state
-            else (set(range(p.robot.dof)), np.ones((p.path.n, p.robot.dof))))
-    ref = energy_optimal._solve_ipopt(p, jerk_fixed=rows)
+    ref = _ipopt_on_the_same_rows(p, sol)
     assert ref.ok, ref.reason
     assert sol.energy == pytest.approx(ref.energy, rel=1e-6)
     t_fix = p.cycle_time.value
@@ -109,9 +115,6 @@ def test_a_flyby_into_pinned_speeds_starts_from_the_jerk_limited_law_at_ipopts_e
     sol = energy_optimal.solve(p, fallback=False)
     assert sol.ok and sol.info.get("backend") == "fast", sol.reason
     assert sol.info.get("fast_start") == "jerk_time_optimal"
-    state = sol.info["ipm_state"]
-    rows = ((set(state["jerk_joints"].tolist()), state["jerk_scale"]) if "jerk_scale" in state
-            else (set(range(p.robot.dof)), np.ones((p.path.n, p.robot.dof))))
-    ref = energy_optimal._solve_ipopt(p, jerk_fixed=rows)
+    ref = _ipopt_on_the_same_rows(p, sol)
     assert ref.ok, ref.reason
     assert sol.energy == pytest.approx(ref.energy, rel=1e-6)
