@@ -143,12 +143,14 @@ def bench_program(a: argparse.Namespace) -> dict[str, Any]:
     robot = irb1600()
     model = Electrical(a.regeneration)
     c_res, w_res, res = _timed(lambda: resolve(program(), robot, n=a.grid))
-    c_bl, w_bl, own = _timed(lambda: baseline(res, model))
+    jerk = robot.limits.jerk if a.jerk else None
+    c_bl, w_bl, own = _timed(lambda: baseline(res, model, jerk=jerk))
     takt = own.cycle_time + a.takt_extra
-    bl = baseline(res, model, cycle_time=takt)
+    bl = baseline(res, model, cycle_time=takt, jerk=jerk)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; grid {a.grid}, "
           f"{len(res.moves)} moves, {len(res.waits)} waits, model electrical/"
-          f"{a.regeneration}, process speed {a.process_speed}, air budget {a.air_budget}")
+          f"{a.regeneration}, process speed {a.process_speed}, air budget {a.air_budget}, "
+          f"jerk {'on' if jerk is not None else 'off'}")
     print(f"resolve {c_res:.2f} s CPU ({w_res:.2f} wall), baseline {c_bl:.2f} s CPU "
           f"({w_bl:.2f} wall)")
     rows = []
@@ -171,7 +173,7 @@ def bench_program(a: argparse.Namespace) -> dict[str, Any]:
                     # (a scenario states it; here it was derived from the program's own
                     # time once, untimed, above)
                     r2 = resolve(program(), robot, n=a.grid)
-                    bl = baseline(r2, model, cycle_time=takt)
+                    bl = baseline(r2, model, cycle_time=takt, jerk=jerk)
                 c_e, w_e = _cpu() - c0, time.perf_counter() - w0
                 c, w, plan = _timed(lambda s=search, k=workers, b=bl: optimise(b, Options(
                     points=a.points, air_budget=max(a.air_budget, 1),
@@ -199,6 +201,7 @@ def bench_program(a: argparse.Namespace) -> dict[str, Any]:
         print(f"| {r['path']} | {r['cpu_s']:.2f} | {r['wall_s']:.2f} | {solves} | "
               f"{r['energy_J']:.4f} | {r['saving_pct']:.4f} | {split} |")
     return {"program": "bench_program.program() (10 moves, 2 waits)", "grid": a.grid,
+            "jerk": jerk is not None,
             "regeneration": a.regeneration, "takt_extra_s": a.takt_extra,
             "process_speed": a.process_speed, "air_budget": a.air_budget,
             "points": a.points, "resolve_cpu_s": c_res, "baseline_cpu_s": c_bl,
@@ -332,6 +335,9 @@ def main() -> None:
     ap.add_argument("--shapes-before", action="store_true",
                     help="also the default planner with Nelder-Mead shapes on one worker "
                          "(the planner before majorised shapes and workers)")
+    ap.add_argument("--jerk", action="store_true",
+                    help="plan with the robot's jerk limits (the CLI's default; off here, "
+                         "as the earlier rows were measured)")
     ap.add_argument("--end-to-end", action="store_true",
                     help="time resolve + baseline + optimise in every run")
     ap.add_argument("--compare", type=int, default=0,
