@@ -199,7 +199,13 @@ FLOOR_EXIT_WINDOW = 1
 #: Measured on a fly-by of pick_place_program.yaml (N = 346, T = T_fix an equality):
 #: 290 iterations at μ = 2.3e-9 with the error at 1e-5 … 2e-4, then the iteration limit
 #: and the IPOPT fallback (docs/program_speed.md).
-FLOOR_LEVEL_STATIONARITY = True
+#: **Off**: on the 3-DOF thesis circle at N = 30 with jerk rows (cyclic, the industrial
+#: cycle time; tests/test_place_output.py) it hurried the barrier down and the answer
+#: accepted at the floor (stationarity 6.8e-5) was 1.2e-5 above IPOPT's optimum (88.84658
+#: against 88.84551 J): a stationarity at 1e-5 … 1e-4 is not always the kinks' floor.
+#: Without it the pick-and-place fly-by falls back again (pick_place_program with jerk
+#: rows at its own time: 128 s CPU instead of 40 s); the weld cell's solves stay fast.
+FLOOR_LEVEL_STATIONARITY = False
 
 
 #: Fractions of the indefinite blocks' negative eigenvalues tried as the first
