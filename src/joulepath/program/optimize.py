@@ -46,7 +46,7 @@ import numpy as np
 
 from joulepath.dynamics import PathDynamics
 from joulepath.energy.base import profile_energy
-from joulepath.errors import MethodFailed
+from joulepath.errors import JoulepathError, MethodFailed
 from joulepath.joint_path import JointPath
 from joulepath.placement.keepout import Box
 from joulepath.profile import Profile
@@ -667,12 +667,22 @@ def _shape(mp: MovePlan, opt: Options) -> AirShape | None:
     law = mp.solution.profile
     pricer: Callable[[Problem], Solution] | None = None
     if MAJORISED_SHAPES and law is not None:
-        shape = descend_air(mp.move.robot, np.asarray(mp.move.path.q[0]),
-                            np.asarray(mp.move.path.q[-1]), mp.time, mp.problem,
-                            start=mp.solution, solve=_neighbour_solver(mp.time),
-                            bound=_carried_bound(mp.time), knots=opt.air_knots,
-                            joints=opt.air_joints, boxes=opt.keep_out,
-                            budget=opt.air_budget, n=search)
+        try:
+            shape = descend_air(mp.move.robot, np.asarray(mp.move.path.q[0]),
+                                np.asarray(mp.move.path.q[-1]), mp.time, mp.problem,
+                                start=mp.solution, solve=_neighbour_solver(mp.time),
+                                bound=_carried_bound(mp.time), knots=opt.air_knots,
+                                joints=opt.air_joints, boxes=opt.keep_out,
+                                budget=opt.air_budget, n=search)
+        except JoulepathError:
+            if search is None or mp.problem.jerk_max is None:
+                raise
+            # with jerk rows a coarse search grid can leave no law at the allotted time
+            # (its piecewise-constant s̈ rises by at most J Δt_c a node: jerk-limited laws
+            # on coarse grids are slow, docs/programs.md), though the full grid has one,
+            # the plan's: no shape is searched, the move keeps its straight line (a
+            # 10-move cycle with jerk rows at grid 300 stopped here, search grid 40)
+            return None
     elif search is not None and law is not None:
         pricer = (_carried_law(law, mp.time) if FROZEN_LAW_SEARCH
                   else _warm_pricer(law, mp.time))
