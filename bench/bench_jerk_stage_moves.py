@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Any
 
 from bench_flyby_tmin import program_baseline
+from check_jerk_first_level import INDUSTRIAL_CPU, _industrial, _timed_industrial
 
 from joulepath.timelaw import CycleTime, Problem
 from joulepath.timelaw.methods import _topp_finish, topp
@@ -27,15 +27,6 @@ from joulepath.timelaw.verify import verify
 
 PROGRAMS = ("scenarios/programs/pick_place_program.yaml",
             "scenarios/programs/weld_cell_program.yaml")
-_industrial = _time_ipm._industrial_start
-INDUSTRIAL_CPU: list[float] = []
-
-
-def _timed_industrial(problem: Problem) -> Any:
-    c0 = time.process_time()
-    out = _industrial(problem)
-    INDUSTRIAL_CPU.append(time.process_time() - c0)
-    return out
 
 
 def moves(only: str | None) -> list[tuple[str, Problem]]:
