@@ -274,7 +274,7 @@ class _Move:
         self.reuse = energy_optimal.Reuse(problem)
         self.solved: dict[float, Solution] = {}
         self.backend = "fast"
-        self.fallbacks = [0, 0]  # fallbacks in a row: full grid, search grid (sticky)
+        self.fallbacks = [0]  # the full grid's fallbacks in a row (program.sticky)
         # a fixed move keeps the controller's law: no front, so no T_min needed
         if state is not None:
             t_min = float(state["t_min"])  # type: ignore[arg-type]
@@ -289,6 +289,7 @@ class _Move:
             self.coarse = subsample(problem, grid)
         self.coarse_solved: dict[float, Solution] = {}
         self.coarse_backend = "fast"
+        self.coarse_fallbacks = [0]  # the search grid's
         self.warm = [True]  # full-grid solves start from a search-grid law (WARM_START)
         self.coarse_reuse = (energy_optimal.Reuse(self.coarse) if self.coarse is not None
                              else None)
@@ -311,6 +312,7 @@ class _Move:
                 "front": self.front, "solved": self.solved, "backend": self.backend,
                 "warm": self.warm, "coarse_solved": self.coarse_solved,
                 "coarse_backend": self.coarse_backend, "fallbacks": self.fallbacks,
+                "coarse_fallbacks": self.coarse_fallbacks,
                 "floor_hint": (self.reuse.floor_hint, None if self.coarse_reuse is None
                                else self.coarse_reuse.floor_hint)}
 
@@ -322,7 +324,8 @@ class _Move:
         self.warm = state["warm"]  # type: ignore[assignment]
         self.coarse_solved = state["coarse_solved"]  # type: ignore[assignment]
         self.coarse_backend = str(state["coarse_backend"])
-        self.fallbacks = list(state["fallbacks"])  # type: ignore[call-overload]
+        self.fallbacks = state["fallbacks"]  # type: ignore[assignment]
+        self.coarse_fallbacks = state["coarse_fallbacks"]  # type: ignore[assignment]
         # the floor retry's hint (energy_optimal.Reuse.floor_hint): the next solve of
         # the move tries it first, as in a serial run
         hints: tuple[Any, Any] = state["floor_hint"]  # type: ignore[assignment]
@@ -361,12 +364,10 @@ class _Move:
             fixed = self.problem.with_(cycle_time=CycleTime.fixed(key))
             start = self._start(key) if self.warm[0] else None
             sol = _solve_from(fixed, start, self.reuse, self.backend, self.warm)
-            run = self.fallbacks[:1]
-            if gave_up(sol, run) and STICKY_FALLBACK:
+            if gave_up(sol, self.fallbacks) and STICKY_FALLBACK:
                 # the fast solver gave up on this move: its next points go to the
                 # reference directly (what the fallback would run anyway)
                 self.backend = "ipopt"
-            self.fallbacks[0] = run[0]
             self.solved[key] = sol
         return self.solved[key]
 
@@ -408,10 +409,8 @@ class _Move:
         sol = energy_optimal.solve(fixed, reuse=self.coarse_reuse, backend=self.coarse_backend)
         if not sol.ok and self.coarse_backend == "ipopt":
             sol = energy_optimal.solve(fixed, reuse=self.coarse_reuse)
-        run = self.fallbacks[1:]
-        if gave_up(sol, run) and STICKY_FALLBACK:
+        if gave_up(sol, self.coarse_fallbacks) and STICKY_FALLBACK:
             self.coarse_backend = "ipopt"
-        self.fallbacks[1] = run[0]
         self.coarse_solved[float(t)] = sol
         return sol
 
