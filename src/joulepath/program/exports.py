@@ -402,7 +402,7 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
         LimitViolation: a sample-to-sample joint speed above a velocity limit.
     """
     from joulepath.errors import LimitViolation
-    from joulepath.program.rapid_out import LOAD0_MASS, _event_line, _loaddata, _quat, _vec
+    from joulepath.program.rapid_out import LOAD0_MASS, _event_line, _loaddata, _tooldata
 
     first = plan.moves[0].move
     robot = first.robot
@@ -424,8 +424,7 @@ def absj_module_text(traj: Trajectory, plan: ProgramPlan, *, module: str = "Joul
             [[tl.mass], tl.com, np.ravel(tl.inertia)]).tobytes())
         if key not in tools:
             tools[key] = "tJpA" if not tools else f"tJpA{len(tools) + 1}"
-            tool_decls.append(f"    PERS tooldata {tools[key]}:=[TRUE,[[{_vec(1e3 * tool[:3, 3])}],"
-                              f"[{_vec(_quat(tool[:3, :3]), 9)}]],{_loaddata(tl)}];")
+            tool_decls.append(_tooldata(tools[key], step))
         return tools[key]
 
     # each moving sample is written with the tooldata of the move it ends in (a tool

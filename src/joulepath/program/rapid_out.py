@@ -142,6 +142,13 @@ def _loaddata(p: Payload | None) -> str:
             f"{_num(max(w[0], 0.0), 6)},{_num(max(w[1], 0.0), 6)},{_num(max(w[2], 0.0), 6)}]")
 
 
+def _tooldata(name: str, step: Process | Air) -> str:
+    """The ``PERS tooldata`` declaration of a step's tool: TCP [mm], rotation, tool load."""
+    t = np.asarray(step.tool, dtype=float)
+    return (f"    PERS tooldata {name}:=[TRUE,[[{_vec(1e3 * t[:3, 3])}],"
+            f"[{_vec(_quat(t[:3, :3]), 9)}]],{_loaddata(step.tool_load)}];")
+
+
 def _zone(z: float, zones: dict[float, str], decls: list[str]) -> str:
     if z <= 0:
         return "fine"
@@ -200,9 +207,7 @@ def rapid_text(plan: ProgramPlan, *, module: str = "JoulepathProgram", title: st
         if key not in tools:
             name = f"tJp{len(tools) + 1}"
             tools[key] = name
-            t = np.asarray(step.tool, dtype=float)
-            decls.append(f"    PERS tooldata {name}:=[TRUE,[[{_vec(1e3 * t[:3, 3])}],"
-                         f"[{_vec(_quat(t[:3, :3]), 9)}]],{_loaddata(step.tool_load)}];")
+            decls.append(_tooldata(name, step))
         return tools[key]
 
     n_target = 0
