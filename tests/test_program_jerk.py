@@ -285,3 +285,27 @@ def test_a_closed_cycle_is_checked_into_the_next_cycles_start() -> None:
     seam = one.t.shape[0] - 1
     k = int(np.argmax(rate[:, 0]))
     assert (cj.t_per_joint[0] == pytest.approx(one.t[-1])) == (k == seam)
+
+
+def test_jerk_ramps_that_do_not_fit_a_coarse_grid_are_refused_by_name() -> None:
+    """A MoveJ on 30 points: the jerk-limited rest ramps need more intervals than that.
+
+    It was a stalled law (b = 0 on the first interval) and a message about ṡ² from
+    deep inside the planner; now the move's line and what to change.
+    """
+    from helpers import CELL_ABOVE, CELL_Q0, cell_source
+    from joulepath.energy import Electrical
+    from joulepath.path import TOOL_DOWN
+    from joulepath.program.baseline import baseline
+    from joulepath.program.model import Air, PoseTarget, Program
+    from joulepath.program.resolve import StepInfeasible, resolve
+
+    robot = irb1600()
+    prog = Program("coarse", (Air(PoseTarget(CELL_ABOVE, TOOL_DOWN, name="pAbove"),
+                                  cell_source(7), speed=1.5),), start=CELL_Q0)
+    jerk = np.asarray(robot.limits.jerk, dtype=float)
+    with pytest.raises(StepInfeasible, match=r"cell\.mod:7:.*finer grid"):
+        baseline(resolve(prog, robot, n=30), Electrical("regen"), jerk=jerk)
+    # the same move on 100 points has its ramps (the oracle that the move is runnable)
+    bl = baseline(resolve(prog, robot, n=100), Electrical("regen"), jerk=jerk)
+    assert bl.moves[0].solution.ok

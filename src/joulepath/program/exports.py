@@ -35,12 +35,13 @@ from joulepath.friction.at_rest import path_friction
 from joulepath.program.model import Air, Event, Load, Process
 from joulepath.program.optimize import MovePlan, ProgramPlan, WaitPlan
 from joulepath.program.resolve import ResolvedEvent, ResolvedMove, ResolvedWait
+from joulepath.program.ticks import ON_TICK
 from joulepath.program.timeline import event_times
 from joulepath.report.export.common import atomic_write
 from joulepath.report.export.csv_table import csv_header
 from joulepath.report.export.rapid_module import _ascii, _num, _rapid_name
 from joulepath.report.export.ros import write_joint_trajectory_yaml
-from joulepath.report.recheck import recomputed_torque, require_within_limits
+from joulepath.report.recheck import RTOL, recomputed_torque, require_within_limits
 from joulepath.robot.robot import Payload, Robot
 from joulepath.trajectory import Trajectory
 
@@ -174,7 +175,10 @@ def cycle_trajectory(plan: ProgramPlan, dt: float | None = None) -> Trajectory:
     parts: list[Trajectory] = []
     for k, pc in enumerate(pieces):
         last = k == len(pieces) - 1
-        sel = (t >= pc.t0) & ((t <= pc.t1) if last else (t < pc.t1))
+        # a sample within ON_TICK of a period of a piece's start is the piece's first
+        # (the pieces' clock is a sum of durations, off a tick by round-off only)
+        tol = ON_TICK * step
+        sel = (t >= pc.t0 - tol) & ((t <= pc.t1) if last else (t < pc.t1 - tol))
         if not np.any(sel):
             continue
         local = t[sel] - pc.t0
@@ -247,15 +251,24 @@ class CycleJerk:
         """Where :attr:`max_utilisation` is (the segment's source and name)."""
         return self.segment_per_joint[self.worst]
 
-    def within(self, rtol: float = 1e-6) -> bool:
-        """Whether every sampled jerk is within its limit (relative slack ``rtol``)."""
+    def within(self, rtol: float = RTOL) -> bool:
+        """Whether every sampled jerk is within its limit (relative slack ``rtol``).
+
+        The default is the slack of the independent re-check of every export
+        (:data:`joulepath.report.recheck.RTOL`, the same as
+        :data:`joulepath.timelaw.verify.SAMPLE_TOL` for each move's samples): between the
+        grid points a law is an interpolation, and its limits hold exactly only where
+        the solver enforced them.
+        """
         return self.max_utilisation <= 1.0 + rtol
 
     def verdict(self) -> str:
         """One line: within the jerk limits, or by how much and where they are exceeded."""
         if self.within():
+            slack = (f": inside the re-check's {100 * RTOL:g} % slack between grid points"
+                     if self.max_utilisation > 1.0 else "")
             return (f"within the jerk limits (max {100 * self.max_utilisation:.1f} % of "
-                    f"'{self.joint}''s)")
+                    f"'{self.joint}''s{slack})")
         return (f"exceeds jerk by {100 * (self.max_utilisation - 1):.0f} % at segment "
                 f"{self.segment}, t = {self.t:.3f} s (joint '{self.joint}', "
                 f"{100 * self.max_utilisation:.0f} % of its limit "

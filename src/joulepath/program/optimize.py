@@ -16,6 +16,9 @@
    the braked power after the delay. Which short standstills to lengthen to the delay
    (at most :data:`MAX_EXTENDED` of them) and where the slack goes is chosen over the
    fronts (the shaped air moves' fronts recomputed), then the moves are re-solved.
+   Last, every move that follows a standstill starts on a controller tick
+   (:func:`joulepath.program.ticks.on_ticks`: the standstills' ends moved by less than
+   one period), so the cycle's clock samples each law where its re-check did.
 
 Each stage keeps the cycle time and is kept only where it does not cost more than the
 one before, so the optimised energy is never above the baseline's.
@@ -57,6 +60,7 @@ from joulepath.program.model import Process
 from joulepath.program.parallel import fork_map
 from joulepath.program.resolve import ResolvedMove
 from joulepath.program.sticky import gave_up
+from joulepath.program.ticks import on_ticks, tick_reserve
 from joulepath.timelaw.certificate.subgrid import subsample
 from joulepath.timelaw.methods import energy_optimal
 from joulepath.timelaw.methods.tmin import minimum_time
@@ -553,12 +557,17 @@ def optimise(bl: Baseline, options: Options | None = None) -> ProgramPlan:
     stages = [Stage("baseline", bl.energy, total)]
 
     # 1. time allocation, waits held under servo
-    held = _plan_waits(bl, stills, work, total, brakes=False)
+    # with jerk limits every move starts on a controller tick (program.ticks): the idle
+    # keeps the room that needs
+    jerk = any(mb.problem.jerk_max is not None for mb in bl.moves)
+    room = tick_reserve(bl.resolved.items, bl.moves[0].move.robot.sample_time) if jerk else 0.0
+    held = _plan_waits(bl, stills, work, total, brakes=False, reserve=room)
     plan_a = _realise(bl, work, held, workers=opt.workers)
     # once more on fronts that now hold the solved split's points, where they matter
     for w in work:
         w.refine()
-    refined = _realise(bl, work, _plan_waits(bl, stills, work, total, brakes=False), plan_a,
+    refined = _realise(bl, work, _plan_waits(bl, stills, work, total, brakes=False,
+                                             reserve=room), plan_a,
                        workers=opt.workers)
     plan_a = _best(plan_a, refined) if (plan_a or refined) else None
     # the controller's split with energy-optimal laws: its points are on the fronts
@@ -589,11 +598,14 @@ def optimise(bl: Baseline, options: Options | None = None) -> ProgramPlan:
 
     # 3. waits: brakes, and where the slack goes
     if opt.brakes and bl.standstill.brakes:
-        braked = _plan_waits(bl, stills, work, total, brakes=True)
+        braked = _plan_waits(bl, stills, work, total, brakes=True, reserve=room)
         same = all(abs(t - m.time) <= 1e-9 * t for t, m in zip(braked[0], plan.moves,
                                                                 strict=True))
         if same or _predicted_gain(work, plan, braked) > WAITS_MIN_GAIN * plan.energy:
             plan = _best(plan, _realise(bl, work, braked, plan, workers=opt.workers))
+    # every move starts on a controller tick, where its re-check sampled it
+    if jerk:
+        plan = on_ticks(plan)
     stages.append(Stage("waits", plan.energy, plan.cycle_time))
     return ProgramPlan(bl, plan.moves, plan.waits, stages, plan.multiplier, split)
 
@@ -841,8 +853,12 @@ WaitSplit = tuple[list[float], list[WaitPlan], float]
 
 
 def _plan_waits(bl: Baseline, stills: list[WaitBaseline], work: Sequence[_Move], total: float,
-                *, brakes: bool) -> WaitSplit:
-    """Move times and standstills that minimise the fronts' energy at ``total``."""
+                *, brakes: bool, reserve: float = 0.0) -> WaitSplit:
+    """Move times and standstills that minimise the fronts' energy at ``total``.
+
+    ``reserve`` [s] of it is kept for the end-of-cycle idle (the ticks' room,
+    :func:`~joulepath.program.ticks.tick_reserve`), whatever the fronts say.
+    """
     still = bl.standstill
     delay = still.brake_delay
     fronts = [w.front for w in work]
@@ -862,12 +878,13 @@ def _plan_waits(bl: Baseline, stills: list[WaitBaseline], work: Sequence[_Move],
         # the cheapest standstill takes the slack; of equals the latest (the wait for
         # the next part rather than a wait inside the process)
         k_abs = len(marg) - 1 - int(np.argmin(marg[::-1]))
-        avail = total - float(np.sum(mins))
+        avail = total - float(np.sum(mins)) - reserve
         if avail < sum(f.t_lo for f in fronts) - 1e-9:
             continue
         alloc = allocate(fronts, avail, price=float(marg[k_abs]))
         durations = list(mins)
         durations[k_abs] += alloc.leftover
+        durations[-1] += reserve
         waits = []
         for k, w in enumerate(stills):
             b = brakes and durations[k] > delay and (on[k] or k == k_abs)

@@ -528,6 +528,15 @@ class Planner:
             else:
                 hi = target
             if attempt > 0 and hi - lo <= 1e-9 * peak:
+                if lo <= 0 and not (self.delta2 > 0 or self.problem.has_floor):
+                    # no peak lets the two ramps meet: each approaches its target over
+                    # ~40 intervals whatever the target (its rounding step halves the
+                    # gap per interval), more than the grid holds; without a speed
+                    # floor to lift it (build) the law would stand still
+                    raise PlanInfeasible(
+                        f"the jerk-limited ramps from and to rest do not fit on the grid "
+                        f"of {self.n} points (each takes about 40 intervals); use a finer "
+                        "grid")
                 target = lo
                 fwd = ramp_from_rest(self.ds, target, up, jerk, self.dt_c)
                 bwd = ramp_from_rest(self.ds[::-1], target, dn[::-1], jerk[::-1],
