@@ -282,18 +282,21 @@ def compare_flags(repeats: int) -> None:
 
 
 def profile(a: argparse.Namespace) -> None:
-    """One end-to-end run of the 10-move cycle under cProfile (one worker, its defaults)."""
+    """One end-to-end run of the 10-move cycle under cProfile (one worker, its defaults;
+    with ``--jerk`` the robot's jerk limits)."""
     import cProfile
     import pstats
 
     robot = irb1600()
     model = Electrical(a.regeneration)
+    jerk = robot.limits.jerk if a.jerk else None
 
-    takt = baseline(resolve(program(), robot, n=a.grid), model).cycle_time + a.takt_extra
+    takt = baseline(resolve(program(), robot, n=a.grid), model,
+                    jerk=jerk).cycle_time + a.takt_extra
 
     def run() -> ProgramPlan:  # as `joulepath program` runs it: one baseline at the takt
         res = resolve(program(), robot, n=a.grid)
-        bl = baseline(res, model, cycle_time=takt)
+        bl = baseline(res, model, cycle_time=takt, jerk=jerk)
         return optimise(bl, Options(points=a.points, air_budget=max(a.air_budget, 1),
                                     air_shapes=a.air_budget > 0, process=a.process_speed,
                                     search_grid=a.search_grid, workers=1))

@@ -309,3 +309,46 @@ def test_jerk_ramps_that_do_not_fit_a_coarse_grid_are_refused_by_name() -> None:
     # the same move on 100 points has its ramps (the oracle that the move is runnable)
     bl = baseline(resolve(prog, robot, n=100), Electrical("regen"), jerk=jerk)
     assert bl.moves[0].solution.ok
+
+
+def test_a_search_grid_without_jerk_rows_keeps_only_jerk_limited_laws() -> None:
+    """Grid 200 (the 40-point search grid applies): the fronts and the shape search run
+    without the jerk rows (optimize.JERK_FREE_SEARCH), every law the plan keeps has them.
+
+    Oracle: the independent sampled check (verify: the law sampled at the controller
+    rate, q̈ differenced, against the robot's jerk limits) of every kept law, and the
+    cycle's samples recomputed with numpy from the cycle trajectory.
+    """
+    from helpers import CELL_ABOVE, CELL_Q0, cell_source
+    from joulepath.energy import Electrical
+    from joulepath.path import TOOL_DOWN
+    from joulepath.program import optimize as opt_mod
+    from joulepath.program.baseline import baseline
+    from joulepath.program.exports import cycle_trajectory
+    from joulepath.program.model import Air, JointTarget, PoseTarget, Program, Wait
+    from joulepath.program.optimize import optimise
+    from joulepath.program.resolve import resolve
+    from joulepath.timelaw.verify import SAMPLE_TOL, verify
+
+    assert opt_mod.JERK_FREE_SEARCH
+    robot = irb1600()
+    jerk = np.asarray(robot.limits.jerk, dtype=float)
+    prog = Program("search", (
+        Air(PoseTarget(CELL_ABOVE, TOOL_DOWN, name="pAbove"), cell_source(1), speed=1.5),
+        Wait(0.2, cell_source(2)),
+        Air(JointTarget(CELL_Q0), cell_source(3), speed=1.5)), start=CELL_Q0)
+    res = resolve(prog, robot, n=200)
+    own = baseline(res, Electrical("regen"), jerk=jerk)
+    bl = baseline(res, Electrical("regen"), jerk=jerk, cycle_time=own.cycle_time + 0.5)
+    plan = optimise(bl)
+    assert plan.energy < bl.energy
+    for mp in plan.moves:
+        assert mp.problem.jerk_max is not None
+        assert np.allclose(mp.problem.jerk_max, jerk)
+        assert mp.solution.profile is not None
+        check = verify(mp.problem, mp.solution.profile)
+        assert check.passed, check.violations
+        assert float(np.max(check.utilisation["jerk"])) <= 1.0 + SAMPLE_TOL
+    traj = cycle_trajectory(plan)
+    util = _controller_util(np.asarray(traj.t), np.asarray(traj.q), np.asarray(traj.qdd), jerk)
+    assert float(np.max(util)) <= 1.0 + SAMPLE_TOL

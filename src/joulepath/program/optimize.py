@@ -105,6 +105,20 @@ FROZEN_LAW_SEARCH = False
 #: 300 14.1 -> 4.9 s (medians at load average 11).
 SEARCH_FACTOR = 5
 
+#: With jerk rows, search without them: the search grid's problems (the fronts' points,
+#: the air shapes' candidates) leave the jerk rows out, and every law the plan keeps is
+#: solved on the full grid with them (and re-checked), as before. A coarse grid cannot
+#: hold the jerk-limited laws of the full one: its piecewise-constant s̈ rises by at most
+#: J Δt_c a node where an interval lasts longer than a controller sample
+#: (docs/programs.md), so the 40-point grid's jerk-limited T_min of the bench's air moves
+#: was 1.33-2.36 s against 0.80-1.40 s on their own 300-point grids; its fronts and shape
+#: searches failed there, slowly (each failed solve 0.5-1.5 s, then the IPOPT fallback),
+#: and the plan fell back to full-grid fronts and straight air moves. Such a search's
+#: laws are no start for the jerk-limited solves (they break the jerk rows): those start
+#: from the jerk-limited T_min law (energy_optimal.JERK_START). Measured in
+#: docs/program_speed.md ("Jerk rows in programs: a search without them").
+JERK_FREE_SEARCH = True
+
 #: Start a full-grid solve from a law close to its answer where there is one (the
 #: nearest search-grid law of the move, or the straight line's law carried over to a
 #: shape) before the cold chain. Measured on the air moves of bench/bench_program.py
@@ -290,11 +304,13 @@ class _Move:
         if state is not None:
             grid = grid if state["searched"] else None
         if not fixed and front is None and grid is not None:
-            self.coarse = subsample(problem, grid)
+            self.coarse = subsample(_searched_problem(problem), grid)
         self.coarse_solved: dict[float, Solution] = {}
         self.coarse_backend = "fast"
         self.coarse_fallbacks = [0]  # the search grid's
-        self.warm = [True]  # full-grid solves start from a search-grid law (WARM_START)
+        # full-grid solves start from a search-grid law (WARM_START), not from one
+        # without the jerk rows the full grid has (JERK_FREE_SEARCH)
+        self.warm = [_searched_problem(problem) is problem]
         self.coarse_reuse = (energy_optimal.Reuse(self.coarse) if self.coarse is not None
                              else None)
         if state is not None:
@@ -489,6 +505,13 @@ class _Move:
         return Front(front.times, front.energies + delta)
 
 
+def _searched_problem(problem: Problem) -> Problem:
+    """The problem a search grid samples: without its jerk rows (:data:`JERK_FREE_SEARCH`)."""
+    if JERK_FREE_SEARCH and problem.jerk_max is not None:
+        return problem.with_(jerk_max=None)
+    return problem
+
+
 def _fixed(mb: MoveBaseline, process: str) -> bool:
     """Whether a move keeps the controller's law: a process move at its speeddata.
 
@@ -677,10 +700,11 @@ def _shape(mp: MovePlan, opt: Options) -> AirShape | None:
     search = searched(n, opt.search_grid)
     law = mp.solution.profile
     pricer: Callable[[Problem], Solution] | None = None
+    base = mp.problem if search is None else _searched_problem(mp.problem)
     if MAJORISED_SHAPES and law is not None:
         try:
             shape = descend_air(mp.move.robot, np.asarray(mp.move.path.q[0]),
-                                np.asarray(mp.move.path.q[-1]), mp.time, mp.problem,
+                                np.asarray(mp.move.path.q[-1]), mp.time, base,
                                 start=mp.solution, solve=_neighbour_solver(mp.time),
                                 bound=_carried_bound(mp.time), knots=opt.air_knots,
                                 joints=opt.air_joints, boxes=opt.keep_out,
@@ -699,7 +723,7 @@ def _shape(mp: MovePlan, opt: Options) -> AirShape | None:
                   else _warm_pricer(law, mp.time))
     if not (MAJORISED_SHAPES and law is not None):
         shape = optimise_air(mp.move.robot, np.asarray(mp.move.path.q[0]),
-                             np.asarray(mp.move.path.q[-1]), mp.time, mp.problem,
+                             np.asarray(mp.move.path.q[-1]), mp.time, base,
                              knots=opt.air_knots, joints=opt.air_joints,
                              boxes=opt.keep_out, budget=opt.air_budget, n=search,
                              pricer=pricer)
@@ -709,7 +733,9 @@ def _shape(mp: MovePlan, opt: Options) -> AirShape | None:
         return None
     path = JointPath.from_waypoints(shape.waypoints, n=n)
     prob = _shaped_problem(mp, path)
-    found = shape.solution.profile  # the winner's law on the search grid: the start
+    # the winner's law on the search grid: the start (none from a search without the
+    # full grid's jerk rows: the jerk-limited start instead)
+    found = shape.solution.profile if base is mp.problem else None
     sol = _solve_from(prob, carried(found, path.s, mp.time) if found is not None else None)
     return AirShape(shape.waypoints, path, prob, sol, mp.energy, shape.evaluations + 1)
 
