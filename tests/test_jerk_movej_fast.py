@@ -118,3 +118,21 @@ def test_a_flyby_into_pinned_speeds_starts_from_the_jerk_limited_law_at_ipopts_e
     ref = _ipopt_on_the_same_rows(p, sol)
     assert ref.ok, ref.reason
     assert sol.energy == pytest.approx(ref.energy, rel=1e-6)
+
+
+def test_a_kept_jerk_nlp_answers_as_a_fresh_build(movej: Problem) -> None:
+    """IPOPT's reference with jerk rows, two cycle times through one Reuse
+    (energy_optimal.KEEP_JERK_NLPS): the second re-uses the first's NLP with its
+    cycle-time and jerk bounds set again, and answers as an NLP built for it alone."""
+    t_min = minimum_time_of(movej, jerk=True).t_min
+    assert t_min is not None
+    reuse = energy_optimal.Reuse(movej)
+    first, second = (movej.with_(cycle_time=CycleTime.fixed(f * t_min)) for f in (1.6, 1.3))
+    a = energy_optimal.solve(first, backend="ipopt", reuse=reuse)
+    b = energy_optimal.solve(second, backend="ipopt", reuse=reuse)
+    fresh = energy_optimal.solve(second, backend="ipopt")
+    assert a.ok and b.ok and fresh.ok
+    assert b.info["build_time_s"] < 0.1 * fresh.info["build_time_s"]  # it was kept
+    assert b.energy == pytest.approx(fresh.energy, rel=1e-9)
+    assert b.cycle_time == pytest.approx(1.3 * t_min, rel=1e-6)
+    assert b.energy != pytest.approx(a.energy, rel=1e-6)  # another T, another answer

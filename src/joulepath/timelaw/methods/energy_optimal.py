@@ -951,6 +951,16 @@ def _time_optimal_start(problem: Problem) -> np.ndarray | None:
     return np.sqrt(slowed.b)
 
 
+#: Keep the reference's NLPs with jerk rows in a :class:`Reuse` too (keyed by the jerk
+#: rows' joints as well as the limit rows): a later solve of the same move sets the
+#: cycle-time row's and the jerk rows' bounds again
+#: (:meth:`~joulepath.timelaw.solvers._nlp.PathNLP.rescale_jerk`) instead of building
+#: the CasADi graph anew. A fly-by of pick_place_program.yaml with jerk rows (N = 346):
+#: the build was 6.5 s of an 11.9 s reference solve (three NLP rounds), and the
+#: program sends the move's later points to the reference (program.sticky).
+KEEP_JERK_NLPS = True
+
+
 @casadi_serialised
 def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: float = 1e-8,
                  max_iter: int = 3000, smoothing: float = SMOOTHING,
@@ -985,13 +995,17 @@ def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: fl
     while True:
         rounds += 1
         if nlp is None:
-            # A kept NLP differs only in the cycle-time row's bounds (no jerk rows: their
-            # bounds are tightened per solve).
-            key = (frozenset(rows), ct.value is None, smoothing, tol, max_iter)
-            keep = reuse is not None and problem.jerk_max is None
+            # A kept NLP differs only in the cycle-time row's bounds and, with jerk rows
+            # (the same joints'), in their bounds: both are set again (KEEP_JERK_NLPS).
+            key = (frozenset(rows), frozenset(jerk_joints), ct.value is None, smoothing,
+                   tol, max_iter)
+            keep = reuse is not None and jerk_fixed is None and (
+                problem.jerk_max is None or KEEP_JERK_NLPS)
             nlp = reuse.nlps.get(key) if keep and reuse is not None else None
             if nlp is not None and ct.value is not None:
                 nlp.set_cycle_time(ct)
+            if nlp is not None and problem.jerk_max is not None:
+                nlp.rescale_jerk(jerk_scale)
             if nlp is None:
                 nlp = PathNLP(problem, x, x, lo, hi, speed_bounds=False, limit_rows=rows,
                               interior=True,
