@@ -9,6 +9,8 @@ stopping tolerance.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -120,19 +122,31 @@ def test_a_flyby_into_pinned_speeds_starts_from_the_jerk_limited_law_at_ipopts_e
     assert sol.energy == pytest.approx(ref.energy, rel=1e-6)
 
 
-def test_a_kept_jerk_nlp_answers_as_a_fresh_build(movej: Problem) -> None:
+def test_a_kept_jerk_nlp_answers_as_a_fresh_build(movej: Problem,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     """IPOPT's reference with jerk rows, two cycle times through one Reuse
     (energy_optimal.KEEP_JERK_NLPS): the second re-uses the first's NLP with its
     cycle-time and jerk bounds set again, and answers as an NLP built for it alone."""
+    built: list[object] = []
+
+    class Counted(energy_optimal.PathNLP):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            built.append(self)
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(energy_optimal, "PathNLP", Counted)
     t_min = minimum_time_of(movej, jerk=True).t_min
     assert t_min is not None
     reuse = energy_optimal.Reuse(movej)
     first, second = (movej.with_(cycle_time=CycleTime.fixed(f * t_min)) for f in (1.6, 1.3))
     a = energy_optimal.solve(first, backend="ipopt", reuse=reuse)
+    n_first = len(built)
     b = energy_optimal.solve(second, backend="ipopt", reuse=reuse)
+    n_second = len(built) - n_first
     fresh = energy_optimal.solve(second, backend="ipopt")
+    n_fresh = len(built) - n_first - n_second
     assert a.ok and b.ok and fresh.ok
-    assert b.info["build_time_s"] < 0.1 * fresh.info["build_time_s"]  # it was kept
+    assert n_first >= 1 and n_fresh >= 1 and n_second < n_fresh  # it was kept
     assert b.energy == pytest.approx(fresh.energy, rel=1e-9)
     assert b.cycle_time == pytest.approx(1.3 * t_min, rel=1e-6)
     assert b.energy != pytest.approx(a.energy, rel=1e-6)  # another T, another answer
