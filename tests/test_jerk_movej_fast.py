@@ -150,3 +150,22 @@ def test_a_kept_jerk_nlp_answers_as_a_fresh_build(movej: Problem,
     assert b.energy == pytest.approx(fresh.energy, rel=1e-9)
     assert b.cycle_time == pytest.approx(1.3 * t_min, rel=1e-6)
     assert b.energy != pytest.approx(a.energy, rel=1e-6)  # another T, another answer
+
+
+def test_a_built_nlp_keeps_its_own_jerk_joints(movej: Problem) -> None:
+    """The caller's set grows after the build (the reference adds joints round by round):
+    the NLP's rows, and the bounds it sets again when kept, stay those it was built with."""
+    import casadi as ca
+
+    from joulepath.timelaw.solvers._nlp import PathNLP
+
+    p = movej.with_(cycle_time=CycleTime.fixed(2.0))
+    x = ca.SX.sym("v", p.path.n)
+    lo, hi = PathNLP.speed_box(p)
+    joints = {0}
+    nlp = PathNLP(p, x, x, lo, hi, speed_bounds=False, limit_rows=set(), interior=True,
+                  jerk_joints=joints)
+    bounds = np.array(nlp.ubg, dtype=float).copy()
+    joints |= {1, 2}
+    nlp.rescale_jerk(None)  # raised a broadcast error when it took the grown set
+    assert np.array_equal(np.array(nlp.ubg, dtype=float), bounds)

@@ -153,6 +153,9 @@ def test_jerk_on_by_default_keeps_the_written_cycle_within_the_robots_jerk_limit
     # oracle: numpy finite differences of the written samples; 1e-3 for the csv's digits
     assert float(np.max(util_on)) <= 1.0 + 1e-3
     assert on["jerk_limited"] and on["jerk_check"]["within_limits"]
+    # both lines keep their programmed laws and the waits their written durations: no
+    # slack to lay the second line on a tick (the cycle time is the controller's)
+    assert on["jerk_check"]["moves_start_on_ticks"] is False
     assert "within the jerk limits" in on["jerk"]
     # the same program planned without them breaks them (the trapezoid ramps' steps)
     assert float(np.max(util_off)) > 1.5

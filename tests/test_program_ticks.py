@@ -10,6 +10,8 @@ both). No solve: the controller's own jerk-limited laws as the plan (< 1 s).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -112,3 +114,25 @@ def test_without_room_after_the_last_move_the_plan_stays_as_it_is() -> None:
     plan = _plan(0.0)
     assert not all(starts_on_ticks(plan))
     assert on_ticks(plan) is plan
+
+
+def test_a_braked_idle_gives_up_its_brakes_before_the_ticks() -> None:
+    """The idle is slack: laying the moves on ticks may take it below the brake delay
+    (it then holds without brakes), never below 0; the cycle stays as long."""
+    plan = _plan(0.0)
+    still = plan.baseline.standstill
+    dt = plan.moves[0].move.robot.sample_time
+    idle = plan.waits[-1]
+    d = still.brake_delay + 0.1 * dt
+    braked = dataclasses.replace(idle, duration=d, brakes=True, energy=still.energy(
+        d, idle.baseline.hold_power, idle.baseline.braked_power, True))
+    plan = dataclasses.replace(plan, waits=[*plan.waits[:-1], braked])
+    aligned = on_ticks(plan)
+    assert all(starts_on_ticks(aligned))
+    assert aligned.cycle_time == pytest.approx(plan.cycle_time, rel=1e-12)
+    end = aligned.waits[-1]
+    assert 0.0 <= end.duration < d
+    assert end.brakes == (end.duration > still.brake_delay)
+    assert end.energy == pytest.approx(still.energy(end.duration, end.baseline.hold_power,
+                                                    end.baseline.braked_power, end.brakes))
+

@@ -58,6 +58,7 @@ from joulepath.program.rapid_out import rapid_text, recheck_moves
 from joulepath.program.resolve import ResolvedEvent, ResolvedMove, ResolvedWait, resolve
 from joulepath.program.speeddata import SpeedPlan, speeddata_plan
 from joulepath.program.standstill import Standstill
+from joulepath.program.ticks import starts_on_ticks
 from joulepath.program.timeline import Timeline, TimelineBuilder, event_times
 from joulepath.scenario.load import (
     build_robot,
@@ -188,7 +189,10 @@ def summary_section(plan: ProgramPlan, jerk: CycleJerk | None = None,
         "jerk_limited": planned is not None,
         "jerk_check": None if jerk is None else {
             "within_limits": jerk.within(), "max_utilisation": jerk.max_utilisation,
-            "joint": jerk.joint, "t_s": jerk.t, "segment": jerk.segment},
+            "joint": jerk.joint, "t_s": jerk.t, "segment": jerk.segment,
+            # every move started on a controller tick (program.ticks): the cycle's
+            # samples are each law's own re-checked ones
+            "moves_start_on_ticks": all(starts_on_ticks(plan))},
         "baseline_energy_J": e0,
         "energy_J": plan.energy,
         "saving_pct": 100.0 * (e0 - plan.energy) / e0 if e0 else math.nan,

@@ -60,7 +60,7 @@ from joulepath.program.model import Process
 from joulepath.program.parallel import fork_map
 from joulepath.program.resolve import ResolvedMove
 from joulepath.program.sticky import gave_up
-from joulepath.program.ticks import on_ticks, tick_reserve
+from joulepath.program.ticks import on_ticks, starts_on_ticks, tick_reserve
 from joulepath.timelaw.certificate.subgrid import subsample
 from joulepath.timelaw.methods import energy_optimal
 from joulepath.timelaw.methods.tmin import minimum_time
@@ -597,6 +597,10 @@ def optimise(bl: Baseline, options: Options | None = None) -> ProgramPlan:
     fallback = _realise(bl, work, ([mb.time for mb in bl.moves],
                                    [WaitPlan(w, w.duration, False, w.energy) for w in stills],
                                    float("nan")), workers=opt.workers)
+    if jerk and plan_a is not None and fallback is not None and not _alignable(fallback):
+        # the controller's split keeps the baseline's idle, no room for the ticks: with
+        # jerk limits a plan that can be laid on them comes first
+        fallback = None
     plan = (_best(plan_a, fallback) if plan_a is not None or fallback is not None
             else _as_baseline(bl, work))
     if plan.energy > bl.energy:
@@ -629,6 +633,8 @@ def optimise(bl: Baseline, options: Options | None = None) -> ProgramPlan:
     # every move starts on a controller tick, where its re-check sampled it
     if jerk:
         plan = on_ticks(plan)
+        if plan.energy > bl.energy:  # the ticks' standstills cost more than was saved
+            plan = _as_baseline(bl, work)
     stages.append(Stage("waits", plan.energy, plan.cycle_time))
     return ProgramPlan(bl, plan.moves, plan.waits, stages, plan.multiplier, split)
 
@@ -859,6 +865,11 @@ def _carried_law(law: Profile, duration: float) -> Callable[[Problem], Solution]
                         cycle_time=prof.cycle_time, energy=energy, verification=check)
 
     return price
+
+
+def _alignable(plan: ProgramPlan) -> bool:
+    """Whether :func:`on_ticks` lays every move of ``plan`` on a controller tick."""
+    return all(starts_on_ticks(on_ticks(plan)))
 
 
 def _as_baseline(bl: Baseline, work: Sequence[_Move]) -> ProgramPlan:

@@ -12,9 +12,12 @@ starts each move on its interpolation clock.
 :func:`on_ticks` therefore moves the end of every standstill that a move follows (a
 written wait, a one-sample settle, the brakes' wait) onto the controller's tick nearest
 its planned end — within the standstill's minimum (its written duration, or the brake
-delay where the brakes engage) — and the end-of-cycle idle takes the difference, so the
-cycle time is unchanged. Every move then starts within one period of its planned time and
-on a tick; its samples on the cycle's clock are the ones its solve's re-check saw. A move
+delay where the brakes engage) — and the standstills after the last move (the
+end-of-cycle idle first) take the difference, so the cycle time is unchanged. Every move
+then starts on a tick; its samples on the cycle's clock are the ones its solve's re-check
+saw. Each standstill changes by less than one period; the moves' starts can drift later
+by up to one period per standstill before them (where the standstills sit at their
+minimum and can only grow), which :func:`tick_reserve` bounds. A move
 that meets another move with no standstill between (only without jerk limits: with them
 :func:`~joulepath.program.settle.with_settles` puts one there) keeps the phase the move
 before it leaves.
@@ -167,7 +170,9 @@ def _minimum(wp: WaitPlan, still: Standstill, idle: bool = False) -> float:
 
     As written (the idle: 0), and the brake delay where its brakes engage.
     """
-    low = 0.0 if idle else max(float(wp.baseline.duration), 0.0)
+    if idle:  # slack: it may go to 0 (and lose its brakes below the delay)
+        return 0.0
+    low = max(float(wp.baseline.duration), 0.0)
     return max(low, still.brake_delay) if wp.brakes else low
 
 

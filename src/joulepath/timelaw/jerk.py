@@ -46,6 +46,7 @@ allows. A piecewise-linear s̈ would remove this; it is not implemented.
 
 from __future__ import annotations
 
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from typing import Any
 
@@ -92,7 +93,7 @@ class JerkRow:
 
 
 def jerk_rows(problem: Problem, v: Any, jerk_max: np.ndarray | None = None,
-              scale: np.ndarray | None = None, joints: set[int] | None = None
+              scale: np.ndarray | None = None, joints: AbstractSet[int] | None = None
               ) -> list[JerkRow]:
     """The jerk rows of the module docstring for path speeds v at the grid points.
 

@@ -1029,7 +1029,7 @@ def _solve_ipopt(problem: Problem, *, warm_start: Profile | None = None, tol: fl
                 if not need <= jerk_joints:
                     # Joints without rows get them at the plain limit first.
                     jerk_scale[:, sorted(need - jerk_joints)] = 1.0
-                    jerk_joints |= need
+                    jerk_joints = jerk_joints | need  # a new set: the kept NLP's is its own
                     nlp = None
                 continue
         if not missing or rounds >= 4:

@@ -190,7 +190,8 @@ class PathNLP:
 
         # Joint jerk as the controller samples it (rows of joulepath.timelaw.jerk).
         self._jerk_at = len(g_list)
-        self._jerk_joints = jerk_joints
+        # a copy: the caller may grow its set for a later NLP (a kept NLP's rows are these)
+        self._jerk_joints = None if jerk_joints is None else frozenset(jerk_joints)
         for row in jerk_rows(problem, v, scale=jerk_scale, joints=jerk_joints):
             add(row.expr, -row.bound, row.bound)
         self._jerk_to = len(g_list)
