@@ -7,6 +7,7 @@ CSV samples at the controller rate.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -231,3 +232,31 @@ def test_scurve_law_regains_its_speed_between_two_slow_corners() -> None:
     speed = np.sqrt(np.asarray(sol.profile.b))
     assert np.all(speed[np.isfinite(caps)] <= v_corner * (1 + 1e-6))
     assert speed[np.argmin(np.abs(s - 1.0))] >= v * (1 - 1e-6)
+
+
+def test_planners_on_one_path_share_their_static_caps_and_own_their_copies(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The static caps (_industrial_planner.SHARE_STATIC_CAPS) are computed once per path
+    and limits: a second planner gets them bit for bit as a planner computing its own,
+    and one planner lowering its caps in place (its jerk corrections do) leaves the
+    next planner's as they were."""
+    from joulepath.timelaw.methods import _industrial_planner as ip
+
+    robot = irb1600()
+    q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+    q1 = np.radians([40.0, 10.0, 5.0, 0.0, 30.0, 0.0])
+    prob = Problem.from_path(robot, JointPath.from_waypoints(np.array([q0, q1]), n=60),
+                             boundary="rest", jerk_max=robot.limits.jerk)
+    first = ip.Planner(prob, "scurve", None)
+    first.cap[:] = 0.0  # lowered in place
+    first.cap_cause[0] = "changed"
+    shared = ip.Planner(prob, "scurve", None)
+    monkeypatch.setattr(ip, "SHARE_STATIC_CAPS", False)
+    own = ip.Planner(prob, "scurve", None)
+    assert np.array_equal(shared.cap, own.cap) and shared.cap_cause == own.cap_cause
+    assert np.all(own.cap > 0)
+    # other limits are other caps: a planner of the half-speed problem gets its own
+    monkeypatch.setattr(ip, "SHARE_STATIC_CAPS", True)
+    lim = prob.joint_limits
+    slow = prob.with_(limits=dataclasses.replace(lim, qd_max=0.5 * np.asarray(lim.qd_max)))
+    assert not np.array_equal(ip.Planner(slow, "scurve", None).cap, own.cap)

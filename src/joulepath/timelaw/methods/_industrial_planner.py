@@ -10,6 +10,7 @@ time law for one speed and ramp acceleration (:class:`Planner`), private to it. 
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +39,17 @@ LIMIT_MARGIN = 1e-7
 INTERIOR = np.arange(1, 32) / 32.0
 #: Upper bound on b where no limit caps it [m²/s²] (1000 m/s: "unlimited").
 _B_CEILING = 1e6
+
+#: Share the static caps (:meth:`Planner._static_caps`: velocity, acceleration, torque
+#: and jerk at constant speed) among the planners of one path: they depend on its
+#: dynamics and limits only, not on the speed, the ramp or the path box (applied after
+#: them), and they were most of the planner's cost where one path is planned many
+#: times — each fly-by law tries six S-curve ramps, and the speed-data form bisects on
+#: the air parts' speed: the weld cell's `joulepath program` ran 293 planners, their
+#: static caps 15.4 s of 56 s under cProfile. The same caps, bit for bit.
+SHARE_STATIC_CAPS = True
+_STATIC_CAPS: weakref.WeakKeyDictionary[Any, dict[bytes, tuple[np.ndarray, list[str]]]] = (
+    weakref.WeakKeyDictionary())
 #: Speed samples per grid point when searching the torque cap at constant speed.
 _TORQUE_SCAN = 256
 #: Rounds of local acceleration capping before a global reduction.
@@ -225,7 +237,7 @@ class Planner:
         self.jerk_lim = (None if problem.jerk_max is None else
                          np.asarray(problem.jerk_max, dtype=float) * (1.0 - LIMIT_MARGIN))
         self.in_dq, self.in_ddq = inside(path, INTERIOR)  # (N − 1, M, dof) each
-        self.cap, self.cap_cause = self._static_caps()
+        self.cap, self.cap_cause = self._shared_static_caps()
         box = problem.path_box
         # The path box (process band, TCP/orientation speed, PathAccLim): its cap on b,
         # its floor (the band's minimum, relaxed over the shortest ramps at the stops)
@@ -260,6 +272,23 @@ class Planner:
                               "even at creep speed")
 
     # ------------------------------------------------------------------ caps
+    def _shared_static_caps(self) -> tuple[np.ndarray, list[str]]:
+        """:meth:`_static_caps`, computed once per path and limits (:data:`SHARE_STATIC_CAPS`).
+
+        Returns copies: the planner lowers its caps in place.
+        """
+        if not SHARE_STATIC_CAPS:
+            return self._static_caps()
+        key = b"".join(np.ascontiguousarray(x, dtype=float).tobytes() for x in (
+            self.problem.velocity_bounds(), self.qdd_lim, self.tau_lim,
+            np.array([] if self.jerk_lim is None else self.jerk_lim), np.array([self.dt_c])))
+        key += b"jerk" if self.jerk_lim is not None else b"none"
+        per_path = _STATIC_CAPS.setdefault(self.problem.dynamics, {})
+        if key not in per_path:
+            per_path[key] = self._static_caps()
+        cap, cause = per_path[key]
+        return cap.copy(), list(cause)
+
     def _static_caps(self) -> tuple[np.ndarray, list[str]]:
         """Largest b per grid point at zero path acceleration, (N,), and what binds."""
         names = self.robot.joint_names
