@@ -260,3 +260,61 @@ def test_planners_on_one_path_share_their_static_caps_and_own_their_copies(
     lim = prob.joint_limits
     slow = prob.with_(limits=dataclasses.replace(lim, qd_max=0.5 * np.asarray(lim.qd_max)))
     assert not np.array_equal(ip.Planner(slow, "scurve", None).cap, own.cap)
+
+
+def _ramp_reference(ds: np.ndarray, target: float, acc: np.ndarray, jerk: np.ndarray,
+                    dt_c: float, hold: float = 0.0) -> np.ndarray:
+    """The ramp from rest written plainly, node by node on NumPy scalars (as it was
+    before ramp_from_rest ran on Python lists): the oracle of the rewrite below."""
+    import math
+    from collections import deque
+
+    m = ds.shape[0]
+    out = np.full(m + 1, np.inf)
+    out[0] = 0.0
+    b, t = 0.0, 0.0
+    top = math.sqrt(target)
+    steps = np.asarray(jerk, dtype=float) * dt_c
+    step = float(np.min(steps))
+    h_max = float(np.max(ds)) if m else 0.0
+    quad = h_max * max(math.ceil(dt_c * top / h_max), 1) / step if m else 0.0
+    window: deque[tuple[float, float]] = deque()
+    a_prev = 0.0
+    for k in range(m):
+        h = float(ds[k])
+        window.append((t, a_prev))
+        while len(window) > 1 and window[0][0] <= t - dt_c:
+            window.popleft()
+        before = [x for _, x in window]
+        a_hi = min(before) + float(steps[k])
+        a_lo = max(before) - float(steps[k])
+        gap = target - b
+        lin = 2.0 * (h + h_max)
+        a_brake = 2.0 * gap / (lin + math.sqrt(lin * lin + 4.0 * quad * gap))
+        a = max(min(float(acc[k]), a_brake, a_hi), a_lo, 0.0)
+        if k > 0 and t < hold:
+            a = a_prev
+        b_next = min(b + 2.0 * h * a, target)
+        out[k + 1] = b_next
+        if b_next >= target * (1 - 1e-12):
+            out[k + 1] = target
+            break
+        a_prev = (b_next - b) / (2.0 * h)
+        t += 2.0 * h / (math.sqrt(b) + math.sqrt(b_next))
+        b = b_next
+    return out
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_ramp_from_rest_equals_the_plain_recurrence_bit_for_bit(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    m = int(rng.integers(1, 400))
+    ds = rng.uniform(1e-4, 2e-2, m) * (rng.uniform(0.1, 1.0) if seed % 2 else 1.0)
+    acc = rng.uniform(0.05, 20.0, m)
+    acc[rng.random(m) < 0.1] = np.inf  # blends: no ramp cap
+    jerk = rng.uniform(5.0, 200.0, m + 1)
+    target = float(10.0 ** rng.uniform(-8, 1))
+    hold = 0.004 if seed % 3 == 0 else 0.0
+    got = ramp_from_rest(ds, target, acc, jerk, 0.004, hold)
+    ref = _ramp_reference(ds, target, acc, jerk, 0.004, hold)
+    assert np.array_equal(got, ref)

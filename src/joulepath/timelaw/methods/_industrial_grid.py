@@ -9,7 +9,6 @@ the jerk-limited ramp from rest as the controller samples it (issue 17). Private
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 
@@ -132,33 +131,45 @@ def ramp_from_rest(ds: np.ndarray, target: float, acc: np.ndarray, jerk: np.ndar
     # ramp-down at the top speed: a falls by δ = J Δt_c / ⌈Δt_c ṡ / Δs⌉ per node (the
     # jumps a window can hold), b gains Δs a² / δ on the coarsest intervals
     quad = h_max * max(math.ceil(dt_c * top / h_max), 1) / step if m else 0.0
-    # (node time t_j, a_{j−1}) of the nodes less than Δt_c before the current one
-    window: deque[tuple[float, float]] = deque()
+    # Python floats (the same IEEE arithmetic as NumPy's scalars, a few times faster
+    # per node: the planner runs this recurrence thousands of times per program)
+    h_l = np.asarray(ds, dtype=float).tolist()
+    acc_l = np.asarray(acc, dtype=float).tolist()
+    steps_l = steps.tolist()
+    sqrt = math.sqrt
+    # (node time t_j, a_{j−1}) of the nodes less than Δt_c before the current one:
+    # times[first:], prev[first:]
+    times: list[float] = []
+    prev: list[float] = []
+    first = 0
+    got: list[float] = []
     a_prev = 0.0
     for k in range(m):
-        h = float(ds[k])
-        window.append((t, a_prev))
+        h = h_l[k]
+        times.append(t)
+        prev.append(a_prev)
         # the current node always stays: at a near-zero target the node times grow so
         # large (1e14 s) that t - dt_c == t in floating point and it would be dropped
-        while len(window) > 1 and window[0][0] <= t - dt_c:
-            window.popleft()
-        before = [x for _, x in window]
-        a_hi = min(before) + float(steps[k])
-        a_lo = max(before) - float(steps[k])
+        while len(times) - first > 1 and times[first] <= t - dt_c:
+            first += 1
+        before = prev[first:]
+        a_hi = min(before) + steps_l[k]
+        a_lo = max(before) - steps_l[k]
         # b gain of this step, 2 h a, and of bringing a back to 0 near the top speed,
         # quad a², plus one coarsest step 2 h_max a for the rounding.
         gap = target - b
         lin = 2.0 * (h + h_max)
-        a_brake = 2.0 * gap / (lin + math.sqrt(lin * lin + 4.0 * quad * gap))
-        a = max(min(float(acc[k]), a_brake, a_hi), a_lo, 0.0)
+        a_brake = 2.0 * gap / (lin + sqrt(lin * lin + 4.0 * quad * gap))
+        a = max(min(acc_l[k], a_brake, a_hi), a_lo, 0.0)
         if k > 0 and t < hold:
             a = a_prev
         b_next = min(b + 2.0 * h * a, target)
-        out[k + 1] = b_next
         if b_next >= target * (1 - 1e-12):
-            out[k + 1] = target
+            got.append(target)
             break
+        got.append(b_next)
         a_prev = (b_next - b) / (2.0 * h)
-        t += 2.0 * h / (math.sqrt(b) + math.sqrt(b_next))
+        t += 2.0 * h / (sqrt(b) + sqrt(b_next))
         b = b_next
+    out[1:1 + len(got)] = got
     return out
