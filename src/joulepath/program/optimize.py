@@ -141,6 +141,13 @@ WAITS_MIN_GAIN = 1e-4
 SHIFTED_SHAPE_FRONT = True
 
 
+#: A shaped air move's T_min (its own path's, with the jerk limits: a time-optimal pass
+#: and its jerk stage, 0.1-0.2 s at N = 300) is computed only where the move is solved
+#: again, as that solve's jerk-limited start; its shifted front keeps the straight
+#: front's points from 1.3 T_min of the straight path on. The bench's 10-move cycle
+#: with jerk rows computed four of them for nothing (no shaped move was solved again).
+LAZY_SHAPED_T_MIN = True
+
 #: Search the air shapes by majorise–minimise rounds
 #: (:func:`joulepath.program.air_shape.descend_air`: each round prices its neighbours by
 #: the current law carried over, no solve, and solves once) instead of Nelder–Mead (a
@@ -284,7 +291,8 @@ class _Move:
     def __init__(self, base: MoveBaseline, problem: Problem, points: int, cap: float,
                  shape: AirShape | None = None, fixed: bool = False,
                  front: Front | None = None, search: int | None = None,
-                 t_min: float | None = None, state: dict[str, object] | None = None) -> None:
+                 t_min: float | None = None, state: dict[str, object] | None = None,
+                 lazy_t_min: bool = False) -> None:
         self.base = base
         self.problem = problem
         self.shape = shape
@@ -295,9 +303,13 @@ class _Move:
         self.fallbacks = [0]  # the full grid's fallbacks in a row (program.sticky)
         # a fixed move keeps the controller's law: no front, so no T_min needed
         if state is not None:
-            t_min = float(state["t_min"])  # type: ignore[arg-type]
-        self.t_min = (float("nan") if fixed else
-                      float(minimum_time(problem)) if t_min is None else float(t_min))
+            kept = state["t_min"]
+            t_min = None if kept is None else float(kept)  # type: ignore[arg-type]
+            lazy_t_min = kept is None
+        # lazy: computed where first needed (LAZY_SHAPED_T_MIN)
+        self._t_min: float | None = (float("nan") if fixed else float(t_min)
+                                     if t_min is not None else None if lazy_t_min
+                                     else float(minimum_time(problem)))
         # the search grid (Options.search_grid): front points on the coarse problem
         self.coarse: Problem | None = None
         grid = searched(problem.path.n, None if search is None else search * _parts(base))
@@ -328,7 +340,7 @@ class _Move:
         A worker process (:func:`joulepath.program.parallel.fork_map`) hands it back to
         the caller's copy of the move (:meth:`restore`).
         """
-        return {"t_min": self.t_min, "searched": self.coarse is not None,
+        return {"t_min": self._t_min, "searched": self.coarse is not None,
                 "front": self.front, "solved": self.solved, "backend": self.backend,
                 "warm": self.warm, "coarse_solved": self.coarse_solved,
                 "coarse_backend": self.coarse_backend, "fallbacks": self.fallbacks,
@@ -354,6 +366,13 @@ class _Move:
             self.coarse_reuse.floor_hint = hints[1]
         if not state["searched"]:
             self.coarse = self.coarse_reuse = None
+
+    @property
+    def t_min(self) -> float:
+        """The move's minimum time [s] (with its jerk limits; nan for a fixed move)."""
+        if self._t_min is None:
+            self._t_min = float(minimum_time(self.problem))
+        return self._t_min
 
     def needs_solve(self, t: float) -> bool:
         """Whether :meth:`solve` at ``t`` would run a solve (no law kept for it)."""
@@ -381,6 +400,10 @@ class _Move:
         # whose energies only shifted lands there up to round-off)
         key = next((k for k in self.solved if abs(k - key) <= 1e-9 * key), key)
         if key not in self.solved:  # the front's points are the fallback's and the split's
+            if self.problem.jerk_max is not None:
+                # the jerk-limited T_min law is the fast solve's start (JERK_START): a
+                # lazy one is computed now
+                _ = self.t_min
             fixed = self.problem.with_(cycle_time=CycleTime.fixed(key))
             start = self._start(key) if self.warm[0] else None
             sol = _solve_from(fixed, start, self.reuse, self.backend, self.warm)
@@ -445,11 +468,15 @@ class _Move:
         cap = self.front.t_hi
         if not SHIFTED_SHAPE_FRONT:
             return _Move(self.base, shape.problem, points, cap, shape)
-        out = _Move(self.base, shape.problem, 0, cap, shape, front=self.front)
+        out = _Move(self.base, shape.problem, 0, cap, shape, front=self.front,
+                    lazy_t_min=LAZY_SHAPED_T_MIN)
         t = float(shape.solution.cycle_time)
         out.solved[t] = shape.solution
         delta = float(shape.solution.energy) - float(straight.energy)
-        keep = self.front.times >= FRONT_START * out.t_min
+        # the straight front's points from 1.3 T_min of the shaped path on (of the
+        # straight one, where that is not computed: LAZY_SHAPED_T_MIN)
+        low = out._t_min if out._t_min is not None else self.t_min
+        keep = self.front.times >= FRONT_START * low
         if self.coarse_solved and np.count_nonzero(keep) >= 2:
             # a search-grid front anchored at T already: shifted, its slopes unchanged
             out.front = Front(self.front.times[keep], self.front.energies[keep] + delta)
