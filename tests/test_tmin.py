@@ -59,6 +59,34 @@ def test_one_pass_per_path_and_limits(monkeypatch: pytest.MonkeyPatch, irb3: Rob
     assert t_slow > first  # half the joint speed: a slower minimum
 
 
+def test_a_workers_pass_is_kept_as_this_process_would_keep_its_own(
+        monkeypatch: pytest.MonkeyPatch, irb3: Robot,
+        thesis_joint_path: Callable[[int], JointPath]) -> None:
+    """An outcome computed in a forked worker (program.optimize.PARALLEL_T_MIN), pickled
+    back and remembered: found without a pass, equal to the pass run here."""
+    import pickle
+
+    from joulepath.program.parallel import can_fork, fork_map
+
+    base = Problem.from_path(irb3, thesis_joint_path(40), cycle_time=CycleTime.fixed(3.0))
+    here = Problem.from_path(irb3, thesis_joint_path(40), cycle_time=CycleTime.fixed(3.0))
+    workers = 2 if can_fork() else 1
+    other = Problem.from_path(irb3, thesis_joint_path(30))  # the caller's own item
+    # the caller runs the first item itself, a forked worker the second
+    got = fork_map(lambda p: tmin.minimum_time_of(p), [other, base], workers)[1]
+    if workers > 1:
+        assert tmin.known_minimum_time(base) is None  # the worker's cache died with it
+    got = pickle.loads(pickle.dumps(got))  # as it travels back
+    calls = _counting(monkeypatch)
+    tmin.remember_minimum_time(base, got)
+    known = tmin.known_minimum_time(base)
+    assert known is got and tmin.minimum_time(base) == got.t_min
+    assert len(calls) == 0
+    # the oracle: the same pass run in this process on an equal path of its own
+    assert tmin.minimum_time(here) == got.t_min
+    assert len(calls) == 1
+
+
 def test_pareto_points_share_t_min(monkeypatch: pytest.MonkeyPatch, irb3: Robot,
                                    thesis_joint_path: Callable[[int], JointPath]) -> None:
     """The front and each point's own T_min check run the pass once for all points."""

@@ -63,7 +63,7 @@ from joulepath.program.sticky import gave_up
 from joulepath.program.ticks import on_ticks, starts_on_ticks, tick_reserve
 from joulepath.timelaw.certificate.subgrid import subsample
 from joulepath.timelaw.methods import energy_optimal
-from joulepath.timelaw.methods.tmin import minimum_time
+from joulepath.timelaw.methods.tmin import minimum_time, minimum_time_of, remember_minimum_time
 from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solution import Solution, Status
 from joulepath.timelaw.verify import verify
@@ -140,6 +140,12 @@ WAITS_MIN_GAIN = 1e-4
 #: those solved energies cost less.
 SHIFTED_SHAPE_FRONT = True
 
+
+#: With workers, the moves' T_min passes (with their jerk stage: 0.1-0.2 s each at
+#: N = 300) run on them before the fronts, their outcomes kept in this process's cache
+#: (:func:`~joulepath.timelaw.methods.tmin.remember_minimum_time`: the later solves
+#: start from their laws); they ran one after the other in the caller.
+PARALLEL_T_MIN = True
 
 #: A shaped air move's T_min (its own path's, with the jerk limits: a time-optimal pass
 #: and its jerk stage, 0.1-0.2 s at N = 300) is computed only where the move is solved
@@ -560,6 +566,12 @@ def _working_moves(bl: Baseline, points: int, process: str = "free",
     fixed = [_fixed(mb, process) for mb in bl.moves]
     # a fly-by move's problem depends on the process mode (MoveBaseline.problem_for)
     problems = [mb.problem_for(process) for mb in bl.moves]
+    free = [i for i, f in enumerate(fixed) if not f]
+    if PARALLEL_T_MIN and workers > 1 and len(free) > 1:
+        # the T_min passes on the workers, their outcomes kept here (the solves' starts)
+        found = fork_map(lambda i: minimum_time_of(bl.moves[i].problem), free, workers)
+        for i, got in zip(free, found, strict=True):
+            remember_minimum_time(bl.moves[i].problem, got)
     lows = [mb.time if f else float(minimum_time(mb.problem))
             for mb, f in zip(bl.moves, fixed, strict=True)]
     # decide T_min once: a move's own problem's is its low already
@@ -571,7 +583,6 @@ def _working_moves(bl: Baseline, points: int, process: str = "free",
         return _Move(bl.moves[i], problems[i], points, caps[i], fixed=fixed[i],
                      search=search, t_min=None if fixed[i] else t_mins[i])
 
-    free = [i for i, f in enumerate(fixed) if not f]
     if workers <= 1 or len(free) <= 1:
         return [build(i) for i in range(len(bl.moves))]
     states = dict(zip(free, fork_map(lambda i: build(i).state(), free, workers),

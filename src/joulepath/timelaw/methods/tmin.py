@@ -93,6 +93,19 @@ def minimum_time_of(problem: Problem, *, jerk: bool = True) -> MinimumTime:
     return out
 
 
+def remember_minimum_time(problem: Problem, outcome: MinimumTime, *, jerk: bool = True
+                          ) -> None:
+    """Keep ``outcome``, :func:`minimum_time_of` of ``problem`` computed elsewhere.
+
+    A forked worker's pass (:func:`joulepath.program.parallel.fork_map`) is lost with the
+    worker; its outcome, pickled back, is the same as this process's pass would be, and
+    later calls here (and :func:`known_minimum_time`) find it.
+    """
+    key = _key(problem, problem.jerk_max if jerk else None)
+    with _LOCK:
+        _CACHE.setdefault(problem.dynamics, {})[key] = outcome
+
+
 def known_minimum_time(problem: Problem, *, jerk: bool = True) -> MinimumTime | None:
     """The cached outcome of :func:`minimum_time_of` for this problem, or None if not run yet.
 
