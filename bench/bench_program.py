@@ -173,7 +173,7 @@ def bench_program(a: argparse.Namespace) -> dict[str, Any]:
                     # (a scenario states it; here it was derived from the program's own
                     # time once, untimed, above)
                     r2 = resolve(program(), robot, n=a.grid)
-                    bl = baseline(r2, model, cycle_time=takt, jerk=jerk)
+                    bl = baseline(r2, model, cycle_time=takt, jerk=jerk, workers=workers)
                 c_e, w_e = _cpu() - c0, time.perf_counter() - w0
                 c, w, plan = _timed(lambda s=search, k=workers, b=bl: optimise(b, Options(
                     points=a.points, air_budget=max(a.air_budget, 1),
@@ -200,6 +200,10 @@ def bench_program(a: argparse.Namespace) -> dict[str, Any]:
         solves = ", ".join(f"{v} at {k}" for k, v in sorted(r["solves"].items()))
         print(f"| {r['path']} | {r['cpu_s']:.2f} | {r['wall_s']:.2f} | {solves} | "
               f"{r['energy_J']:.4f} | {r['saving_pct']:.4f} | {split} |")
+    for r in rows:
+        if "end_to_end_wall_s" in r:  # resolve, the baseline at the takt and optimise
+            print(f"end to end, {r['path']}: {r['end_to_end_cpu_s']:.2f} s CPU (with the "
+                  f"workers'), {r['end_to_end_wall_s']:.2f} s wall (medians)")
     return {"program": "bench_program.program() (10 moves, 2 waits)", "grid": a.grid,
             "jerk": jerk is not None,
             "regeneration": a.regeneration, "takt_extra_s": a.takt_extra,

@@ -73,6 +73,25 @@ def test_a_plan_on_two_workers_is_the_plan_on_one() -> None:
 
 
 
+def test_a_baseline_on_two_workers_is_the_baseline_on_one() -> None:
+    # the stop-to-stop moves' controller laws (jerk-limited S-curves) in other processes
+    robot = irb1600()
+    q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+    q1 = np.radians([40.0, 10.0, 5.0, 0.0, 30.0, 0.0])
+    prog = Program("two", (Air(JointTarget(q1), Source("t.mod", 1), speed=1.0),
+                           Wait(0.2, Source("t.mod", 2)),
+                           Air(JointTarget(q0), Source("t.mod", 3), speed=1.0)), start=q0)
+    res = resolve(prog, robot, n=100)
+    jerk = np.asarray(robot.limits.jerk, dtype=float)
+    one = baseline(res, Electrical("regen"), jerk=jerk)
+    two = baseline(res, Electrical("regen"), jerk=jerk, workers=2)
+    assert two.energy == one.energy and two.cycle_time == one.cycle_time
+    for a, b in zip(one.moves, two.moves, strict=True):
+        assert a.solution.profile is not None and b.solution.profile is not None
+        np.testing.assert_array_equal(a.solution.profile.b, b.solution.profile.b)
+        assert a.acceleration == b.acceleration and a.speed == b.speed
+
+
 def test_the_cli_writes_the_same_energies_with_one_and_two_workers(tmp_path) -> None:
     # `joulepath program --workers 1` and `--workers 2` on a two-move program: the
     # summary.json each writes has the same energies, stage by stage and move by move

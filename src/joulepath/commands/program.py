@@ -220,11 +220,11 @@ def run_program(scenario: Path, *, grid: int = 100, options: Options | None = No
     robot = build_robot(sc, base)
     model = energy_model_of(sc)
     res = resolve(prog, robot, n=grid)
+    opts = options or Options()
     # on by default, limits.jerk: off opts out (the rule of path scenarios)
     bl = baseline(res, model, standstill=standstill,
                   cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed,
-                  jerk=jerk_limits(sc, robot))
-    opts = options or Options()
+                  jerk=jerk_limits(sc, robot), workers=opts.workers)
     if sc.placement is not None and sc.placement.keep_out and not opts.keep_out:
         # the scenario's keep-out boxes hold for the air moves' shapes too
         boxes = tuple(Box(b.name, b.min, b.max, b.links) for b in sc.placement.keep_out)

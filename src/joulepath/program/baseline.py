@@ -49,6 +49,7 @@ from joulepath.dynamics import PathDynamics
 from joulepath.energy import EnergyModel
 from joulepath.profile import Profile
 from joulepath.program.model import Source, Wait
+from joulepath.program.parallel import fork_map
 from joulepath.program.resolve import (
     ResolvedMove,
     ResolvedProgram,
@@ -274,7 +275,8 @@ def tcp_speed_factor(move: ResolvedMove) -> float:
 
 def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
              standstill: Standstill | None = None, cycle_time: float | None = None,
-             min_speed: float = 0.0, jerk: np.ndarray | None = None) -> Baseline:
+             min_speed: float = 0.0, jerk: np.ndarray | None = None,
+             workers: int = 1) -> Baseline:
     """Time and price the program as the controller runs it.
 
     Args:
@@ -287,6 +289,8 @@ def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
             (none). With them the controller's laws have S-curve ramps
             (:func:`joulepath.timelaw.methods.industrial.solve`) and every problem the
             optimisation solves carries the jerk rows.
+        workers: processes for the stop-to-stop moves' controller laws
+            (:func:`~joulepath.program.parallel.fork_map`; the same baseline on any number).
 
     Raises:
         StepError: a move the controller's law cannot run (named by its source line).
@@ -295,34 +299,22 @@ def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
     still = standstill or Standstill()
     if jerk is not None:  # two steps from rest in one sample at a stop: one sample apart
         resolved = with_settles(resolved)
+    # the stop-to-stop moves' problems here (a band the limits cannot reach is refused
+    # here, by name), their controller laws on the workers where there are several
+    plain = [i for i, mv in enumerate(resolved.moves) if mv.flyby is None]
+    probs = {i: move_problem(resolved.moves[i], model, min_speed, jerk) for i in plain}
+    if workers > 1 and len(plain) > 1:
+        laws = dict(zip(plain, fork_map(lambda i: _controller_law(resolved.moves[i], probs[i]),
+                                        plain, workers), strict=True))
+    else:
+        laws = {i: _controller_law(resolved.moves[i], probs[i]) for i in plain}
     moves: list[MoveBaseline] = []
-    for mv in resolved.moves:
+    for i, mv in enumerate(resolved.moves):
         if mv.flyby is not None:
             moves.append(flyby_baseline(mv, model, min_speed, jerk))
             continue
-        prob = move_problem(mv, model, min_speed, jerk)
-        duration = mv.step.duration
-        # \T: the controller keeps the programmed duration instead of the speed.
-        timed = prob if duration is None else prob.with_(cycle_time=CycleTime.fixed(duration))
-        acc: float | None
-        if mv.kind == "air":
-            v, acc = joint_move_caps(mv)
-            sol = industrial.solve(timed, speed=None if duration else v, acceleration=acc)
-        else:
-            fastest = mv.speed is None or not math.isfinite(mv.speed)  # vmax
-            speed = mv.speed
-            w_max = float(np.max(prob.path_box.omega_rate)) if (
-                prob.path_box is not None and prob.path_box.orientation_speed is not None
-                and prob.path_box.omega_rate.size) else 0.0
-            if w_max > 0 and not fastest:
-                # the controller runs the move at the slower of v_tcp and v_ori: a constant
-                # speed at which the orientation turns at most at v_ori where it turns
-                # fastest (the interpolated orientation's rate |ω'| varies along the move)
-                assert prob.path_box is not None and prob.path_box.orientation_speed
-                assert mv.speed is not None
-                speed = min(float(mv.speed), prob.path_box.orientation_speed / w_max)
-            sol = industrial.solve(timed, speed=None if duration or fastest else speed)
-            acc = sol.info.get("ramp_acceleration")
+        prob = probs[i]
+        sol, acc = laws[i]
         v = float(sol.info.get("speed", float("nan")))
         if not sol.ok:
             cls = StepInfeasible if sol.status == Status.INFEASIBLE else StepError
@@ -353,6 +345,35 @@ def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
     idle = WaitBaseline(idle_wait, idle_time, still.holding_power(last, resolved.end, model),
                         still.braked_power(last, model))
     return Baseline(resolved, moves, waits, idle, model, still)
+
+
+def _controller_law(mv: ResolvedMove, prob: Problem) -> tuple[Solution, float | None]:
+    r"""The controller's law of a stop-to-stop move on its problem, and its ramp [m/s²].
+
+    MoveJ: synchronised joint interpolation at its joint speed caps; MoveL/MoveC at their
+    speeddata (the slower of v_tcp and v_ori); ``\T`` keeps the programmed duration.
+    """
+    duration = mv.step.duration
+    # \T: the controller keeps the programmed duration instead of the speed.
+    timed = prob if duration is None else prob.with_(cycle_time=CycleTime.fixed(duration))
+    acc: float | None
+    if mv.kind == "air":
+        v, acc = joint_move_caps(mv)
+        return industrial.solve(timed, speed=None if duration else v, acceleration=acc), acc
+    fastest = mv.speed is None or not math.isfinite(mv.speed)  # vmax
+    speed = mv.speed
+    w_max = float(np.max(prob.path_box.omega_rate)) if (
+        prob.path_box is not None and prob.path_box.orientation_speed is not None
+        and prob.path_box.omega_rate.size) else 0.0
+    if w_max > 0 and not fastest:
+        # the controller runs the move at the slower of v_tcp and v_ori: a constant
+        # speed at which the orientation turns at most at v_ori where it turns
+        # fastest (the interpolated orientation's rate |ω'| varies along the move)
+        assert prob.path_box is not None and prob.path_box.orientation_speed
+        assert mv.speed is not None
+        speed = min(float(mv.speed), prob.path_box.orientation_speed / w_max)
+    sol = industrial.solve(timed, speed=None if duration or fastest else speed)
+    return sol, sol.info.get("ramp_acceleration")
 
 
 #: Relative margin in b of a fly-by's floors below the controller's law (2 % in b, 1 %
