@@ -15,7 +15,7 @@ from joulepath.program.baseline import baseline
 from joulepath.program.model import Air, JointTarget, Program, Source, Wait
 from joulepath.program.optimize import Options, optimise
 from joulepath.program.parallel import can_fork, fork_map
-from joulepath.program.resolve import resolve
+from joulepath.program.resolve import ResolvedProgram, resolve
 from joulepath.robots import irb1600
 
 needs_fork = pytest.mark.skipif(not can_fork(), reason="fork_map runs serially here")
@@ -45,16 +45,20 @@ def test_fork_map_raises_a_workers_error_in_the_caller() -> None:
         fork_map(work, range(4), workers=2)  # 3 is in the worker's chunk (1, 3)
 
 
-def test_a_plan_on_two_workers_is_the_plan_on_one() -> None:
-    # Two air moves and a wait, grid 30: both moves' fronts, shapes and laws are solved
-    # in different processes with workers=2; every number of the plan is the same.
-    robot = irb1600()
+def _there_and_back(n: int) -> ResolvedProgram:
+    """Two air moves (MoveAbsJ there and back) with a wait between, on ``n`` points."""
     q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
     q1 = np.radians([40.0, 10.0, 5.0, 0.0, 30.0, 0.0])
     prog = Program("two", (Air(JointTarget(q1), Source("t.mod", 1), speed=1.0),
                            Wait(0.2, Source("t.mod", 2)),
                            Air(JointTarget(q0), Source("t.mod", 3), speed=1.0)), start=q0)
-    res = resolve(prog, robot, n=30)
+    return resolve(prog, irb1600(), n=n)
+
+
+def test_a_plan_on_two_workers_is_the_plan_on_one() -> None:
+    # Two air moves and a wait, grid 30: both moves' fronts, shapes and laws are solved
+    # in different processes with workers=2; every number of the plan is the same.
+    res = _there_and_back(30)
     own = baseline(res, Electrical("regen"))
     bl = baseline(res, Electrical("regen"), cycle_time=own.cycle_time + 0.8)
     opts = Options(points=2, air_budget=1, brakes=False)  # one shape round each
@@ -75,14 +79,8 @@ def test_a_plan_on_two_workers_is_the_plan_on_one() -> None:
 
 def test_a_baseline_on_two_workers_is_the_baseline_on_one() -> None:
     # the stop-to-stop moves' controller laws (jerk-limited S-curves) in other processes
-    robot = irb1600()
-    q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
-    q1 = np.radians([40.0, 10.0, 5.0, 0.0, 30.0, 0.0])
-    prog = Program("two", (Air(JointTarget(q1), Source("t.mod", 1), speed=1.0),
-                           Wait(0.2, Source("t.mod", 2)),
-                           Air(JointTarget(q0), Source("t.mod", 3), speed=1.0)), start=q0)
-    res = resolve(prog, robot, n=100)
-    jerk = np.asarray(robot.limits.jerk, dtype=float)
+    res = _there_and_back(100)
+    jerk = np.asarray(irb1600().limits.jerk, dtype=float)
     one = baseline(res, Electrical("regen"), jerk=jerk)
     two = baseline(res, Electrical("regen"), jerk=jerk, workers=2)
     assert two.energy == one.energy and two.cycle_time == one.cycle_time
