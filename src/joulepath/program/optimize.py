@@ -777,9 +777,12 @@ def _shape(mp: MovePlan, opt: Options) -> AirShape | None:
         return None
     path = JointPath.from_waypoints(shape.waypoints, n=n)
     prob = _shaped_problem(mp, path)
-    # the winner's law on the search grid: the start (none from a search without the
-    # full grid's jerk rows: the jerk-limited start instead)
-    found = shape.solution.profile if base is mp.problem else None
+    # the winner's law on the search grid: the start; after a search without the full
+    # grid's jerk rows, the straight line's jerk-limited law carried over to the shape
+    # (fresh shaped problems of the bench's four air moves, N = 300: 0.08-0.13 s from
+    # it against 0.23-0.41 s cold, the same energies to 1e-9; one warm attempt
+    # stagnated and cost 0.58 s with the cold chain after it)
+    found = shape.solution.profile if base is mp.problem else law
     sol = _solve_from(prob, carried(found, path.s, mp.time) if found is not None else None)
     return AirShape(shape.waypoints, path, prob, sol, mp.energy, shape.evaluations + 1)
 
