@@ -24,16 +24,8 @@ from pathlib import Path
 
 from bench_program_jerk import variant
 
-from joulepath.commands.program import (
-    _cycle_time,
-    build_robot,
-    energy_model_of,
-    jerk_limits,
-    load_scenario,
-)
-from joulepath.program.baseline import Baseline, baseline
-from joulepath.program.load import load_program
-from joulepath.program.resolve import resolve
+from joulepath.commands.program import program_baseline as scenario_baseline
+from joulepath.program.baseline import Baseline
 from joulepath.timelaw.methods import time_optimal, topp
 from joulepath.timelaw.verify import verify
 
@@ -41,13 +33,7 @@ from joulepath.timelaw.verify import verify
 def program_baseline(path: str, jerk_off: bool) -> Baseline:
     """The scenario's baseline at its own time, grid 100 (jerk as asked)."""
     with tempfile.TemporaryDirectory() as tmp:
-        scn = variant(path, Path(tmp), True, jerk_off)
-        sc = load_scenario(scn)
-        prog = load_program(sc, scn.parent)
-        robot = build_robot(sc, scn.parent)
-        return baseline(resolve(prog, robot, n=100), energy_model_of(sc),
-                        cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed,
-                        jerk=jerk_limits(sc, robot))
+        return scenario_baseline(variant(path, Path(tmp), True, jerk_off))[1]
 
 
 def main(path: str, jerk_off: bool) -> None:

@@ -36,18 +36,8 @@ from typing import Any
 
 import numpy as np
 
-from joulepath.commands.program import (
-    _cycle_time,
-    build_robot,
-    energy_model_of,
-    jerk_limits,
-    load_scenario,
-    run_program,
-)
-from joulepath.program.baseline import baseline
+from joulepath.commands.program import program_baseline, run_program
 from joulepath.program.exports import _pieces, controller_steps, cycle_jerk, cycle_trajectory
-from joulepath.program.load import load_program
-from joulepath.program.resolve import resolve
 
 SCENARIOS = ("scenarios/programs/pick_place_program.yaml",
              "scenarios/programs/weld_cell_program.yaml")
@@ -97,15 +87,10 @@ def main(paths: tuple[str, ...], own_time: bool = False, jerk_off: bool = False,
 
 def report_baseline(path: str, scenario: Path) -> None:
     """Price ``scenario``'s baseline alone (no optimisation) and print its cycle's jerk."""
-    sc = load_scenario(scenario)
-    prog = load_program(sc, scenario.parent)
-    robot = build_robot(sc, scenario.parent)
-    bl = baseline(resolve(prog, robot, n=100), energy_model_of(sc),
-                  cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed,
-                  jerk=jerk_limits(sc, robot))
+    _, bl = program_baseline(scenario)
     p = baseline_plan(SimpleNamespace(baseline=bl))
     traj = cycle_trajectory(p)
-    cj = cycle_jerk(p, traj, np.asarray(robot.limits.jerk, dtype=float))
+    cj = cycle_jerk(p, traj, np.asarray(bl.moves[0].move.robot.limits.jerk, dtype=float))
     print(f"{path}: baseline cycle {bl.cycle_time:.3f} s, energy {bl.energy:.2f} J, max "
           f"jerk utilisation {cj.max_utilisation:.3f} ({cj.joint}, t = {cj.t:.3f} s, "
           f"{cj.segment})")

@@ -21,16 +21,7 @@ from pathlib import Path
 
 from bench_program_jerk import variant
 
-from joulepath.commands.program import (
-    _cycle_time,
-    build_robot,
-    energy_model_of,
-    jerk_limits,
-    load_scenario,
-)
-from joulepath.program.baseline import baseline
-from joulepath.program.load import load_program
-from joulepath.program.resolve import resolve
+from joulepath.commands.program import program_baseline
 from joulepath.timelaw import CycleTime
 from joulepath.timelaw.methods import _topp_finish, topp
 from joulepath.timelaw.solvers import _time_ipm
@@ -41,13 +32,7 @@ SETTINGS = {"before": (False, None), "budget": (False, 60), "default": (True, 60
 def main(path: str, n: int) -> None:
     warnings.filterwarnings("ignore")
     with tempfile.TemporaryDirectory() as tmp:
-        scn = variant(path, Path(tmp), True, False)
-        sc = load_scenario(scn)
-        prog = load_program(sc, scn.parent)
-        robot = build_robot(sc, scn.parent)
-        bl = baseline(resolve(prog, robot, n=n), energy_model_of(sc),
-                      cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed,
-                      jerk=jerk_limits(sc, robot))
+        _, bl = program_baseline(variant(path, Path(tmp), True, False), grid=n)
     _time_ipm.INDUSTRIAL_BAND_ONLY = True
     for m in bl.moves:
         pr = m.problem.with_(cycle_time=CycleTime.free())

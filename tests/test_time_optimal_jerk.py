@@ -316,16 +316,7 @@ def _program_move(tmp_path: Any, name: str, n: int) -> Problem:
     import shutil
     from pathlib import Path
 
-    from joulepath.commands.program import (
-        _cycle_time,
-        build_robot,
-        energy_model_of,
-        jerk_limits,
-        load_scenario,
-    )
-    from joulepath.program.baseline import baseline
-    from joulepath.program.load import load_program
-    from joulepath.program.resolve import resolve
+    from joulepath.commands.program import program_baseline
 
     src = Path(__file__).resolve().parents[1] / "scenarios" / "programs"
     for f in src.iterdir():
@@ -335,12 +326,7 @@ def _program_move(tmp_path: Any, name: str, n: int) -> Problem:
     keep = [ln for ln in text if not ln.strip().startswith(("limits: {jerk: off}", "takt:"))]
     scn = tmp_path / "pick_place_program.yaml"
     scn.write_text("\n".join(keep) + "\n")
-    sc = load_scenario(scn)
-    prog = load_program(sc, scn.parent)
-    robot = build_robot(sc, scn.parent)
-    bl = baseline(resolve(prog, robot, n=n), energy_model_of(sc),
-                  cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed,
-                  jerk=jerk_limits(sc, robot))
+    _, bl = program_baseline(scn, grid=n)
     move = next(m for m in bl.moves if m.move.name == name)
     return move.problem.with_(cycle_time=CycleTime.free())
 

@@ -211,20 +211,31 @@ def summary_section(plan: ProgramPlan, jerk: CycleJerk | None = None,
     }
 
 
-def run_program(scenario: Path, *, grid: int = 100, options: Options | None = None,
-                standstill: Standstill | None = None) -> tuple[Any, Baseline, ProgramPlan]:
-    """Scenario, baseline and optimised plan of a program scenario."""
+def program_baseline(scenario: Path, *, grid: int = 100, standstill: Standstill | None = None,
+                     workers: int = 1) -> tuple[Any, Baseline]:
+    """Scenario and baseline of a program scenario, as ``joulepath program`` prices it.
+
+    At the scenario's cycle time (its takt, or the program's own time), its energy model
+    and δ, and the robot's jerk limits unless the scenario says ``limits: {jerk: off}``.
+    """
     sc = load_scenario(scenario)
     base = scenario.parent
     prog = load_program(sc, base)
     robot = build_robot(sc, base)
-    model = energy_model_of(sc)
     res = resolve(prog, robot, n=grid)
-    opts = options or Options()
     # on by default, limits.jerk: off opts out (the rule of path scenarios)
-    bl = baseline(res, model, standstill=standstill,
+    bl = baseline(res, energy_model_of(sc), standstill=standstill,
                   cycle_time=_cycle_time(sc, prog.cycle_time), min_speed=sc.min_speed,
-                  jerk=jerk_limits(sc, robot), workers=opts.workers)
+                  jerk=jerk_limits(sc, robot), workers=workers)
+    return sc, bl
+
+
+def run_program(scenario: Path, *, grid: int = 100, options: Options | None = None,
+                standstill: Standstill | None = None) -> tuple[Any, Baseline, ProgramPlan]:
+    """Scenario, baseline and optimised plan of a program scenario."""
+    opts = options or Options()
+    sc, bl = program_baseline(scenario, grid=grid, standstill=standstill,
+                              workers=opts.workers)
     if sc.placement is not None and sc.placement.keep_out and not opts.keep_out:
         # the scenario's keep-out boxes hold for the air moves' shapes too
         boxes = tuple(Box(b.name, b.min, b.max, b.links) for b in sc.placement.keep_out)
