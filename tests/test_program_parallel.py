@@ -55,15 +55,22 @@ def _there_and_back(n: int) -> ResolvedProgram:
     return resolve(prog, irb1600(), n=n)
 
 
-def test_a_plan_on_two_workers_is_the_plan_on_one() -> None:
+@pytest.mark.parametrize("jerk", [False, True])
+def test_a_plan_on_two_workers_is_the_plan_on_one(jerk: bool) -> None:
     # Two air moves and a wait, grid 30: both moves' fronts, shapes and laws are solved
-    # in different processes with workers=2; every number of the plan is the same.
-    res = _there_and_back(30)
-    own = baseline(res, Electrical("regen"))
-    bl = baseline(res, Electrical("regen"), cycle_time=own.cycle_time + 0.8)
+    # in different processes with workers=2; every number of the plan is the same. With
+    # jerk rows the fast solver starts a move's next point from the laws it answered
+    # before (energy_optimal.Reuse.jerk_laws): a worker's must come back with the move
+    # (the weld cell ended 1.6e-11 from the serial plan without them). Two workers first,
+    # so that no T_min pass of the serial run is in this process's cache. (The
+    # jerk-limited ramps from rest take about 40 intervals each: grid 100 then.)
+    res = _there_and_back(100 if jerk else 30)
+    limits = irb1600().limits.jerk if jerk else None
+    own = baseline(res, Electrical("regen"), jerk=limits)
+    bl = baseline(res, Electrical("regen"), cycle_time=own.cycle_time + 0.8, jerk=limits)
     opts = Options(points=2, air_budget=1, brakes=False)  # one shape round each
-    one = optimise(bl, opts)
     two = optimise(bl, dataclasses.replace(opts, workers=2))
+    one = optimise(bl, opts)
     assert two.energy == one.energy
     assert [m.time for m in two.moves] == [m.time for m in one.moves]
     assert [s.energy for s in two.stages] == [s.energy for s in one.stages]
@@ -139,3 +146,4 @@ def test_a_moves_state_from_a_worker_carries_its_solver_hints() -> None:
     back = om._Move(move.base, move.problem, 2, move.front.t_hi, state=state)
     assert back.reuse.floor_hint is hint
     assert back.solved == move.solved and back.backend == move.backend
+

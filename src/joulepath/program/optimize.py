@@ -63,7 +63,12 @@ from joulepath.program.sticky import gave_up
 from joulepath.program.ticks import on_ticks, starts_on_ticks, tick_reserve
 from joulepath.timelaw.certificate.subgrid import subsample
 from joulepath.timelaw.methods import energy_optimal
-from joulepath.timelaw.methods.tmin import minimum_time, minimum_time_of, remember_minimum_time
+from joulepath.timelaw.methods.tmin import (
+    known_minimum_time,
+    minimum_time,
+    minimum_time_of,
+    remember_minimum_time,
+)
 from joulepath.timelaw.problem import CycleTime, Problem
 from joulepath.timelaw.solution import Solution, Status
 from joulepath.timelaw.verify import verify
@@ -352,7 +357,11 @@ class _Move:
                 "coarse_backend": self.coarse_backend, "fallbacks": self.fallbacks,
                 "coarse_fallbacks": self.coarse_fallbacks,
                 "floor_hint": (self.reuse.floor_hint, None if self.coarse_reuse is None
-                               else self.coarse_reuse.floor_hint)}
+                               else self.coarse_reuse.floor_hint),
+                "jerk_laws": (list(self.reuse.jerk_laws), None if self.coarse_reuse is None
+                              else list(self.coarse_reuse.jerk_laws)),
+                "minimum_times": [{jerk: known_minimum_time(p, jerk=jerk) for jerk in (True, False)}
+                                  if p is not None else {} for p in (self.problem, self.coarse)]}
 
     def restore(self, state: dict[str, object]) -> None:
         """Take over a worker's :meth:`state` of this move."""
@@ -370,6 +379,22 @@ class _Move:
         self.reuse.floor_hint = hints[0]
         if self.coarse_reuse is not None:
             self.coarse_reuse.floor_hint = hints[1]
+        # the laws the fast solver answered with jerk rows (Reuse.jerk_laws: the next
+        # point's start) and the T_min passes the worker ran (the solves' starts and
+        # refusals): without them the caller's next solves of the move started elsewhere
+        # than a serial run's (the weld cell, jerk on: 646.8430628818 against
+        # 646.8430628718 J on one worker)
+        laws: tuple[Any, Any] = state["jerk_laws"]  # type: ignore[assignment]
+        self.reuse.jerk_laws = list(laws[0])
+        if self.coarse_reuse is not None and laws[1] is not None:
+            self.coarse_reuse.jerk_laws = list(laws[1])
+        known: list[dict[bool, Any]] = state["minimum_times"]  # type: ignore[assignment]
+        for prob, outcomes in zip((self.problem, self.coarse), known, strict=True):
+            for jerk, outcome in outcomes.items():
+                if prob is not None and outcome is not None:
+                    remember_minimum_time(prob, outcome, jerk=jerk)
+        if state["t_min"] is not None:
+            self._t_min = state["t_min"]  # type: ignore[assignment]
         if not state["searched"]:
             self.coarse = self.coarse_reuse = None
 
