@@ -70,6 +70,13 @@ def test_a_move_planned_faster_than_the_controller_runs_is_paid_back_by_the_othe
     assert m_back.time == pytest.approx(times[2] - late * s_back / (s_back + s_cross),
                                         abs=1e-4)
     assert m_cross.time >= m_cross.fastest - 1e-9
+    # on two workers (each move's speed in its own process, the re-aimed ones too) the
+    # same module to the bit
+    two = speeddata_plan(plan, workers=2)
+    assert [(m.v_tcp, m.time, m.energy, m.on_time, m.target, m.fastest) for m in two.moves] \
+        == [(m.v_tcp, m.time, m.energy, m.on_time, m.target, m.fastest) for m in sp.moves]
+    assert all(a.plan is b.plan for a, b in zip(two.moves, sp.moves, strict=True))
+    assert (two.cycle_time, two.energy) == (sp.cycle_time, sp.energy)
 
 
 @pytest.mark.parametrize(("a", "b", "c", "target"), [

@@ -347,7 +347,7 @@ def program_command(scenario: Path, out: Path, *, grid: int, options: Options,
     absj = absj_module_text(traj, plan, module=f"Jp_{bl.resolved.program.name}_absj",
                             title=f"{sc.name}: the optimised cycle, one MoveAbsJ per "
                             f"sample, joulepath {__version__}")  # re-checked sample to sample
-    speed = speeddata_plan(plan)
+    speed = speeddata_plan(plan, workers=options.workers)
     speed_module = rapid_text(plan, module=f"Jp_{bl.resolved.program.name}_v",
                               title=f"{sc.name}: speeddata form, joulepath {__version__}",
                               speeds={id(m.plan): m.part_speeds or m.v_tcp

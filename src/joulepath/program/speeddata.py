@@ -33,6 +33,7 @@ import numpy as np
 
 from joulepath.program.baseline import SolvedMove, flyby_law, joint_move_caps
 from joulepath.program.optimize import MovePlan, ProgramPlan
+from joulepath.program.parallel import fork_map
 from joulepath.timelaw.methods import industrial
 from joulepath.timelaw.problem import CycleTime
 from joulepath.timelaw.solution import Solution
@@ -274,7 +275,22 @@ def _move(mp: MovePlan, target: float | None = None) -> SpeedMove:
 RETIME_ROUNDS = 4
 
 
-def speeddata_plan(plan: ProgramPlan) -> SpeedPlan:
+def _aimed(plans: list[MovePlan], targets: list[float | None],
+           workers: int) -> list[SpeedMove]:
+    """:func:`_move` of every plan at its target, on ``workers`` processes (:func:`fork_map`).
+
+    The workers send back the speed move's own parts (its plan, which need not pickle,
+    stays here).
+    """
+    def parts(k: int) -> tuple[float, Solution, bool, tuple[float, ...], float, float]:
+        m = _move(plans[k], targets[k])
+        return m.v_tcp, m.solution, m.on_time, m.part_speeds, m.target, m.fastest
+
+    got = fork_map(parts, range(len(plans)), workers)
+    return [SpeedMove(mp, *g) for mp, g in zip(plans, got, strict=True)]
+
+
+def speeddata_plan(plan: ProgramPlan, workers: int = 1) -> SpeedPlan:
     """Price the per-move speeddata form of the plan (see the module).
 
     A move planned faster than the controller's fastest law (constant speed with ramps
@@ -286,8 +302,14 @@ def speeddata_plan(plan: ProgramPlan) -> SpeedPlan:
     the form keeps the plan's cycle time whenever the moves' fastest laws and the
     written waits fit in it (always for a takt the baseline met: the baseline runs every
     move at the controller's law).
+
+    ``workers``: processes for the moves' speeds (:func:`~joulepath.program.parallel.fork_map`;
+    the same plan on any number: each move's speed depends on that move alone). On the
+    weld cell (``joulepath program scenarios/programs/weld_cell_program.yaml``, its six
+    fly-bys each a root search of the controller's law through the chain) this stage took
+    3.9 s of the 15.3 s on two workers, all of it in the caller.
     """
-    moves = [_move(mp) for mp in plan.moves]
+    moves = _aimed(list(plan.moves), [None] * len(plan.moves), workers)
     still = plan.baseline.standstill
     delay = still.brake_delay
     written = list(plan.waits[:-1])
@@ -303,8 +325,11 @@ def speeddata_plan(plan: ProgramPlan) -> SpeedPlan:
         total = sum(slack)
         take = min(deficit, total)
         if take > tol:
-            moves = [_move(m.plan, m.time - take * x / total) if x > 0 else m
-                     for m, x in zip(moves, slack, strict=True)]
+            again = [k for k, x in enumerate(slack) if x > 0]
+            aimed = _aimed([moves[k].plan for k in again],
+                           [moves[k].time - take * slack[k] / total for k in again], workers)
+            for k, m in zip(again, aimed, strict=True):
+                moves[k] = m
             continue
         # no move can go faster: planned waits back towards their written duration
         for k, w in enumerate(written):
