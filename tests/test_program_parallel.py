@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ import pytest
 from helpers import TWO_STATIONS_YAML
 from joulepath.energy import Electrical
 from joulepath.errors import InvalidInput, JoulepathError
+from joulepath.program import parallel
 from joulepath.program.baseline import baseline
 from joulepath.program.model import Air, JointTarget, Program, Source, Wait
 from joulepath.program.optimize import Options, optimise
@@ -147,3 +149,31 @@ def test_a_moves_state_from_a_worker_carries_its_solver_hints() -> None:
     assert back.reuse.floor_hint is hint
     assert back.solved == move.solved and back.backend == move.backend
 
+
+def test_the_clis_default_workers_are_the_cpus_it_may_use(monkeypatch: pytest.MonkeyPatch,
+                                                          tmp_path: Path) -> None:
+    # `joulepath program` without --workers plans on default_workers(): the CPUs of the
+    # process's affinity mask, at most MAX_DEFAULT_WORKERS (1 where it cannot fork)
+    from typer.testing import CliRunner
+
+    from joulepath.cli import app
+    from joulepath.commands import program as command
+
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
+        os.cpu_count() or 1)
+    want = min(cpus, parallel.MAX_DEFAULT_WORKERS) if can_fork() else 1
+    assert parallel.default_workers() == want
+    seen: list[int] = []
+
+    def capture(*args: object, options: Options, **kwargs: object) -> None:
+        seen.append(options.workers)
+
+    monkeypatch.setattr(command, "program_command", capture)
+    monkeypatch.setattr(parallel, "default_workers", lambda: 3)
+    sc = tmp_path / "cell.yaml"
+    sc.write_text(TWO_STATIONS_YAML, encoding="utf-8")
+    for extra, workers in (([], 3), (["--workers", "1"], 1)):
+        res = CliRunner().invoke(app, ["program", str(sc), "--out", str(tmp_path / "o"),
+                                       *extra])
+        assert res.exit_code == 0, res.output
+        assert seen.pop() == workers

@@ -679,16 +679,19 @@ def program_cmd(
                                          "brakes at standstill")] = True,
     brake_delay: Annotated[float, typer.Option(min=0.0, help="standstill before the brakes "
                                                "are on [s]")] = 0.5,
-    workers: Annotated[int, typer.Option(min=1, max=256, help="processes for the moves' "
-                                         "independent work (forked, POSIX; the same plan "
-                                         "on any number; faster only where the cores are "
-                                         "free: docs/program_speed.md)")] = 1,
+    workers: Annotated[int | None, typer.Option(min=1, max=256, help="processes for the "
+                                                "moves' independent work (forked, POSIX; "
+                                                "the same plan on any number; default: the "
+                                                "CPUs joulepath may use, at most 8; 1 on a "
+                                                "machine busy with other jobs: "
+                                                "docs/program_speed.md)")] = None,
     json_: JsonOpt = False,
     force: ForceOpt = False,
 ) -> None:
     """Price a whole robot program as the controller runs it and optimise it at equal cycle time."""
     from joulepath.commands.program import program_command
     from joulepath.program.optimize import Options
+    from joulepath.program.parallel import default_workers
     from joulepath.program.standstill import Standstill
 
     with _errors():
@@ -698,7 +701,7 @@ def program_cmd(
             raise InvalidInput("--process-speed", "'free' or 'programmed'", repr(process_speed))
         opts = Options(points=points, air_shapes=air_budget > 0, air_budget=max(air_budget, 1),
                        brakes=brakes, process=process_speed,  # type: ignore[arg-type]
-                       workers=workers)
+                       workers=default_workers() if workers is None else workers)
         program_command(scenario, out, grid=grid, options=opts,
                         standstill=Standstill(brake_delay=brake_delay, brakes=brakes),
                         force=force, json_out=json_, quiet=State.quiet,

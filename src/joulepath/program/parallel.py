@@ -25,9 +25,33 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 
+#: Most processes :func:`default_workers` picks. A stage has a handful of independent
+#: moves (a cell program's fronts, air shapes, laws, speeddata), and :func:`fork_map`
+#: forks no more workers than there are items.
+MAX_DEFAULT_WORKERS = 8
+
+
 def can_fork() -> bool:
     """Whether this platform forks (POSIX)."""
     return hasattr(os, "fork") and "fork" in multiprocessing.get_all_start_methods()
+
+
+def default_workers() -> int:
+    """The processes ``joulepath program`` uses unless told: the CPUs it may run on.
+
+    The CPUs of this process's affinity mask (``os.sched_getaffinity``; else
+    ``os.cpu_count()``), at most :data:`MAX_DEFAULT_WORKERS`; 1 where :func:`fork_map`
+    cannot fork. On this project's 2-core machine two workers took the shipped programs
+    from 22.6-24.8 to 15.4-15.7 s (weld cell) and from 45.9 to 34.9 s (pick and place)
+    end to end, the same plans to the bit (docs/program_speed.md).
+    """
+    if not can_fork():
+        return 1
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on every POSIX system
+        cpus = os.cpu_count() or 1
+    return max(1, min(cpus, MAX_DEFAULT_WORKERS))
 
 
 def _read_all(fd: int) -> bytes:
