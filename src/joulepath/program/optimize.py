@@ -146,6 +146,13 @@ WAITS_MIN_GAIN = 1e-4
 SHIFTED_SHAPE_FRONT = True
 
 
+#: The moves' solves take a fast answer at the solver's acceptable level where none
+#: reaches its tolerance (``energy_optimal.solve(acceptable=True)``: stationarity at most
+#: IPOPT's acceptable_tol, 1e-6, the limits and the cycle time held) instead of falling
+#: back to IPOPT: pick_place_program.yaml's N = 223 fly-by ended so at 8 of its 14 solves,
+#: IPOPT's answers 3.7-4.4 s each and within 1e-8 of the acceptable ones.
+ACCEPTABLE_SOLVES = True
+
 #: With workers, the moves' T_min passes (with their jerk stage: 0.1-0.2 s each at
 #: N = 300) run on them before the fronts, their outcomes kept in this process's cache
 #: (:func:`~joulepath.timelaw.methods.tmin.remember_minimum_time`: the later solves
@@ -480,9 +487,11 @@ class _Move:
         """The law at ``t`` on the search grid (a front point; never a plan's law)."""
         assert self.coarse is not None
         fixed = self.coarse.with_(cycle_time=CycleTime.fixed(float(t)))
-        sol = energy_optimal.solve(fixed, reuse=self.coarse_reuse, backend=self.coarse_backend)
+        sol = energy_optimal.solve(fixed, reuse=self.coarse_reuse, backend=self.coarse_backend,
+                                   acceptable=ACCEPTABLE_SOLVES)
         if not sol.ok and self.coarse_backend == "ipopt":
-            sol = energy_optimal.solve(fixed, reuse=self.coarse_reuse)
+            sol = energy_optimal.solve(fixed, reuse=self.coarse_reuse,
+                                       acceptable=ACCEPTABLE_SOLVES)
         if gave_up(sol, self.coarse_fallbacks) and STICKY_FALLBACK:
             self.coarse_backend = "ipopt"
         self.coarse_solved[float(t)] = sol
@@ -825,14 +834,16 @@ def _solve_from(fixed: Problem, start: Profile | None,
     before its cold solve.
     """
     if start is not None and WARM_START and backend == "fast":
-        sol = energy_optimal.solve(fixed, warm_start=start, reuse=reuse, fallback=False)
+        sol = energy_optimal.solve(fixed, warm_start=start, reuse=reuse, fallback=False,
+                                   acceptable=ACCEPTABLE_SOLVES)
         if sol.ok:
             return sol
         if warm is not None:
             warm[0] = False  # this move's (or search's) next solves start cold
-    sol = energy_optimal.solve(fixed, reuse=reuse, backend=backend)
+    sol = energy_optimal.solve(fixed, reuse=reuse, backend=backend,
+                               acceptable=ACCEPTABLE_SOLVES)
     if not sol.ok and backend == "ipopt":  # the full chain, as before
-        sol = energy_optimal.solve(fixed, reuse=reuse)
+        sol = energy_optimal.solve(fixed, reuse=reuse, acceptable=ACCEPTABLE_SOLVES)
     return sol
 
 

@@ -190,7 +190,8 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
           tol: float = 1e-8, max_iter: int = 3000, smoothing: float = SMOOTHING,
           structure: banded_ipm.Structure | None = None,
           warm_state: dict[str, np.ndarray] | None = None,
-          reuse: Reuse | None = None, fallback: bool = True) -> Solution:
+          reuse: Reuse | None = None, fallback: bool = True,
+          acceptable: bool = False) -> Solution:
     """Minimise the problem's energy model over all time laws on the grid.
 
     Args:
@@ -212,6 +213,11 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
             solver does not answer (default); ``False``: return status ``failed`` with
             the reason instead (a caller with a cheaper retry of its own, e.g. a warm
             start tried before the cold chain).
+        acceptable: with ``backend="fast"``, where no fast attempt converges to the
+            tolerance but one ends at the acceptable level (:func:`_accept_floor`,
+            :data:`ACCEPTABLE_ERROR`), take that answer instead of falling back (the
+            program optimiser's front points and laws, :mod:`joulepath.program.optimize`).
+            Its ``fast_stage`` says so.
 
     Returns:
         The solution; status ``optimal`` when the solver converged and the independent
@@ -241,7 +247,8 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
             structure = reuse.fast_structure()
         except banded_ipm.Unsupported:
             structure = None  # _solve_fast says why
-    fast, reason = _solve_fast(problem, warm_start, smoothing, structure, warm_state, reuse)
+    fast, reason = _solve_fast(problem, warm_start, smoothing, structure, warm_state, reuse,
+                               acceptable)
     if fast is not None:
         return fast
     if not fallback:
@@ -258,8 +265,12 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
 def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 structure: banded_ipm.Structure | None,
                 warm_state: dict[str, np.ndarray] | None,
-                reuse: Reuse | None = None) -> tuple[Solution | None, str]:
-    """The banded interior-point solve, or (None, why not) when it must fall back."""
+                reuse: Reuse | None = None, acceptable: bool = False
+                ) -> tuple[Solution | None, str]:
+    """The banded interior-point solve, or (None, why not) when it must fall back.
+
+    ``acceptable``: see :func:`solve`.
+    """
     t_start = time.perf_counter()
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
@@ -271,6 +282,7 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     if first == "guess" and warm_start is None and banded_ipm.SCALED_START:
         v0 = banded_ipm.scaled_start(problem, v0, lo, hi)
     cold = warm_start is None and warm_state is None and structure is None
+    earlier: _Attempt | None = None  # a failed attempt from another start
     try:
         hinted = _hinted(problem, v0, lo, hi, smoothing, reuse) if cold else None
         if hinted is not None and hinted.success:
@@ -290,7 +302,9 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 again.spent_after(att)
                 named = "constant-speed" if first == "guess" else "jerk-limited time-optimal"
                 again.message += f" (from the {named} start: {att.message})"
-                att = again
+                earlier, att = att, again
+        if acceptable and not att.success:
+            att = _acceptable_attempt(problem, att, earlier)
         if att.success and problem.jerk_max is not None:
             start = v0 if att.start == first else _time_optimal_start(problem)
             _tighten_jerk(problem, att, v0 if start is None else start, lo, hi, smoothing)
@@ -356,6 +370,69 @@ JERK_FLOOR_ERROR = 1e-4
 JERK_FEASIBLE = 1e-8
 
 
+#: Largest stationarity error (scaled, as the solver's convergence test) of an answer
+#: without jerk rows taken at the acceptable level where the caller asks for it
+#: (``solve(acceptable=True)``): IPOPT's own ``acceptable_tol`` (and the fast solver's,
+#: ``banded_ipm.Options.acceptable_tol``). Primal infeasibility and complementarity must
+#: still meet the tolerance (:data:`JERK_FEASIBLE`). Measured on pick_place_program.yaml
+#: (jerk off), whose N = 223 fly-by's front points ended "acceptable only" at stationarity
+#: 1.6e-7 … 3.3e-7 and fell back to IPOPT (3.7-4.4 s each, 8 of the program's 14 solves,
+#: 25 s CPU): the acceptable answers' energies are +7.3e-9, −1.0e-9 and −9.7e-9 (relative)
+#: from IPOPT's, after 0.6-0.9 s.
+ACCEPTABLE_ERROR = 1e-6
+
+
+def _acceptable_attempt(problem: Problem, last: _Attempt,
+                        earlier: _Attempt | None = None) -> _Attempt:
+    """The attempt to take at the acceptable level, or ``last`` where none qualifies.
+
+    Of ``last`` and ``earlier`` (an attempt from another start before it), the one whose
+    answer :func:`_accept_floor` accepts at :data:`ACCEPTABLE_ERROR` with the lower
+    stationarity error; its counts include the other's work. Only without jerk rows
+    (those have their own floor rule, :func:`_accept_jerk`).
+    """
+    if problem.jerk_max is not None:
+        return last
+    ok = [a for a in (last, earlier) if a is not None and not a.fatal and a.res is not None
+          and a.structure is not None and a.res.message == "converged to the acceptable "
+          "tolerance only" and _floor_holds(problem, a.structure, a.res, ACCEPTABLE_ERROR)]
+    if not ok:
+        return last
+    best = min(ok, key=lambda a: a.res.error_parts[0])  # type: ignore[union-attr]
+    assert best.res is not None
+    if best is earlier:
+        best.iterations, best.rounds, best.ipm_time = last.iterations, last.rounds, \
+            last.ipm_time  # last's counts include earlier's (spent_after)
+    dual, primal, comp = best.res.error_parts
+    best.res.success = True
+    best.message = (f"converged to the acceptable tolerance (stationarity {dual:.1e}, "
+                    f"primal {primal:.0e}, complementarity {comp:.0e}: taken at the "
+                    f"acceptable level; the ladder: {last.message})")
+    return best
+
+
+def _floor_holds(problem: Problem, st: banded_ipm.Structure, res: banded_ipm.Result,
+                 max_dual: float) -> bool:
+    """Whether an answer at its error floor meets everything but the stationarity tolerance.
+
+    Its stationarity error is at most ``max_dual``, its complementarity at most
+    :data:`JERK_FEASIBLE`, a fixed cycle time holds to 1e-6 relative, and its primal
+    infeasibility is at most JERK_FEASIBLE or, where that residual is the equality
+    T = T_fix's, the limit and jerk rows themselves hold to JERK_FEASIBLE
+    (:func:`_rows_violation`).
+    """
+    dual, primal, comp = res.error_parts
+    if dual > max_dual or comp > JERK_FEASIBLE:
+        return False
+    ct = problem.cycle_time
+    if ct.kind == "fixed" and ct.value is not None and \
+            abs(st.cycle_time(res.v) / ct.value - 1.0) > 1e-6:
+        return False
+    # the primal part may be the equality T = T_fix alone (its residual at 1e-8
+    # relative, checked to 1e-6 above); the limits themselves must hold
+    return primal <= JERK_FEASIBLE or _rows_violation(st, res.v) <= JERK_FEASIBLE
+
+
 def _accept_jerk(problem: Problem, st: banded_ipm.Structure, res: banded_ipm.Result) -> None:
     """Mark a solve with jerk rows successful at its error floor (:data:`JERK_ACCEPTABLE`).
 
@@ -375,17 +452,9 @@ def _accept_jerk(problem: Problem, st: banded_ipm.Structure, res: banded_ipm.Res
         return
     at_floor = res.message == "converged to the acceptable tolerance only" or (
         res.message.startswith("stagnated") and res.mu <= 1e-10)
+    if not at_floor or not _floor_holds(problem, st, res, JERK_FLOOR_ERROR):
+        return
     dual, primal, comp = res.error_parts
-    if not at_floor or dual > JERK_FLOOR_ERROR or comp > JERK_FEASIBLE:
-        return
-    ct = problem.cycle_time
-    if ct.kind == "fixed" and ct.value is not None and \
-            abs(st.cycle_time(res.v) / ct.value - 1.0) > 1e-6:
-        return
-    if primal > JERK_FEASIBLE and _rows_violation(st, res.v) > JERK_FEASIBLE:
-        # the primal part may be the equality T = T_fix alone (its residual at 1e-8
-        # relative, checked to 1e-6 above); the limits themselves must hold
-        return
     res.success = True
     res.message = (f"converged to the acceptable tolerance (jerk rows, stationarity "
                    f"{dual:.1e}, primal {primal:.0e}, complementarity {comp:.0e})")
