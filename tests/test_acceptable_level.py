@@ -36,6 +36,11 @@ def test_an_answer_at_the_acceptable_level_is_the_reference_optimum() -> None:
     ref = energy_optimal.solve(fixed, backend="ipopt")
     assert sol.ok and ref.ok and sol.profile is not None
     assert sol.info["backend"] == "fast"  # answered without the fallback
+    # the verdict says which level was reached: feasible at the acceptable level (as
+    # IPOPT's Solved_To_Acceptable_Level), optimal where this CPU's rounding let the
+    # ladder reach the tolerance (then this test does not exercise the acceptable path)
+    taken = "taken at the acceptable level" in str(sol.info.get("fast_stage"))
+    assert sol.status.value == ("feasible" if taken else "optimal")
     # the same optimum: within IPOPT's acceptable level of its own answer (measured
     # +7.3e-9), the limits checked by the code that did not produce it
     assert sol.energy == pytest.approx(ref.energy, rel=1e-6)

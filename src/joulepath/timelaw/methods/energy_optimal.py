@@ -214,10 +214,11 @@ def solve(problem: Problem, *, backend: str = "fast", warm_start: Profile | None
             the reason instead (a caller with a cheaper retry of its own, e.g. a warm
             start tried before the cold chain).
         acceptable: with ``backend="fast"``, where no fast attempt converges to the
-            tolerance but one ends at the acceptable level (:func:`_accept_floor`,
+            tolerance but one ends at the acceptable level (:func:`_acceptable_attempt`,
             :data:`ACCEPTABLE_ERROR`), take that answer instead of falling back (the
-            program optimiser's front points and laws, :mod:`joulepath.program.optimize`).
-            Its ``fast_stage`` says so.
+            program optimiser's front points and laws, :mod:`joulepath.program.optimize`),
+            with status ``feasible`` (IPOPT's Solved_To_Acceptable_Level maps there too);
+            its ``fast_stage`` says so.
 
     Returns:
         The solution; status ``optimal`` when the solver converged and the independent
@@ -330,8 +331,10 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
         profile = Profile(problem.s, v**2)
     except InvalidInput as e:
         return None, f"fast solver returned an unusable profile: {e}"
-    # solve_time_law succeeds only at the tolerance itself (acceptable-only is a failure).
-    sol = evaluate(problem, profile, NAME, Status.OPTIMAL,
+    # solve_time_law succeeds only at the tolerance itself (acceptable-only is a failure),
+    # unless the caller asked for the acceptable level: then the weaker verdict
+    status = Status.FEASIBLE if att.acceptable_level else Status.OPTIMAL
+    sol = evaluate(problem, profile, NAME, status,
                    solve_time=time.perf_counter() - t_start, iterations=iterations,
                    backend="fast", ipm_time_s=ipm_time, ipm_state=res.state,
                    cycle_time_senses=senses, nlp_rounds=rounds,
@@ -387,9 +390,12 @@ def _acceptable_attempt(problem: Problem, last: _Attempt,
     """The attempt to take at the acceptable level, or ``last`` where none qualifies.
 
     Of ``last`` and ``earlier`` (an attempt from another start before it), the one whose
-    answer :func:`_accept_floor` accepts at :data:`ACCEPTABLE_ERROR` with the lower
-    stationarity error; its counts include the other's work. Only without jerk rows
-    (those have their own floor rule, :func:`_accept_jerk`).
+    answer ended "acceptable only" and meets :func:`_floor_holds` at
+    :data:`ACCEPTABLE_ERROR`, with the lower stationarity error; its counts include the
+    other's work, and it is marked :attr:`_Attempt.acceptable_level` (the solution's
+    status is then ``feasible``). Only without jerk rows (those have their own floor
+    rule, :func:`_accept_jerk`). A failed hinted attempt or floor retry is not among the
+    candidates (a few acceptable answers are missed that way, none taken wrongly).
     """
     if problem.jerk_max is not None:
         return last
@@ -405,6 +411,7 @@ def _acceptable_attempt(problem: Problem, last: _Attempt,
             last.ipm_time  # last's counts include earlier's (spent_after)
     dual, primal, comp = best.res.error_parts
     best.res.success = True
+    best.acceptable_level = True
     best.message = (f"converged to the acceptable tolerance (stationarity {dual:.1e}, "
                     f"primal {primal:.0e}, complementarity {comp:.0e}: taken at the "
                     f"acceptable level; the ladder: {last.message})")
@@ -726,6 +733,8 @@ class _Attempt:
     # (start, first-solve options, equality options) for Reuse.floor_hint
     start: str = "guess"
     floor: tuple[banded_ipm.Options, banded_ipm.Options] | None = None
+    # taken at the acceptable level, not the tolerance (_acceptable_attempt)
+    acceptable_level: bool = False
 
     @property
     def success(self) -> bool:
