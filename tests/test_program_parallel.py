@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -161,7 +162,10 @@ def test_the_clis_default_workers_are_the_cpus_it_may_use(monkeypatch: pytest.Mo
 
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
         os.cpu_count() or 1)
-    want = min(cpus, parallel.MAX_DEFAULT_WORKERS) if can_fork() else 1
+    quota = parallel._cgroup_cpus()  # its own test below
+    cpus = cpus if quota is None else min(cpus, quota)
+    want = (min(cpus, parallel.MAX_DEFAULT_WORKERS)
+            if can_fork() and sys.platform != "darwin" else 1)
     assert parallel.default_workers() == want
     seen: list[int] = []
 
@@ -177,3 +181,21 @@ def test_the_clis_default_workers_are_the_cpus_it_may_use(monkeypatch: pytest.Mo
                                        *extra])
         assert res.exit_code == 0, res.output
         assert seen.pop() == workers
+
+
+@pytest.mark.parametrize(("files", "cpus"), [
+    ({"cpu.max": "200000 100000\n"}, 2),
+    ({"cpu.max": "150000 100000\n"}, 2),  # 1.5 CPUs of quota: two workers share them
+    ({"cpu.max": "max 100000\n"}, None),
+    ({"cpu/cpu.cfs_quota_us": "300000\n", "cpu/cpu.cfs_period_us": "100000\n"}, 3),
+    ({"cpu/cpu.cfs_quota_us": "-1\n", "cpu/cpu.cfs_period_us": "100000\n"}, None),
+    ({}, None),
+    ({"cpu.max": "garbage"}, None),
+])
+def test_a_cgroups_cpu_quota_caps_the_default_workers(tmp_path: Path, files: dict[str, str],
+                                                       cpus: int | None) -> None:
+    # a container's CPU quota (cgroup v2 cpu.max, v1 cfs quota/period), rounded up
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text, encoding="ascii")
+    assert parallel._cgroup_cpus(tmp_path) == cpus

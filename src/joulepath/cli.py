@@ -682,8 +682,9 @@ def program_cmd(
     workers: Annotated[int | None, typer.Option(min=1, max=256, help="processes for the "
                                                 "moves' independent work (forked, POSIX; "
                                                 "the same plan on any number; default: the "
-                                                "CPUs joulepath may use, at most 8; 1 on a "
-                                                "machine busy with other jobs: "
+                                                "CPUs joulepath may use, at most 8, 1 on "
+                                                "macOS; where other jobs keep the cores "
+                                                "busy, 1 can be faster: "
                                                 "docs/program_speed.md)")] = None,
     json_: JsonOpt = False,
     force: ForceOpt = False,

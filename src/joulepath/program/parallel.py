@@ -12,11 +12,14 @@ either way (each item's work depends on that item alone).
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 import os
 import pickle
+import sys
 import traceback
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import TypeVar
 
 from joulepath.errors import MethodFailed
@@ -40,18 +43,45 @@ def default_workers() -> int:
     """The processes ``joulepath program`` uses unless told: the CPUs it may run on.
 
     The CPUs of this process's affinity mask (``os.sched_getaffinity``; else
-    ``os.cpu_count()``), at most :data:`MAX_DEFAULT_WORKERS`; 1 where :func:`fork_map`
-    cannot fork. On this project's 2-core machine two workers took the shipped programs
-    from 22.6-24.8 to 15.4-15.7 s (weld cell) and from 45.9 to 34.9 s (pick and place)
-    end to end, the same plans to the bit (docs/program_speed.md).
+    ``os.cpu_count()``), fewer where a cgroup's CPU quota allows fewer (a container),
+    at most :data:`MAX_DEFAULT_WORKERS`; 1 where :func:`fork_map` cannot fork, and on
+    macOS, where forking a process that has loaded native libraries (the BLAS, CasADi,
+    Pinocchio) is not safe (``--workers N`` still asks for it). On this project's 2-core
+    machine two workers took the shipped programs from 22.9 to 15.7 s (weld cell) and
+    from 35.9 to 28.6 s (pick and place) end to end, the same plans to the bit
+    (docs/program_speed.md).
     """
-    if not can_fork():
+    if not can_fork() or sys.platform == "darwin":
         return 1
     try:
         cpus = len(os.sched_getaffinity(0))
     except AttributeError:  # not on every POSIX system
         cpus = os.cpu_count() or 1
+    quota = _cgroup_cpus()
+    if quota is not None:
+        cpus = min(cpus, quota)
     return max(1, min(cpus, MAX_DEFAULT_WORKERS))
+
+
+def _cgroup_cpus(root: Path = Path("/sys/fs/cgroup")) -> int | None:
+    """The CPUs a cgroup's quota allows (rounded up), or None without a quota.
+
+    cgroup v2 (``cpu.max``: "quota period" or "max period") or v1
+    (``cpu/cpu.cfs_quota_us`` and ``cpu.cfs_period_us``, −1 for none).
+    """
+    try:
+        v2 = root / "cpu.max"
+        if v2.is_file():
+            quota, period = v2.read_text(encoding="ascii").split()[:2]
+            if quota == "max":
+                return None
+            return max(1, math.ceil(int(quota) / int(period)))
+        v1 = root / "cpu"
+        q = int((v1 / "cpu.cfs_quota_us").read_text(encoding="ascii"))
+        per = int((v1 / "cpu.cfs_period_us").read_text(encoding="ascii"))
+        return None if q <= 0 or per <= 0 else max(1, math.ceil(q / per))
+    except (OSError, ValueError):
+        return None
 
 
 def _read_all(fd: int) -> bytes:
