@@ -153,6 +153,12 @@ SHIFTED_SHAPE_FRONT = True
 #: IPOPT's answers 3.7-4.4 s each and within 1e-8 of the acceptable ones.
 ACCEPTABLE_SOLVES = True
 
+#: A move's solves without jerk rows start from its nearest solved point at or below
+#: their time, slowed smoothly to it (``energy_optimal.Reuse.neighbour_start``), as the
+#: solves with jerk rows do, not from the constant-speed guess (pick_place_program.yaml:
+#: its 22 solves 39.4 → 25.5 s CPU on one worker).
+NEIGHBOUR_STARTS = True
+
 #: With workers, the moves' T_min passes (with their jerk stage: 0.1-0.2 s each at
 #: N = 300) run on them before the fronts, their outcomes kept in this process's cache
 #: (:func:`~joulepath.timelaw.methods.tmin.remember_minimum_time`: the later solves
@@ -315,7 +321,7 @@ class _Move:
         self.problem = problem
         self.shape = shape
         self.fixed = fixed
-        self.reuse = energy_optimal.Reuse(problem)
+        self.reuse = energy_optimal.Reuse(problem, neighbour_start=NEIGHBOUR_STARTS)
         self.solved: dict[float, Solution] = {}
         self.backend = "fast"
         self.fallbacks = [0]  # the full grid's fallbacks in a row (program.sticky)
@@ -341,8 +347,8 @@ class _Move:
         # full-grid solves start from a search-grid law (WARM_START), not from one
         # without the jerk rows the full grid has (JERK_FREE_SEARCH)
         self.warm = [_searched_problem(problem) is problem]
-        self.coarse_reuse = (energy_optimal.Reuse(self.coarse) if self.coarse is not None
-                             else None)
+        self.coarse_reuse = (energy_optimal.Reuse(self.coarse, neighbour_start=NEIGHBOUR_STARTS)
+                             if self.coarse is not None else None)
         if state is not None:
             self.restore(state)
         elif front is not None:

@@ -50,7 +50,8 @@ class SolutionInfo(TypedDict, total=False):
     limit_rows: list[str]  # "kind:joint" rows kept by the screening
     fast_stage: str  # how the fast back end got there (retries, second start, floor)
     fast_start: str  # its start: "guess" (scaled constant speed), "time_optimal" or
-    # "jerk_time_optimal" (the jerk-limited T_min law slowed smoothly, jerk rows only)
+    # "jerk_time_optimal" (the jerk-limited T_min law slowed smoothly, jerk rows only) or
+    # "neighbour" (a solved neighbour's law slowed so, Reuse.neighbour_start)
     fast_mu_min: float  # the barrier level its answer ended at (default 1e-11)
     jerk_rows: list[str]  # joints with jerk rows
     resolved_from_dp: bool  # re-solved from the certificate's DP profile

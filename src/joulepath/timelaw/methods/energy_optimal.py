@@ -115,7 +115,15 @@ class Reuse:
             :data:`FLOOR_MU_MIN`): its start and settings, tried first on the next
             point (:data:`USE_FLOOR_HINT`).
         jerk_laws: (T, speeds (N,) [m/s]) of the points the fast solver answered with
-            jerk rows, for the next points' start (:data:`JERK_START_NEIGHBOUR`).
+            jerk rows (or any, with ``neighbour_start``), for the next points' start
+            (:data:`JERK_START_NEIGHBOUR`).
+        neighbour_start: start a point without jerk rows from its nearest solved
+            neighbour at or below T, slowed smoothly to T as the jerk rows' start is
+            (:func:`_jerk_start`), instead of the constant-speed guess. The program
+            optimiser's moves (``program.optimize.NEIGHBOUR_STARTS``): pick_place_program.yaml
+            (jerk off, one worker) spent 39.4 s CPU in its 22 solves from the
+            constant-speed guess, 25.5 s from the neighbours (two IPOPT fallbacks → one),
+            the plan 3e-8 J lower.
     """
 
     problem: Problem
@@ -124,6 +132,7 @@ class Reuse:
     share_structure: bool = False
     floor_hint: tuple[str, banded_ipm.Options, banded_ipm.Options] | None = None
     jerk_laws: list[tuple[float, np.ndarray]] = dataclasses.field(default_factory=list)
+    neighbour_start: bool = False
 
     def check(self, problem: Problem) -> None:
         """Raise InvalidInput unless ``problem`` differs from :attr:`problem` in T only."""
@@ -276,10 +285,11 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
     first = "guess"
-    if warm_start is None and JERK_START and problem.jerk_max is not None:
+    neighbours = reuse is not None and reuse.neighbour_start and bool(reuse.jerk_laws)
+    if warm_start is None and JERK_START and (problem.jerk_max is not None or neighbours):
         js = _jerk_start(problem, lo, hi, reuse)
         if js is not None:
-            v0, first = js, "jerk_time_optimal"
+            v0, first = js, "jerk_time_optimal" if problem.jerk_max is not None else "neighbour"
     if first == "guess" and warm_start is None and banded_ipm.SCALED_START:
         v0 = banded_ipm.scaled_start(problem, v0, lo, hi)
     cold = warm_start is None and warm_state is None and structure is None
@@ -301,7 +311,8 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
                 again = _attempt(problem, start, lo, hi, smoothing, structure, None)
                 again.start = "time_optimal"
                 again.spent_after(att)
-                named = "constant-speed" if first == "guess" else "jerk-limited time-optimal"
+                named = {"guess": "constant-speed", "neighbour": "slowed neighbour's"}.get(
+                    first, "jerk-limited time-optimal")
                 again.message += f" (from the {named} start: {att.message})"
                 earlier, att = att, again
         if acceptable and not att.success:
@@ -315,7 +326,8 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
         reuse.floor_hint = ((att.start, *att.floor) if att.success and att.floor is not None
                             else None)
     if (JERK_START_NEIGHBOUR and reuse is not None and att.success and att.res is not None
-            and problem.jerk_max is not None and problem.cycle_time.value is not None):
+            and (problem.jerk_max is not None or reuse.neighbour_start)
+            and problem.cycle_time.value is not None):
         reuse.jerk_laws.append((float(problem.cycle_time.value), np.maximum(att.res.v, 0.0)))
     if att.fatal:
         return None, att.fatal
@@ -855,7 +867,8 @@ def _hinted(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     if not USE_FLOOR_HINT or reuse is None or reuse.floor_hint is None:
         return None
     kind, options, eq_options = reuse.floor_hint
-    start = v0 if kind in ("guess", "jerk_time_optimal") else _time_optimal_start(problem)
+    start = (v0 if kind in ("guess", "jerk_time_optimal", "neighbour")
+             else _time_optimal_start(problem))
     if start is None:
         return None
     st = reuse.fast_structure()
