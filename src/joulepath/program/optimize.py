@@ -156,7 +156,7 @@ ACCEPTABLE_SOLVES = True
 #: A move's solves without jerk rows start from its nearest solved point at or below
 #: their time, slowed smoothly to it (``energy_optimal.Reuse.neighbour_start``), as the
 #: solves with jerk rows do, not from the constant-speed guess (pick_place_program.yaml:
-#: its 22 solves 39.4 → 25.5 s CPU on one worker).
+#: its 22 solves 39.4–41.9 → 25.2–25.5 s CPU on one worker, two runs).
 NEIGHBOUR_STARTS = True
 
 #: With workers, the moves' T_min passes (with their jerk stage: 0.1-0.2 s each at

@@ -121,9 +121,9 @@ class Reuse:
             neighbour at or below T, slowed smoothly to T as the jerk rows' start is
             (:func:`_jerk_start`), instead of the constant-speed guess. The program
             optimiser's moves (``program.optimize.NEIGHBOUR_STARTS``): pick_place_program.yaml
-            (jerk off, one worker) spent 39.4 s CPU in its 22 solves from the
-            constant-speed guess, 25.5 s from the neighbours (two IPOPT fallbacks → one),
-            the plan 3e-8 J lower.
+            (jerk off, one worker) spent 39.4–41.9 s CPU in its 22 solves from the
+            constant-speed guess, 25.2–25.5 s from the neighbours (two runs; two IPOPT
+            fallbacks → one), the plan 3e-8 J lower.
     """
 
     problem: Problem
