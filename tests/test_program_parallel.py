@@ -63,7 +63,7 @@ def test_a_plan_on_two_workers_is_the_plan_on_one(jerk: bool) -> None:
     # Two air moves and a wait, grid 30: both moves' fronts, shapes and laws are solved
     # in different processes with workers=2; every number of the plan is the same. With
     # jerk rows the fast solver starts a move's next point from the laws it answered
-    # before (energy_optimal.Reuse.jerk_laws): a worker's must come back with the move
+    # before (energy_optimal.Reuse.neighbour_laws): a worker's must come back with the move
     # (the weld cell ended 1.6e-11 from the serial plan without them). Two workers first,
     # so that no T_min pass of the serial run is in this process's cache. (The
     # jerk-limited ramps from rest take about 40 intervals each: grid 100 then.)

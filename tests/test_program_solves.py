@@ -82,7 +82,7 @@ def test_a_point_started_from_its_slowed_neighbour_is_the_reference_optimum(
     reuse = energy_optimal.Reuse(problem, neighbour_start=True)
     first = energy_optimal.solve(problem.with_(cycle_time=CycleTime.fixed(1.3 * t_min)),
                                  reuse=reuse, acceptable=True)
-    assert first.ok and reuse.jerk_laws  # its law kept for the next point
+    assert first.ok and reuse.neighbour_laws  # its law kept for the next point
     fixed = problem.with_(cycle_time=CycleTime.fixed(1.8 * t_min))
     sol = energy_optimal.solve(fixed, reuse=reuse, acceptable=True)
     ref = energy_optimal.solve(fixed, backend="ipopt")

@@ -371,8 +371,9 @@ class _Move:
                 "coarse_fallbacks": self.coarse_fallbacks,
                 "floor_hint": (self.reuse.floor_hint, None if self.coarse_reuse is None
                                else self.coarse_reuse.floor_hint),
-                "jerk_laws": (list(self.reuse.jerk_laws), None if self.coarse_reuse is None
-                              else list(self.coarse_reuse.jerk_laws)),
+                "neighbour_laws": (list(self.reuse.neighbour_laws),
+                                   None if self.coarse_reuse is None
+                                   else list(self.coarse_reuse.neighbour_laws)),
                 "minimum_times": [{jerk: known_minimum_time(p, jerk=jerk) for jerk in (True, False)}
                                   if p is not None else {} for p in (self.problem, self.coarse)]}
 
@@ -392,15 +393,15 @@ class _Move:
         self.reuse.floor_hint = hints[0]
         if self.coarse_reuse is not None:
             self.coarse_reuse.floor_hint = hints[1]
-        # the laws the fast solver answered with jerk rows (Reuse.jerk_laws: the next
+        # the laws the fast solver answered with jerk rows (Reuse.neighbour_laws: the next
         # point's start) and the T_min passes the worker ran (the solves' starts and
         # refusals): without them the caller's next solves of the move started elsewhere
         # than a serial run's (the weld cell, jerk on: 646.8430628818 against
         # 646.8430628718 J on one worker)
-        laws: tuple[Any, Any] = state["jerk_laws"]  # type: ignore[assignment]
-        self.reuse.jerk_laws = list(laws[0])
+        laws: tuple[Any, Any] = state["neighbour_laws"]  # type: ignore[assignment]
+        self.reuse.neighbour_laws = list(laws[0])
         if self.coarse_reuse is not None and laws[1] is not None:
-            self.coarse_reuse.jerk_laws = list(laws[1])
+            self.coarse_reuse.neighbour_laws = list(laws[1])
         known: list[dict[bool, Any]] = state["minimum_times"]  # type: ignore[assignment]
         for prob, outcomes in zip((self.problem, self.coarse), known, strict=True):
             for jerk, outcome in outcomes.items():

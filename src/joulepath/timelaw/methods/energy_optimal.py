@@ -114,7 +114,7 @@ class Reuse:
         floor_hint: how the last point was answered when it took the floor retry (see
             :data:`FLOOR_MU_MIN`): its start and settings, tried first on the next
             point (:data:`USE_FLOOR_HINT`).
-        jerk_laws: (T, speeds (N,) [m/s]) of the points the fast solver answered with
+        neighbour_laws: (T, speeds (N,) [m/s]) of the points the fast solver answered with
             jerk rows (or any, with ``neighbour_start``), for the next points' start
             (:data:`JERK_START_NEIGHBOUR`).
         neighbour_start: start a point without jerk rows from its nearest solved
@@ -131,7 +131,7 @@ class Reuse:
     nlps: dict[tuple[object, ...], PathNLP] = dataclasses.field(default_factory=dict)
     share_structure: bool = False
     floor_hint: tuple[str, banded_ipm.Options, banded_ipm.Options] | None = None
-    jerk_laws: list[tuple[float, np.ndarray]] = dataclasses.field(default_factory=list)
+    neighbour_laws: list[tuple[float, np.ndarray]] = dataclasses.field(default_factory=list)
     neighbour_start: bool = False
 
     def check(self, problem: Problem) -> None:
@@ -285,7 +285,7 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     lo, hi = PathNLP.speed_box(problem)
     v0 = np.sqrt(warm_start.b) if warm_start is not None else initial_guess(problem)
     first = "guess"
-    neighbours = reuse is not None and reuse.neighbour_start and bool(reuse.jerk_laws)
+    neighbours = reuse is not None and reuse.neighbour_start and bool(reuse.neighbour_laws)
     if warm_start is None and JERK_START and (problem.jerk_max is not None or neighbours):
         js = _jerk_start(problem, lo, hi, reuse)
         if js is not None:
@@ -328,7 +328,7 @@ def _solve_fast(problem: Problem, warm_start: Profile | None, smoothing: float,
     if (JERK_START_NEIGHBOUR and reuse is not None and att.success and att.res is not None
             and (problem.jerk_max is not None or reuse.neighbour_start)
             and problem.cycle_time.value is not None):
-        reuse.jerk_laws.append((float(problem.cycle_time.value), np.maximum(att.res.v, 0.0)))
+        reuse.neighbour_laws.append((float(problem.cycle_time.value), np.maximum(att.res.v, 0.0)))
     if att.fatal:
         return None, att.fatal
     res, st, iterations, rounds, ipm_time, senses = (att.res, att.structure, att.iterations,
@@ -950,7 +950,7 @@ def _jerk_start(problem: Problem, lo: np.ndarray, hi: np.ndarray,
         problem: the problem (fixed T, jerk limits).
         lo: lower speed bounds (N,) [m/s].
         hi: upper speed bounds (N,) [m/s].
-        reuse: the front's :class:`Reuse` (its ``jerk_laws``), or None.
+        reuse: the front's :class:`Reuse` (its ``neighbour_laws``), or None.
     """
     ct = problem.cycle_time
     if ct.kind != "fixed" or ct.value is None or problem.boundary != "rest":
@@ -963,7 +963,7 @@ def _jerk_start(problem: Problem, lo: np.ndarray, hi: np.ndarray,
         return None
     v_star = np.clip(np.sqrt(np.maximum(m.profile.b, 0.0)), lo, hi)
     if JERK_START_NEIGHBOUR and reuse is not None:
-        below = [(t, v) for t, v in reuse.jerk_laws if t <= ct.value and v.shape == s.shape]
+        below = [(t, v) for t, v in reuse.neighbour_laws if t <= ct.value and v.shape == s.shape]
         if below:
             v_star = np.clip(max(below, key=lambda tv: tv[0])[1], lo, hi)
     fixed = lo >= hi
