@@ -336,14 +336,15 @@ class Planner:
         columns = [b_vel, b_acc, b_tau]
         labels = ["velocity", "acceleration at constant speed", "torque at constant speed"]
         if self.jerk_lim is not None:
-            columns.append(self._jerk_caps())
+            top = np.min([c.min(axis=1) for c in columns], axis=0)
+            columns.append(self._jerk_caps(top))
             labels.append("jerk at constant speed")
         kinds = np.concatenate(columns, axis=1)  # (N, kinds · dof)
         which = np.argmin(kinds, axis=1)
         cause = [f"{labels[w // dof]} limit of '{names[w % dof]}'" for w in which]
         return kinds[np.arange(self.n), which], cause
 
-    def _jerk_caps(self) -> np.ndarray:
+    def _jerk_caps(self, top: np.ndarray) -> np.ndarray:
         """Largest b per grid point and joint at which the sampled q⃛ at constant speed holds.
 
         At constant speed the controller samples q̈ = q''(s) b every Δt_c, so the jerk
@@ -353,6 +354,14 @@ class Planner:
         interval shorter than one sample's travel). The cap is the largest b (by
         bisection) at which every window starting in an interval next to the node meets
         the limit, q'' taken on :data:`_JERK_SUBSTEPS` sub-steps of every interval.
+
+        It is bisected only where the limit fails at ``top`` (the node's smallest other
+        cap); elsewhere it cannot bind at the node and reads "unlimited". On the shipped
+        programs no node's jerk cap binds, and the one check at ``top`` costs a sixtieth
+        of the bisection.
+
+        Args:
+            top: the node's smallest other cap, (N,) [m²/s²].
 
         Returns:
             (N, dof) [m²/s²], at most the "unlimited" ceiling.
@@ -366,22 +375,34 @@ class Planner:
         q2 = np.concatenate([ddq.reshape(-1, self.robot.dof), path.ddq[-1:]])
         k = _JERK_SUBSTEPS
         # window starts of node i: the sub-steps of intervals i − 1 and i, (N, 2K + 1)
-        idx = np.arange(-k, k + 1)[None, :] + (np.arange(self.n) * k)[:, None]
-        starts = x[np.clip(idx, 0, x.shape[0] - 1)]
-        lo = np.zeros((self.n, self.robot.dof))
-        hi = np.full((self.n, self.robot.dof), _B_CEILING)
-        base = [q2[np.clip(idx, 0, x.shape[0] - 1), j] for j in range(self.robot.dof)]
-        for _ in range(60):
-            mid = np.sqrt(np.maximum(lo, 1e-30) * hi)  # bisection in log b
-            ok = np.empty_like(mid, dtype=bool)
-            for j in range(self.robot.dof):
-                d = np.sqrt(mid[:, j]) * self.dt_c
-                ends = np.minimum(starts + d[:, None], x[-1])
-                step = np.max(np.abs(np.interp(ends, x, q2[:, j]) - base[j]), axis=1)
-                ok[:, j] = mid[:, j] * step <= self.jerk_lim[j] * self.dt_c
-            lo = np.where(ok, mid, lo)
-            hi = np.where(ok, hi, mid)
-        return np.where(lo >= _B_CEILING * (1 - 1e-9), _B_CEILING, lo)
+        idx = np.clip(np.arange(-k, k + 1)[None, :] + (np.arange(self.n) * k)[:, None],
+                      0, x.shape[0] - 1)
+        starts = x[idx]
+        out = np.full((self.n, self.robot.dof), _B_CEILING)
+        top = np.minimum(top, _B_CEILING)
+        for j in range(self.robot.dof):
+            base = q2[idx, j]
+            limit = self.jerk_lim[j] * self.dt_c
+
+            def holds(b: np.ndarray, rows: np.ndarray, j: int = j, base: np.ndarray = base,
+                      limit: float = limit) -> np.ndarray:
+                ends = np.minimum(starts[rows] + (np.sqrt(b) * self.dt_c)[:, None], x[-1])
+                step = np.max(np.abs(np.interp(ends, x, q2[:, j]) - base[rows]), axis=1)
+                return np.asarray(b * step <= limit)
+
+            rows = np.arange(self.n)
+            rows = rows[~holds(top, rows)]
+            if rows.size == 0:
+                continue
+            lo = np.zeros(rows.size)
+            hi = np.full(rows.size, _B_CEILING)
+            for _ in range(60):
+                mid = np.sqrt(np.maximum(lo, 1e-30) * hi)  # bisection in log b
+                ok = holds(mid, rows)
+                lo = np.where(ok, mid, lo)
+                hi = np.where(ok, hi, mid)
+            out[rows, j] = np.where(lo >= _B_CEILING * (1 - 1e-9), _B_CEILING, lo)
+        return out
 
     def _static_torque(self, u: np.ndarray, c: np.ndarray, g: np.ndarray,
                        dq: np.ndarray) -> np.ndarray:
