@@ -16,6 +16,7 @@ from joulepath.path import Line
 from joulepath.robot import Robot
 from joulepath.timelaw import CycleTime, Problem, Solution, Status
 from joulepath.timelaw.methods import industrial
+from joulepath.trajectory import MAX_SAMPLES
 
 Ramp = Literal["trapezoid", "scurve"]
 
@@ -268,6 +269,25 @@ def test_min_speed_inside_the_path(circle: Problem) -> None:
     sol = industrial.solve(circle.with_(min_speed=0.2), speed=0.3)
     assert sol.status is Status.INFEASIBLE
     assert re.search(r"min_speed 0\.2 m/s forces a path acceleration", sol.reason)
+
+
+@pytest.mark.parametrize("boundary", ["rest", "cyclic"])
+def test_a_speed_too_slow_to_sample_is_refused_by_name(circle: Problem, boundary: str) -> None:
+    """Below L / (MAX_SAMPLES Δt_c) one pass outlasts any trajectory (at 1e-9 m/s its b
+    underflowed to standstill and the message named b, not the speed)."""
+    problem = circle.with_(boundary=boundary, min_speed=0.0)
+    slowest = problem.path.length / (MAX_SAMPLES * problem.robot.sample_time)
+    for v in (1e-16, 1e-9, 0.5 * slowest):
+        with pytest.raises(InvalidInput, match=r"speed: expected at least .* m/s on this"):
+            industrial.solve(problem, speed=v)
+
+
+def test_a_speed_below_min_speed_says_the_law_runs_at_min_speed(circle: Problem) -> None:
+    sol = industrial.solve(circle.with_(boundary="cyclic", min_speed=0.01), speed=1e-16)
+    check_ok(sol)
+    assert "below the path's min_speed 0.01 m/s" in sol.reason
+    assert sol.profile is not None
+    assert np.sqrt(sol.profile.b).min() == pytest.approx(0.01, rel=1e-9)
 
 
 def test_path_too_short_for_the_programmed_speed(irb3: Robot) -> None:

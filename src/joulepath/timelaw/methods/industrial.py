@@ -98,6 +98,7 @@ from joulepath.timelaw.methods._industrial_planner import (
 )
 from joulepath.timelaw.problem import Problem
 from joulepath.timelaw.solution import Solution, SolutionInfo, Status, evaluate, failed
+from joulepath.trajectory import MAX_SAMPLES
 
 METHOD = "industrial"
 
@@ -165,6 +166,7 @@ def solve(
     v_req = _check_option(speed, "speed")
     a_req = _check_option(acceleration, "acceleration")
     j_req = _check_option(jerk, "jerk")
+    _check_slowest(problem, v_req)
     _check_band(problem, v_req)
     if j_req is not None and ramp != "scurve":
         raise InvalidInput("jerk", "no jerk with ramp='trapezoid' (use ramp='scurve')",
@@ -184,8 +186,33 @@ def solve(
                       solve_time=perf_counter() - t0)
     info = _info(planner, v, v_req, acc, plan, ramp)
     reason = _reason(planner, v, acc, plan)
+    if v_req is not None and v_req < problem.min_speed:
+        lifted = (f"programmed speed {v_req:.4g} m/s is below the path's min_speed "
+                  f"{problem.min_speed:.4g} m/s: the law runs at min_speed instead")
+        reason = f"{lifted}; {reason}" if reason else lifted
     return evaluate(problem, Profile(planner.s, plan.b), METHOD, Status.FEASIBLE,
                     solve_time=perf_counter() - t0, reason=reason, **info)
+
+
+def _check_slowest(problem: Problem, v: float | None) -> None:
+    """Refuse a programmed speed too slow for a trajectory to sample.
+
+    At it one pass takes more controller samples than a trajectory may have
+    (:data:`joulepath.trajectory.MAX_SAMPLES`): such a law could not be verified or
+    exported (and below ~1e-9 m/s its b underflows to standstill): the speed is named
+    instead of the profile's symptom.
+
+    Raises:
+        InvalidInput: ``v`` below L / (MAX_SAMPLES Δt_c) and above the path's min_speed.
+    """
+    if v is None or v < problem.min_speed:
+        return  # the law runs at min_speed (reported in the reason)
+    slowest = problem.path.length / (MAX_SAMPLES * problem.robot.sample_time)
+    if v < slowest:
+        raise InvalidInput(
+            "speed", f"at least {slowest:.4g} m/s on this {problem.path.length:.4g} m path "
+            f"(slower, one pass takes more than {MAX_SAMPLES:.0e} controller samples of "
+            f"{problem.robot.sample_time * 1e3:g} ms)", f"{v:.4g} m/s")
 
 
 def _check_band(problem: Problem, v: float | None) -> None:
