@@ -217,3 +217,19 @@ def test_sampled_torque_is_inverse_dynamics(circle3: PathDynamics) -> None:
         np.testing.assert_allclose(traj.tau[i],
                                    robot.inverse_dynamics(traj.q[i], traj.qd[i], traj.qdd[i]),
                                    rtol=1e-12, atol=1e-9)
+
+
+def test_path_coefficients_are_rnea_point_by_point(circle6: PathDynamics) -> None:
+    """m = RNEA(q, 0, q') − g, c = RNEA(q, q', q'') − g, g = RNEA(q, 0, 0) at every node
+    (Pinocchio's per-point rnea; the batch that builds them gives the same bits)."""
+    robot, jp = circle6.robot, circle6.path
+    model, data = robot.model, robot.model.createData()
+    zero = np.zeros(robot.dof)
+    for k in range(jp.n):
+        g = pin.rnea(model, data, jp.q[k], zero, zero)
+        assert np.array_equal(circle6.g[k], g)
+        assert np.array_equal(circle6.m[k], pin.rnea(model, data, jp.q[k], zero, jp.dq[k]) - g)
+        assert np.array_equal(circle6.c[k], pin.rnea(model, data, jp.q[k], jp.dq[k],
+                                                     jp.ddq[k]) - g)
+    assert not (circle6.m.flags.writeable or circle6.c.flags.writeable
+                or circle6.g.flags.writeable)

@@ -432,3 +432,22 @@ def test_threads_do_not_share_a_pinocchio_workspace(irb6: Robot) -> None:
     for t in threads:
         t.join()
     assert wrong == []
+
+
+@pytest.mark.parametrize("kind", ["coulomb_viscous", "stribeck"])
+def test_friction_torque_is_each_joints_own_model(kind: str) -> None:
+    """All joints at once (Coulomb + viscous everywhere) or joint by joint: each column is
+    that joint's model, to the bit, at q̇ = 0, ±0, NaN and any shape."""
+    from joulepath.robots import irb1600
+
+    robot = irb1600(friction=kind)  # type: ignore[arg-type]
+    qd = np.random.default_rng(3).normal(size=(4, 50, robot.dof))
+    qd[0, ::7, 2] = 0.0
+    qd[1, ::5, 4] = -0.0
+    qd[2, 3, 1] = np.nan
+    got = robot.friction_torque(qd)
+    assert got.shape == qd.shape
+    for j, f in enumerate(robot.friction):
+        want = f.torque(qd[..., j])
+        assert np.array_equal(got[..., j], want, equal_nan=True)
+        assert np.array_equal(np.signbit(got[..., j]), np.signbit(want))

@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from joulepath._validation import check_array
+from joulepath.dynamics.rnea_batch import rnea_batch
 from joulepath.errors import InvalidInput
 from joulepath.friction.at_rest import CREEP_SPEED, path_friction
 from joulepath.joint_path import JointPath
@@ -50,18 +50,17 @@ class PathDynamics:
         """Compute m, c, g on every grid point of the path."""
         if path.dof != robot.dof:
             raise InvalidInput("path", f"a joint path for {robot.dof} joints", f"{path.dof}")
-        model = robot.model
-        data = model.createData()
-        zero = np.zeros(robot.dof)
+        # g = RNEA(q, 0, 0), m = RNEA(q, 0, q') − g, c = RNEA(q, q', q'') − g, the three
+        # stacked into one batch call (Pinocchio's own loop, the same numbers as pin.rnea
+        # point by point: 2.2 → 0.85 ms at N = 300, a shape search builds hundreds)
         n = path.n
-        m = np.empty((n, robot.dof))
-        c = np.empty_like(m)
-        g = np.empty_like(m)
-        for k in range(n):
-            q, dq, ddq = path.q[k], path.dq[k], path.ddq[k]
-            g[k] = pin.rnea(model, data, q, zero, zero)
-            m[k] = pin.rnea(model, data, q, zero, dq) - g[k]
-            c[k] = pin.rnea(model, data, q, dq, ddq) - g[k]
+        zero = np.zeros_like(path.dq)
+        tau = rnea_batch(robot.model, np.concatenate([path.q, path.q, path.q]),
+                         np.concatenate([zero, zero, path.dq]),
+                         np.concatenate([zero, path.dq, path.ddq]))
+        g = tau[:n].copy()
+        m = tau[n:2 * n] - g
+        c = tau[2 * n:] - g
         for arr in (m, c, g):
             arr.setflags(write=False)
         return cls(robot, path, m, c, g)

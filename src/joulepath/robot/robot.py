@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from joulepath._validation import check_array, check_positive, check_transform
 from joulepath.errors import InvalidInput, LimitViolation, ModelError, UnreachablePoint
-from joulepath.friction import FrictionModel, NoFriction
+from joulepath.friction import CoulombViscous, FrictionModel, NoFriction
 from joulepath.kinematics.analytic_ik import Configuration
 from joulepath.kinematics.chain import BatchChain
 from joulepath.kinematics.dh import Convention, DHTable
@@ -119,6 +119,9 @@ class Robot:
     tcp_frame_id: int = field(init=False, repr=False)
     _datas: dict[int, Any] = field(init=False, repr=False)
     _chain: BatchChain | None = field(init=False, repr=False)
+    #: (f_c, f_v) per joint, (dof,) each, when every joint's friction is Coulomb +
+    #: viscous (:meth:`friction_torque` then evaluates all joints in one expression)
+    _coulomb_viscous: tuple[np.ndarray, np.ndarray] | None = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         bare = self.bare_model
@@ -176,6 +179,11 @@ class Robot:
         object.__setattr__(self, "tcp_frame_id", tid)
         object.__setattr__(self, "_datas", {threading.get_ident(): model.createData()})
         object.__setattr__(self, "_chain", BatchChain.from_model(model, tid))
+        cv = None
+        if all(type(f) is CoulombViscous for f in friction):
+            cv = (np.array([f.fc for f in friction], dtype=float),  # type: ignore[attr-defined]
+                  np.array([f.fv for f in friction], dtype=float))  # type: ignore[attr-defined]
+        object.__setattr__(self, "_coulomb_viscous", cv)
 
     @property
     def _data(self) -> Any:
@@ -645,6 +653,12 @@ class Robot:
         qd = np.asarray(qd, dtype=float)
         if qd.shape[-1] != self.dof:
             raise InvalidInput("qd", f"last axis of length {self.dof}", f"shape {qd.shape}")
+        if self._coulomb_viscous is not None:
+            # every joint's f_c sign(q̇) + f_v q̇ at once: the per-joint models' own
+            # arithmetic, element by element (the same numbers, a sixth of the calls:
+            # the planners and checks evaluate friction thousands of times per program)
+            fc, fv = self._coulomb_viscous
+            return np.asarray(fc * np.sign(qd) + fv * qd)
         out = np.empty_like(qd)
         for j, f in enumerate(self.friction):
             out[..., j] = f.torque(qd[..., j])
