@@ -63,6 +63,9 @@ JERK_TARGET = 0.97
 #: jerk cap at constant speed.
 _JERK_SUBSTEPS = 16
 
+#: Most ramp pairs a planner keeps (:meth:`Planner._ramps`; ~4.8 kB each at N = 300).
+_RAMP_MEMO = 256
+
 
 class PlanInfeasible(Exception):
     """No industrial time law meets the requirements; carries the reason."""
@@ -259,6 +262,8 @@ class Planner:
         # those ramps in the last build, (s_up, s_down) [m].
         self.jerk_scale = 1.0
         self.ramp_extent = (-math.inf, math.inf)
+        self._ramp_memo: dict[tuple[float, bytes, bytes, bytes], tuple[np.ndarray,
+                                                                      np.ndarray]] = {}
         self.jerk_joint = np.zeros(self.n - 1, dtype=int)  # the joint that asked for it
         inner = self.cap[1:-1] if self.rest and self.n > 2 else self.cap
         if np.min(inner) < max(self.delta2, 1e-12):
@@ -565,9 +570,7 @@ class Planner:
         lo, hi = 0.0, peak
         for attempt in range(40):
             target = peak if attempt == 0 else 0.5 * (lo + hi)
-            fwd = ramp_from_rest(self.ds, target, up, jerk, self.dt_c)
-            bwd = ramp_from_rest(self.ds[::-1], target, dn[::-1], jerk[::-1], self.dt_c,
-                                  hold=self.dt_c)[::-1]
+            fwd, bwd = self._ramps(target, up, dn, jerk)
             i_up = int(np.argmax(~np.isfinite(fwd))) if not np.all(np.isfinite(fwd)) else self.n
             i_dn = self.n - 1 - (int(np.argmax(~np.isfinite(bwd[::-1])))
                                  if not np.all(np.isfinite(bwd)) else self.n)
@@ -588,9 +591,7 @@ class Planner:
                         f"of {self.n} points (each takes about 40 intervals); use a finer "
                         "grid")
                 target = lo
-                fwd = ramp_from_rest(self.ds, target, up, jerk, self.dt_c)
-                bwd = ramp_from_rest(self.ds[::-1], target, dn[::-1], jerk[::-1],
-                                      self.dt_c, hold=self.dt_c)[::-1]
+                fwd, bwd = self._ramps(target, up, dn, jerk)
                 break
         out = np.minimum(np.minimum(b, fwd), bwd)
         # the ramps' extent: as far as they hold the law (beyond the first node where the
@@ -613,6 +614,27 @@ class Planner:
             z = int(last[0])
             out[z:] = out[z] * (self.s[-1] - self.s[z:]) / (self.s[-1] - self.s[z])
         return out
+
+    def _ramps(self, target: float, up: np.ndarray, dn: np.ndarray, jerk: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """The ramps from rest at the start and to rest at the end to ``target``, (N,) each.
+
+        :func:`ramp_from_rest` forward (accelerations ≤ ``up``) and mirrored (≤ ``dn``,
+        the last Δt_c held). A pure function of its inputs, kept per planner: the
+        bisection on the peak tries the same targets again in every build of a planner
+        whose caps did not change, and ends on one it tried (the bench cycle's ten
+        planners: 524 ramps, 232 of them distinct).
+        """
+        key = (target, up.tobytes(), dn.tobytes(), jerk.tobytes())
+        hit = self._ramp_memo.get(key)
+        if hit is None:
+            if len(self._ramp_memo) >= _RAMP_MEMO:
+                self._ramp_memo.clear()
+            fwd = ramp_from_rest(self.ds, target, up, jerk, self.dt_c)
+            bwd = ramp_from_rest(self.ds[::-1], target, dn[::-1], jerk[::-1], self.dt_c,
+                                 hold=self.dt_c)[::-1]
+            hit = self._ramp_memo[key] = (fwd, bwd)
+        return hit[0].copy(), hit[1].copy()
 
     def _cap_window(self, w: np.ndarray, tau: float) -> np.ndarray:
         """The trapezoid's cap that keeps its average over τ below the caps ``w``, (N,).
