@@ -203,12 +203,13 @@ def _check_slowest(problem: Problem, v: float | None) -> None:
     instead of the profile's symptom.
 
     Raises:
-        InvalidInput: ``v`` below L / (MAX_SAMPLES Δt_c) and above the path's min_speed.
+        InvalidInput: ``v`` (or the path's min_speed, where the law runs instead of a
+            slower ``v``) below L / (MAX_SAMPLES Δt_c).
     """
-    if v is None or v < problem.min_speed:
-        return  # the law runs at min_speed (reported in the reason)
+    if v is None:
+        return
     slowest = problem.path.length / (MAX_SAMPLES * problem.robot.sample_time)
-    if v < slowest:
+    if max(v, problem.min_speed) < slowest:
         raise InvalidInput(
             "speed", f"at least {slowest:.4g} m/s on this {problem.path.length:.4g} m path "
             f"(slower, one pass takes more than {MAX_SAMPLES:.0e} controller samples of "
