@@ -179,11 +179,10 @@ class Robot:
         object.__setattr__(self, "tcp_frame_id", tid)
         object.__setattr__(self, "_datas", {threading.get_ident(): model.createData()})
         object.__setattr__(self, "_chain", BatchChain.from_model(model, tid))
-        cv = None
-        if all(type(f) is CoulombViscous for f in friction):
-            cv = (np.array([f.fc for f in friction], dtype=float),  # type: ignore[attr-defined]
-                  np.array([f.fv for f in friction], dtype=float))  # type: ignore[attr-defined]
-        object.__setattr__(self, "_coulomb_viscous", cv)
+        cv = [f for f in friction if type(f) is CoulombViscous]
+        object.__setattr__(self, "_coulomb_viscous", (
+            np.array([f.fc for f in cv], dtype=np.float64),
+            np.array([f.fv for f in cv], dtype=np.float64)) if len(cv) == dof else None)
 
     @property
     def _data(self) -> Any:
