@@ -383,27 +383,26 @@ class Planner:
         idx = np.clip(np.arange(-k, k + 1)[None, :] + (np.arange(self.n) * k)[:, None],
                       0, x.shape[0] - 1)
         starts = x[idx]
+        jerk_lim = self.jerk_lim
+
+        def holds(b: np.ndarray, rows: np.ndarray, j: int) -> np.ndarray:
+            """Whether joint j's windows of nodes ``rows`` meet its limit at b, (R,)."""
+            ends = np.minimum(starts[rows] + (np.sqrt(b) * self.dt_c)[:, None], x[-1])
+            step = np.max(np.abs(np.interp(ends, x, q2[:, j]) - q2[idx[rows], j]), axis=1)
+            return np.asarray(b * step <= jerk_lim[j] * self.dt_c)
+
         out = np.full((self.n, self.robot.dof), _B_CEILING)
         top = np.minimum(top, _B_CEILING)
         for j in range(self.robot.dof):
-            base = q2[idx, j]
-            limit = self.jerk_lim[j] * self.dt_c
-
-            def holds(b: np.ndarray, rows: np.ndarray, j: int = j, base: np.ndarray = base,
-                      limit: float = limit) -> np.ndarray:
-                ends = np.minimum(starts[rows] + (np.sqrt(b) * self.dt_c)[:, None], x[-1])
-                step = np.max(np.abs(np.interp(ends, x, q2[:, j]) - base[rows]), axis=1)
-                return np.asarray(b * step <= limit)
-
             rows = np.arange(self.n)
-            rows = rows[~holds(top, rows)]
+            rows = rows[~holds(top, rows, j)]
             if rows.size == 0:
                 continue
             lo = np.zeros(rows.size)
             hi = np.full(rows.size, _B_CEILING)
             for _ in range(60):
                 mid = np.sqrt(np.maximum(lo, 1e-30) * hi)  # bisection in log b
-                ok = holds(mid, rows)
+                ok = holds(mid, rows, j)
                 lo = np.where(ok, mid, lo)
                 hi = np.where(ok, hi, mid)
             out[rows, j] = np.where(lo >= _B_CEILING * (1 - 1e-9), _B_CEILING, lo)
