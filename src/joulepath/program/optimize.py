@@ -110,6 +110,15 @@ FROZEN_LAW_SEARCH = False
 #: 300 14.1 -> 4.9 s (medians at load average 11).
 SEARCH_FACTOR = 5
 
+#: With jerk rows (and :data:`JERK_FREE_SEARCH`) a move is searched already where its
+#: grid has this many times the search grid's points. There a full-grid solve pays for
+#: its sampled-jerk tightening rounds (4-11 rounds, 100-420 iterations, 0.3-2.1 s CPU at
+#: the weld cell's N = 223 / 346 fly-bys) while a search-grid solve without the rows
+#: takes 20-50 iterations; every law the plan keeps is still solved on the full grid with
+#: the rows. weld_cell_program.yaml (grid 100, one worker): 15.3 -> 8.9 s CPU, the plan
+#: 646.8431 -> 646.7546 J (docs/program_speed.md, "A search grid under jerk rows").
+SEARCH_FACTOR_JERK = 2
+
 #: With jerk rows, search without them: the search grid's problems (the fronts' points,
 #: the air shapes' candidates) leave the jerk rows out, and every law the plan keeps is
 #: solved on the full grid with them (and re-checked), as before. A coarse grid cannot
@@ -200,12 +209,13 @@ class Options:
             shapes' candidates): the move's problem on that many of its own grid points
             (:func:`~joulepath.timelaw.certificate.subgrid.subsample`, the same numbers
             sampled), on moves whose grid has at least :data:`SEARCH_FACTOR` times
-            as many points. Only the slopes of a front steer the split; a 40-point
-            front's slopes are 5-15 % off the full grid's near the split, and a split
-            error costs only to second order (2.4e-5 of the energy on the bench
-            cycle, docs/program_speed.md). Every law the plan keeps and prices is
-            solved on the full grid. ``None``: search on the full grid (each front
-            point and shape candidate a full solve, as before).
+            as many points (:data:`SEARCH_FACTOR_JERK` with jerk rows). Only the
+            slopes of a front steer the split; a 40-point front's slopes are 5-15 %
+            off the full grid's near the split, and a split error costs only to second
+            order (2.4e-5 of the energy on the bench cycle, docs/program_speed.md).
+            Every law the plan keeps and prices is solved on the full grid. ``None``:
+            search on the full grid (each front point and shape candidate a full
+            solve, as before).
         workers: processes for the moves' independent work (fronts, shapes, the laws
             at a split; :func:`~joulepath.program.parallel.fork_map`, forked, POSIX
             only): the same plan on any number.
@@ -336,7 +346,8 @@ class _Move:
                                      else float(minimum_time(problem)))
         # the search grid (Options.search_grid): front points on the coarse problem
         self.coarse: Problem | None = None
-        grid = searched(problem.path.n, None if search is None else search * _parts(base))
+        grid = searched(problem.path.n, None if search is None else search * _parts(base),
+                        problem.jerk_max is not None)
         if state is not None:
             grid = grid if state["searched"] else None
         if not fixed and front is None and grid is not None:
@@ -718,13 +729,15 @@ def optimise(bl: Baseline, options: Options | None = None) -> ProgramPlan:
     return ProgramPlan(bl, plan.moves, plan.waits, stages, plan.multiplier, split)
 
 
-def searched(n: int, search: int | None) -> int | None:
+def searched(n: int, search: int | None, jerk: bool = False) -> int | None:
     """The search grid used on a move of ``n`` grid points (``None``: its own grid).
 
     Only grids at least :data:`SEARCH_FACTOR` times finer than the search grid are
-    searched on it.
+    searched on it; :data:`SEARCH_FACTOR_JERK` times for a problem with jerk rows
+    (``jerk``), which the search leaves out (:data:`JERK_FREE_SEARCH`).
     """
-    return search if search is not None and n >= SEARCH_FACTOR * search else None
+    factor = SEARCH_FACTOR_JERK if jerk and JERK_FREE_SEARCH else SEARCH_FACTOR
+    return search if search is not None and n >= factor * search else None
 
 
 def _parts(mb: MoveBaseline) -> int:
@@ -782,7 +795,7 @@ def _shape(mp: MovePlan, opt: Options) -> AirShape | None:
     when the search found nothing better than the straight line on its grid).
     """
     n = mp.problem.path.n
-    search = searched(n, opt.search_grid)
+    search = searched(n, opt.search_grid, mp.problem.jerk_max is not None)
     law = mp.solution.profile
     pricer: Callable[[Problem], Solution] | None = None
     base = mp.problem if search is None else _searched_problem(mp.problem)
