@@ -6,6 +6,7 @@ import dataclasses
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -20,6 +21,10 @@ from joulepath.program.optimize import Options, optimise
 from joulepath.program.parallel import can_fork, fork_map
 from joulepath.program.resolve import ResolvedProgram, resolve
 from joulepath.robots import irb1600
+from joulepath.timelaw.methods import energy_optimal
+from joulepath.timelaw.problem import Problem
+from joulepath.timelaw.solution import Solution
+from joulepath.timelaw.verify import verify
 
 needs_fork = pytest.mark.skipif(not can_fork(), reason="fork_map runs serially here")
 
@@ -199,3 +204,32 @@ def test_a_cgroups_cpu_quota_caps_the_default_workers(tmp_path: Path, files: dic
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text(text, encoding="ascii")
     assert parallel._cgroup_cpus(tmp_path) == cpus
+
+
+def test_moves_with_jerk_rows_are_searched_without_them_and_keep_full_grid_laws(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # Grid 100 with jerk rows: twice the 40-point search grid (SEARCH_FACTOR_JERK), so the
+    # fronts and shape candidates are solved on 40 points without the jerk rows, and every
+    # law the plan keeps on the move's own 100 points with them: the independent check
+    # (verify, the sampled jerk included) passes on the full-grid jerk-limited problem.
+    solved: list[tuple[int, bool]] = []
+    solve = energy_optimal.solve
+
+    def counted(problem: Problem, *args: Any, **kwargs: Any) -> Solution:
+        solved.append((problem.path.n, problem.jerk_max is not None))
+        return solve(problem, *args, **kwargs)
+
+    monkeypatch.setattr(energy_optimal, "solve", counted)
+    res = _there_and_back(100)
+    limits = irb1600().limits.jerk
+    own = baseline(res, Electrical("regen"), jerk=limits)
+    bl = baseline(res, Electrical("regen"), cycle_time=own.cycle_time + 0.8, jerk=limits)
+    plan = optimise(bl, Options(points=3, air_budget=3, brakes=False, search_grid=40))
+    assert (40, False) in solved and (40, True) not in solved
+    assert all(n in (40, 100) for n, _ in solved)
+    for mp in plan.moves:
+        assert mp.problem.path.n == 100 and mp.problem.jerk_max is not None
+        assert mp.solution.profile is not None
+        check = verify(mp.problem, mp.solution.profile)
+        assert check.passed, check.violations
+    assert plan.energy < bl.energy
