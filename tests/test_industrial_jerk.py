@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from joulepath import JointPath, sample_trajectory
+from joulepath.friction import CoulombViscous
 from joulepath.report.export.csv_table import read_csv, write_csv
 from joulepath.robots import irb1600
 from joulepath.scenario.load import build, load_scenario
@@ -318,3 +319,52 @@ def test_ramp_from_rest_equals_the_plain_recurrence_bit_for_bit(seed: int) -> No
     got = ramp_from_rest(ds, target, acc, jerk, 0.004, hold)
     ref = _ramp_reference(ds, target, acc, jerk, 0.004, hold)
     assert np.array_equal(got, ref)
+
+
+def test_the_torque_cap_at_constant_speed_is_the_first_root_of_its_quadratic() -> None:
+    """At constant speed a Coulomb + viscous joint needs τ(u) = c u² + f_v q' u + g +
+    f_c sign(q') at ṡ = u: the planner's torque cap at a node is u² at the first u > 0
+    where |τ| reaches the limit (its margin included), for the joint that reaches it
+    first; at every other node that first root lies beyond the node's cap (the nodes the
+    planner skips because a bound of |τ| stays below the limit there, too)."""
+    from joulepath.timelaw.methods import _industrial_planner as ip
+
+    robot = irb1600()
+    q0 = np.radians([0.0, 0.0, 0.0, 0.0, 30.0, 0.0])
+    q1 = np.radians([40.0, -40.0, 50.0, 0.0, 30.0, 0.0])
+    prob = Problem.from_path(robot, JointPath.from_waypoints(np.array([q0, q1]), n=60),
+                             boundary="rest")
+    lim = prob.joint_limits
+    tau_max = np.asarray(lim.tau_max, dtype=float).copy()
+    # joint 2 holds −48 … 131 N·m against gravity along the move: at 100 N·m its torque
+    # binds at some nodes, and at others even the bound stays below it (not scanned)
+    tau_max[1] = 100.0
+    prob = prob.with_(limits=dataclasses.replace(lim, tau_max=tau_max))
+    planner = ip.Planner(prob, "trapezoid", None)
+    dyn = prob.dynamics
+    tau_lim = tau_max * (1.0 - ip.LIMIT_MARGIN)
+
+    def first_root(i: int, j: int) -> float:
+        f = robot.friction[j]
+        assert isinstance(f, CoulombViscous)
+        dq = float(prob.path.dq[i, j])
+        c, beta = float(dyn.c[i, j]), f.fv * dq
+        gamma = float(dyn.g[i, j]) + f.fc * np.sign(dq)
+        roots = [r.real for side in (-1.0, 1.0)
+                 for r in np.roots([c, beta, gamma - side * tau_lim[j]])
+                 if abs(r.imag) < 1e-12 and r.real > 0]
+        return min(roots, default=np.inf)
+
+    bound = 0
+    for i, cause in enumerate(planner.cap_cause):
+        if i in (0, prob.path.n - 1):
+            continue  # the rest ends: b = 0
+        u = np.array([first_root(i, j) for j in range(robot.dof)])
+        if cause.startswith("torque at constant speed"):
+            bound += 1
+            j = int(np.argmin(u))
+            assert cause.endswith(f"'{robot.joint_names[j]}'")
+            np.testing.assert_allclose(planner.cap[i], u[j] ** 2, rtol=1e-10)
+        else:
+            assert np.all(u**2 >= planner.cap[i] * (1 - 1e-10))
+    assert bound >= 3

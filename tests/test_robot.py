@@ -451,3 +451,22 @@ def test_friction_torque_is_each_joints_own_model(kind: str) -> None:
         want = f.torque(qd[..., j])
         assert np.array_equal(got[..., j], want, equal_nan=True)
         assert np.array_equal(np.signbit(got[..., j]), np.signbit(want))
+
+
+@pytest.mark.parametrize("kind", ["coulomb_viscous", "stribeck"])
+def test_friction_bound_holds_at_every_speed_up_to_it(kind: str) -> None:
+    """``friction_bound(v)`` (Coulomb + viscous joints: f_c + f_v |v|) is at least the
+    friction's magnitude at every speed of either sign up to |v|, and equal to it at
+    ±v; None where a joint's model is another family (no bound is claimed)."""
+    from joulepath.robots import irb1600
+
+    robot = irb1600(friction=kind)  # type: ignore[arg-type]
+    v = np.abs(np.random.default_rng(5).normal(size=(30, robot.dof))) * 2.0
+    bound = robot.friction_bound(v)
+    if kind != "coulomb_viscous":
+        assert bound is None
+        return
+    assert bound is not None and bound.shape == v.shape
+    for frac in np.linspace(-1.0, 1.0, 41):
+        assert np.all(np.abs(robot.friction_torque(frac * v)) <= bound)
+    np.testing.assert_allclose(np.abs(robot.friction_torque(v)), bound, rtol=1e-15)

@@ -663,6 +663,17 @@ class Robot:
             out[..., j] = f.torque(qd[..., j])
         return out
 
+    def friction_bound(self, speed: Any) -> np.ndarray | None:
+        """An upper bound of |friction torque| at every joint speed up to ``speed``.
+
+        ``speed``: |q̇| per joint, (..., dof) [rad/s]. Known where every joint is exactly
+        Coulomb + viscous (f_c + f_v |q̇|, both ≥ 0); None for other friction families.
+        """
+        if self._coulomb_viscous is None:
+            return None
+        fc, fv = self._coulomb_viscous
+        return np.asarray(fc + fv * np.abs(np.asarray(speed, dtype=float)))
+
     def total_mass(self) -> float:
         """Mass of all moving links including the payload [kg]."""
         return float(sum(self.model.inertias[j].mass for j in range(1, self.model.njoints)))

@@ -323,21 +323,37 @@ class Planner:
         frac = np.linspace(0.0, 1.0, _TORQUE_SCAN + 1)
         frac[0] = 1e-9
         u = u_top[:, None] * frac[None, :]
-        tau = self._static_torque(np.repeat(u[:, :, None], dof, axis=2),
-                                  self.c[:, None, :], self.g[:, None, :],
-                                  self.dq[:, None, :])
+        # Scanned and bisected only at the nodes where a joint's torque can bind below
+        # u_top (each node's numbers are its own: the same as scanning every node): where
+        # |c| u² + |g| + a bound of |τ_f| stays below the limit it cannot (on the bench's
+        # and the shipped programs' moves no node's torque binds at constant speed).
+        peak = self.robot.friction_bound(self.dq * u_top[:, None])
+        if peak is None:
+            scan = np.arange(self.n)
+        else:
+            peak = peak + np.abs(self.c) * (u_top**2)[:, None] + np.abs(self.g)
+            scan = np.flatnonzero(np.any(peak * (1.0 + 1e-9) >= self.tau_lim, axis=1))
+        b_tau = np.full((self.n, dof), _B_CEILING)
+        u_s = u[scan]
+        tau = self._static_torque(np.repeat(u_s[:, :, None], dof, axis=2),
+                                  self.c[scan, None, :], self.g[scan, None, :],
+                                  self.dq[scan, None, :])
         bad = np.abs(tau) > self.tau_lim
         any_bad = bad.any(axis=1)
-        first = np.argmax(bad, axis=1)
-        rows = np.arange(self.n)[:, None]
-        u_hi = u[rows, first]
-        u_lo = np.where(first > 0, u[rows, np.maximum(first - 1, 0)], 0.0)
-        for _ in range(60):
-            mid = 0.5 * (u_lo + u_hi)
-            ok = np.abs(self._static_torque(mid, self.c, self.g, self.dq)) <= self.tau_lim
-            u_lo = np.where(ok, mid, u_lo)
-            u_hi = np.where(ok, u_hi, mid)
-        b_tau = np.where(any_bad, u_lo**2, _B_CEILING)
+        hit = np.flatnonzero(any_bad.any(axis=1))
+        if hit.size:
+            at = scan[hit]
+            first = np.argmax(bad[hit], axis=1)
+            rows = np.arange(hit.size)[:, None]
+            u_hi = u_s[hit][rows, first]
+            u_lo = np.where(first > 0, u_s[hit][rows, np.maximum(first - 1, 0)], 0.0)
+            c, g, dq = self.c[at], self.g[at], self.dq[at]
+            for _ in range(60):
+                mid = 0.5 * (u_lo + u_hi)
+                ok = np.abs(self._static_torque(mid, c, g, dq)) <= self.tau_lim
+                u_lo = np.where(ok, mid, u_lo)
+                u_hi = np.where(ok, u_hi, mid)
+            b_tau[at] = np.where(any_bad[hit], u_lo**2, _B_CEILING)
         columns = [b_vel, b_acc, b_tau]
         labels = ["velocity", "acceleration at constant speed", "torque at constant speed"]
         if self.jerk_lim is not None:
