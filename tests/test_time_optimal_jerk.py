@@ -79,6 +79,31 @@ def test_time_optimal_with_jerk_approaches_the_double_s_profile() -> None:
     assert errors[1] < errors[0]
 
 
+def test_rest_to_rest_start_ramps_from_the_rests_near_the_double_s_time() -> None:
+    # TOPP-RA's profile leaves a rest at its full acceleration: the rest rows (the jump
+    # over one controller sample) miss by ~25×, and slowed uniformly until they hold it
+    # takes 2.8 × T* (the closed-form double-S time). Capped by jerk-limited ramps from
+    # both rests (RAMPED_START), the start lies below TOPP-RA's, meets every jerk row and
+    # rests at both ends, within 1.6 × T*.
+    from joulepath.timelaw.solvers import banded_ipm
+
+    t_star = _double_s(1.0, 0.8, 1.5, 8.0)
+    for n in (100, 200):
+        p = _single_joint(n, 0.8, 1.5, 8.0, 0.02)
+        plain = time_optimal.solve(p.with_(jerk_max=None))
+        assert plain.profile is not None
+        free = p.with_(energy_model=_time_ipm.CycleTimeObjective())
+        start, _, ramped = _time_ipm.smoothed_start(free, plain.profile,
+                                                    banded_ipm.Structure(free))
+        assert start is not None and ramped
+        assert start.b[0] == 0.0 and start.b[-1] == 0.0
+        assert np.all(start.b <= plain.profile.b * (1.0 + 1e-12))
+        assert float(jerk_utilisation(free, np.sqrt(start.b)).max()) <= 0.99 + 1e-12
+        assert t_star < start.cycle_time <= 1.6 * t_star
+        slowed = _time_ipm.slowed_to_rows(free, plain.profile)
+        assert slowed is not None and slowed.cycle_time > 2.5 * t_star
+
+
 @pytest.fixture(scope="module")
 def circle() -> Problem:
     robot = irb1600(simplified=True)
@@ -114,7 +139,7 @@ def test_smoothed_start_lies_below_toppra_and_meets_the_jerk_rows(circle: Proble
     free = circle.with_(energy_model=_time_ipm.CycleTimeObjective())
     st = banded_ipm.Structure(free, {("torque", j) for j in range(3)}
                               | {("acceleration", j) for j in range(3)})
-    start, _ = _time_ipm.smoothed_start(free, plain.profile, st)
+    start, _, _ = _time_ipm.smoothed_start(free, plain.profile, st)
     assert start is not None
     # a uniform slow-down of a profile that lies below TOPP-RA's everywhere
     assert np.all(start.b <= plain.profile.b * (1.0 + 1e-12))

@@ -352,7 +352,7 @@ def _used_rows(st: banded_ipm.Structure, b: np.ndarray, threshold: float
 
 
 def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
-                   ) -> tuple[Profile | None, float]:
+                   ) -> tuple[Profile | None, float, bool]:
     """The fastest of the TOPP-RA profile's smoothed versions slowed to the jerk rows.
 
     TOPP-RA's profile switches between its limits at single nodes: where it does, its
@@ -377,36 +377,42 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
 
     Returns:
         (the start or None when no candidate meets the rows, its window fraction;
-        −1 for the industrial law).
+        −1 for the industrial law, whether it is TOPP-RA's profile capped by ramps from
+        the rests, :data:`RAMPED_START`).
     """
     b = np.asarray(profile.b, dtype=float)
     n = b.shape[0]
     cyclic = problem.boundary == "cyclic"
     best: Profile | None = None
     best_w = 0.0
-    coarse: list[tuple[Profile, float, np.ndarray]] = []
+    best_r = fine_r = False
+    coarse: list[tuple[Profile, float, np.ndarray, bool]] = []
     fine_best: Profile | None = None
     fine_w = 0.0
     # the rows' kinds, nodes and bounds, the same for every candidate
     layout = jerk.jerk_rows(problem, np.sqrt(b)) if SCALED_ROWS else None
-    for frac in START_WINDOWS:
+    bases = [b]
+    ramped = _ramped(problem, b) if RAMPED_START and not cyclic else None
+    if ramped is not None:
+        bases.append(ramped)
+    for base, frac in ((x, f) for x in bases for f in START_WINDOWS):
         w = int(round(frac * (n - 1)))
         if frac > 0 and (w < 2 or 2 * w + 1 >= n):
             continue
-        cand = b.copy()
+        cand = base.copy()
         if w:
             if cyclic:
                 # wrapped over the N − 1 distinct nodes (b_0 = b_{N−1})
-                sm = _running(np.min, b[:-1], w, w, True)
+                sm = _running(np.min, base[:-1], w, w, True)
                 for _ in range(START_PASSES):
                     sm = _running(np.mean, sm, w // 2, w - w // 2, True)
                 cand = np.append(sm, sm[0])
             else:
-                sm = b.copy()
+                sm = base.copy()
                 for _ in range(START_PASSES):
                     sm = _running(np.mean, sm, w // 2, w - w // 2, False)
                 cand = sm
-            cand = np.minimum(cand, b)
+            cand = np.minimum(cand, base)
             if not cyclic:
                 cand[[0, -1]] = 0.0
             inner = cand if cyclic else cand[1:-1]
@@ -414,24 +420,25 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
                 continue
         slowed = slowed_to_rows(problem, Profile(profile.s, cand), tol=START_TOL,
                                 layout=layout)
-        if slowed is None or not _inside(problem, st, slowed.b, strict=bool(w)):
+        if slowed is None or not _inside(problem, st, slowed.b,
+                                         strict=bool(w) or base is not b):
             continue
-        coarse.append((slowed, frac, cand))
+        coarse.append((slowed, frac, cand, base is not b))
     if coarse:
-        best, best_w, _ = min(coarse, key=lambda c: c[0].cycle_time)
+        best, best_w, _, best_r = min(coarse, key=lambda c: c[0].cycle_time)
     if coarse and START_TOL > SLOW_TOL:
         # Every candidate whose slow-down could beat the best at full precision
         # (within START_TOL of it: the coarse T lies at most that much above the fine).
         t_best = best.cycle_time if best is not None else np.inf
-        for slowed, frac, cand in coarse:
+        for slowed, frac, cand, ramp in coarse:
             if slowed.cycle_time > t_best * (1.0 + START_TOL):
                 continue
             fine = slowed_to_rows(problem, Profile(profile.s, cand), layout=layout)
-            if fine is None or not _inside(problem, st, fine.b, strict=bool(frac)):
+            if fine is None or not _inside(problem, st, fine.b, strict=bool(frac) or ramp):
                 fine = slowed
             if fine_best is None or fine.cycle_time < fine_best.cycle_time:
-                fine_best, fine_w = fine, frac
-        best, best_w = fine_best, fine_w
+                fine_best, fine_w, fine_r = fine, frac, ramp
+        best, best_w, best_r = fine_best, fine_w, fine_r
     box = problem.path_box
     if box is not None and np.any(box.b_lo > 0) and (box.has_band or not INDUSTRIAL_BAND_ONLY):
         # A process band's floor: a uniform slow-down leaves the band, and the start
@@ -442,8 +449,51 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
                 float(jerk.jerk_utilisation(problem, np.sqrt(law.b)).max()) <= 1.0 and \
                 (best is None or law.cycle_time < best.cycle_time or
                  not _inside(problem, st, best.b, strict=False, floor=True)):
-            best, best_w = law, -1.0
-    return best, best_w
+            best, best_w, best_r = law, -1.0, False
+    return best, best_w, best_r
+
+
+#: Rest to rest, without a speed floor, also start from TOPP-RA's profile capped by
+#: jerk-limited ramps from both rests (:func:`_ramped`): its rests jump to TOPP-RA's full
+#: acceleration, whose rest rows (the jump over one controller sample) miss by ~25×, so
+#: every smoothed candidate was slowed to 2-3× T_min by them. The bench cycle's four air
+#: moves (N = 300): starts at 2.0-3.8 s → 1.5-2.0 s, 37-43 → 19-24 iterations, T_min
+#: the same to 3e-9 (docs/jerk_time_optimal.md, "Rest to rest: ramps in the start").
+RAMPED_START = True
+
+
+def _ramped(problem: Problem, b: np.ndarray) -> np.ndarray | None:
+    """TOPP-RA's b (N,) capped by jerk-limited ramps from both rest ends, or None.
+
+    The ramps are the industrial planner's (:func:`~joulepath.timelaw.methods.
+    _industrial_grid.ramp_from_rest`: the acceleration rising by at most the path jerk
+    over each controller sample) to b's top, at b's largest acceleration (deceleration
+    from the end) and the path jerk min_j J_j / |q'_j| of each node; None where a speed
+    floor (a path box) holds the law up, or no joint has a jerk limit.
+    """
+    from joulepath.timelaw.methods._industrial_grid import ramp_from_rest
+
+    box = problem.path_box
+    if problem.jerk_max is None or (box is not None and np.any(box.b_lo > 0)):
+        return None
+    s = problem.s
+    ds = np.diff(s)
+    dq = np.abs(np.asarray(problem.path.dq, dtype=float))
+    lim = np.asarray(problem.jerk_max, dtype=float)
+    with np.errstate(divide="ignore"):
+        path_jerk = np.min(np.where(dq > 1e-12, lim / np.maximum(dq, 1e-300), np.inf),
+                           axis=1)
+    if not np.any(np.isfinite(path_jerk)):
+        return None
+    slope = np.diff(b) / (2.0 * ds)
+    up, down = float(np.max(slope, initial=0.0)), float(np.max(-slope, initial=0.0))
+    top = float(np.max(b))
+    if not (top > 0 and up > 0 and down > 0):
+        return None
+    dt_c = float(problem.robot.sample_time)
+    start = ramp_from_rest(ds, top, np.full(ds.shape, up), path_jerk, dt_c)
+    end = ramp_from_rest(ds[::-1], top, np.full(ds.shape, down), path_jerk[::-1], dt_c)
+    return np.minimum(b, np.minimum(start, end[::-1]))
 
 
 def _inside(problem: Problem, st: banded_ipm.Structure, b: np.ndarray, *, strict: bool,
@@ -579,7 +629,8 @@ def jerk_time_optimal(problem: Problem, profile: Profile
         return st if scale is None else st.with_jerk_scale(free, scale)
 
     if SMOOTHED_START:
-        start, info["jerk_start_window"] = smoothed_start(free, profile, st_all)
+        start, info["jerk_start_window"], info["jerk_start_ramped"] = smoothed_start(
+            free, profile, st_all)
     else:
         start = None
     if start is None:
@@ -700,5 +751,7 @@ def jerk_time_optimal(problem: Problem, profile: Profile
     begun = ("the uniform slow-down of the TOPP-RA profile" if not w else
              "the industrial baseline's law inside the process band" if w < 0 else
              "the uniform slow-down of the smoothed TOPP-RA profile")
+    if info.get("jerk_start_ramped"):
+        begun += " with jerk-limited ramps from the rests"
     info["jerk"] = f"jerk-limited minimum time (banded interior point, from {begun})"
     return out, info
