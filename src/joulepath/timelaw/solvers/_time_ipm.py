@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -383,62 +383,42 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
     b = np.asarray(profile.b, dtype=float)
     n = b.shape[0]
     cyclic = problem.boundary == "cyclic"
-    best: Profile | None = None
-    best_w = 0.0
-    best_r = fine_r = False
-    coarse: list[tuple[Profile, float, np.ndarray, bool]] = []
-    fine_best: Profile | None = None
-    fine_w = 0.0
     # the rows' kinds, nodes and bounds, the same for every candidate
     layout = jerk.jerk_rows(problem, np.sqrt(b)) if SCALED_ROWS else None
     bases = [b]
     ramped = _ramped(problem, b) if RAMPED_START and not cyclic else None
     if ramped is not None:
         bases.append(ramped)
+    coarse: list[_Candidate] = []
     for base, frac in ((x, f) for x in bases for f in START_WINDOWS):
         w = int(round(frac * (n - 1)))
         if frac > 0 and (w < 2 or 2 * w + 1 >= n):
             continue
-        cand = base.copy()
-        if w:
-            if cyclic:
-                # wrapped over the N − 1 distinct nodes (b_0 = b_{N−1})
-                sm = _running(np.min, base[:-1], w, w, True)
-                for _ in range(START_PASSES):
-                    sm = _running(np.mean, sm, w // 2, w - w // 2, True)
-                cand = np.append(sm, sm[0])
-            else:
-                sm = base.copy()
-                for _ in range(START_PASSES):
-                    sm = _running(np.mean, sm, w // 2, w - w // 2, False)
-                cand = sm
-            cand = np.minimum(cand, base)
-            if not cyclic:
-                cand[[0, -1]] = 0.0
-            inner = cand if cyclic else cand[1:-1]
-            if np.any(inner <= 0.0):
-                continue
+        cand = _smoothed(base, w, cyclic)
+        if cand is None:
+            continue
+        ramp = base is not b
         slowed = slowed_to_rows(problem, Profile(profile.s, cand), tol=START_TOL,
                                 layout=layout)
-        if slowed is None or not _inside(problem, st, slowed.b,
-                                         strict=bool(w) or base is not b):
+        if slowed is None or not _inside(problem, st, slowed.b, strict=bool(w) or ramp):
             continue
-        coarse.append((slowed, frac, cand, base is not b))
-    if coarse:
-        best, best_w, _, best_r = min(coarse, key=lambda c: c[0].cycle_time)
-    if coarse and START_TOL > SLOW_TOL:
+        coarse.append(_Candidate(slowed, frac, cand, ramp))
+    best = min(coarse, key=lambda c: c.slowed.cycle_time, default=None)
+    if best is not None and START_TOL > SLOW_TOL:
         # Every candidate whose slow-down could beat the best at full precision
         # (within START_TOL of it: the coarse T lies at most that much above the fine).
-        t_best = best.cycle_time if best is not None else np.inf
-        for slowed, frac, cand, ramp in coarse:
-            if slowed.cycle_time > t_best * (1.0 + START_TOL):
+        t_best = best.slowed.cycle_time
+        fine_best: _Candidate | None = None
+        for c in coarse:
+            if c.slowed.cycle_time > t_best * (1.0 + START_TOL):
                 continue
-            fine = slowed_to_rows(problem, Profile(profile.s, cand), layout=layout)
-            if fine is None or not _inside(problem, st, fine.b, strict=bool(frac) or ramp):
-                fine = slowed
-            if fine_best is None or fine.cycle_time < fine_best.cycle_time:
-                fine_best, fine_w, fine_r = fine, frac, ramp
-        best, best_w, best_r = fine_best, fine_w, fine_r
+            fine = slowed_to_rows(problem, Profile(profile.s, c.b), layout=layout)
+            if fine is None or not _inside(problem, st, fine.b,
+                                           strict=bool(c.window) or c.ramped):
+                fine = c.slowed
+            if fine_best is None or fine.cycle_time < fine_best.slowed.cycle_time:
+                fine_best = c._replace(slowed=fine)
+        best = fine_best
     box = problem.path_box
     if box is not None and np.any(box.b_lo > 0) and (box.has_band or not INDUSTRIAL_BAND_ONLY):
         # A process band's floor: a uniform slow-down leaves the band, and the start
@@ -447,10 +427,47 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
         law = _industrial_start(problem)
         if law is not None and _inside(problem, st, law.b, strict=True) and \
                 float(jerk.jerk_utilisation(problem, np.sqrt(law.b)).max()) <= 1.0 and \
-                (best is None or law.cycle_time < best.cycle_time or
-                 not _inside(problem, st, best.b, strict=False, floor=True)):
-            best, best_w, best_r = law, -1.0, False
-    return best, best_w, best_r
+                (best is None or law.cycle_time < best.slowed.cycle_time or
+                 not _inside(problem, st, best.slowed.b, strict=False, floor=True)):
+            best = _Candidate(law, -1.0, np.asarray(law.b), False)
+    if best is None:
+        return None, 0.0, False
+    return best.slowed, best.window, best.ramped
+
+
+class _Candidate(NamedTuple):
+    """A start of :func:`smoothed_start`: slowed to the jerk rows, from b before that."""
+
+    slowed: Profile
+    window: float  # fraction of the intervals; −1: the industrial law
+    b: np.ndarray  # (N,) before the slow-down
+    ramped: bool  # from TOPP-RA's profile capped by ramps from the rests (_ramped)
+
+
+def _smoothed(base: np.ndarray, w: int, cyclic: bool) -> np.ndarray | None:
+    """The candidate b (N,) [m²/s²] of base rounded over w intervals (:func:`smoothed_start`).
+
+    A moving average (:data:`START_PASSES` passes) of the running minimum over 2w + 1
+    nodes (cyclic: wrapped) or of base itself (rest to rest, the ends kept at rest),
+    capped by base; base itself for w = 0; None where a free node falls to 0.
+    """
+    if not w:
+        return base.copy()
+    if cyclic:
+        # wrapped over the N − 1 distinct nodes (b_0 = b_{N−1})
+        sm = _running(np.min, base[:-1], w, w, True)
+        for _ in range(START_PASSES):
+            sm = _running(np.mean, sm, w // 2, w - w // 2, True)
+        cand = np.append(sm, sm[0])
+    else:
+        cand = base.copy()
+        for _ in range(START_PASSES):
+            cand = _running(np.mean, cand, w // 2, w - w // 2, False)
+    cand = np.minimum(cand, base)
+    if not cyclic:
+        cand[[0, -1]] = 0.0
+    inner = cand if cyclic else cand[1:-1]
+    return None if np.any(inner <= 0.0) else cand
 
 
 #: Rest to rest, without a speed floor, also start from TOPP-RA's profile capped by
