@@ -14,7 +14,7 @@ import numpy as np
 
 from joulepath.joint_path import JointPath
 
-__all__ = ["inside", "ramp_from_rest", "spread_min"]
+__all__ = ["inside", "path_jerk_at", "ramp_from_rest", "spread_min"]
 
 
 def inside(path: JointPath, frac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,6 +85,22 @@ def spread_min(pos: np.ndarray, x: np.ndarray, radius: np.ndarray) -> np.ndarray
         below[: t.shape[0]] = np.minimum(below[: t.shape[0]], t)
         below[w: w + t.shape[0]] = np.minimum(below[w: w + t.shape[0]], t)
     return np.minimum(np.asarray(x, dtype=float), tables[0])
+
+
+def path_jerk_at(jerk_lim: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """The path jerk min_j J_j / |q'_j| the joint jerk limits allow through q' s⃛, (K,).
+
+    Args:
+        jerk_lim: joint jerk limits (dof,) [rad/s³].
+        speed: |q'| at K places, (K, dof) [rad/m]; a joint with |q'| ≤ 1e-12 there
+            does not limit it.
+
+    Returns:
+        [m/s³] per place, inf where no joint moves.
+    """
+    with np.errstate(divide="ignore"):
+        per = np.where(speed > 1e-12, jerk_lim / np.maximum(speed, 1e-300), math.inf)
+    return np.asarray(np.min(per, axis=1))
 
 
 def ramp_from_rest(ds: np.ndarray, target: float, acc: np.ndarray, jerk: np.ndarray,

@@ -19,6 +19,7 @@ import numpy as np
 from joulepath.profile import Profile
 from joulepath.timelaw.methods._industrial_grid import (
     inside,
+    path_jerk_at,
     ramp_from_rest,
     spread_min,
 )
@@ -507,9 +508,7 @@ class Planner:
         inner = np.max(np.abs(self.in_dq), axis=1)  # (N − 1, dof)
         fast[:-1] = np.maximum(fast[:-1], inner)
         fast[1:] = np.maximum(fast[1:], inner)
-        with np.errstate(divide="ignore"):
-            per = np.where(fast > 1e-12, self.jerk_lim / np.maximum(fast, 1e-300), math.inf)
-        return np.min(per, axis=1)
+        return path_jerk_at(self.jerk_lim, fast)
 
     @property
     def path_jerk(self) -> float:
@@ -523,9 +522,7 @@ class Planner:
             return math.inf
         fast = np.maximum(np.max(np.abs(self.dq), axis=0),
                           np.max(np.abs(self.in_dq), axis=(0, 1)))
-        with np.errstate(divide="ignore"):
-            per = np.where(fast > 1e-12, self.jerk_lim / np.maximum(fast, 1e-300), math.inf)
-        return float(np.min(per))
+        return float(path_jerk_at(self.jerk_lim, fast[None, :])[0])
 
     def build(self, v: float, acc: float, *, local: bool = True, caps: bool = True) -> Plan:
         """The industrial law for programmed speed v and ramp acceleration A.

@@ -488,18 +488,15 @@ def _ramped(problem: Problem, b: np.ndarray) -> np.ndarray | None:
     from the end) and the path jerk min_j J_j / |q'_j| of each node; None where a speed
     floor (a path box) holds the law up, or no joint has a jerk limit.
     """
-    from joulepath.timelaw.methods._industrial_grid import ramp_from_rest
+    from joulepath.timelaw.methods._industrial_grid import path_jerk_at, ramp_from_rest
 
     box = problem.path_box
     if problem.jerk_max is None or (box is not None and np.any(box.b_lo > 0)):
         return None
     s = problem.s
     ds = np.diff(s)
-    dq = np.abs(np.asarray(problem.path.dq, dtype=float))
-    lim = np.asarray(problem.jerk_max, dtype=float)
-    with np.errstate(divide="ignore"):
-        path_jerk = np.min(np.where(dq > 1e-12, lim / np.maximum(dq, 1e-300), np.inf),
-                           axis=1)
+    path_jerk = path_jerk_at(np.asarray(problem.jerk_max, dtype=float),
+                             np.abs(np.asarray(problem.path.dq, dtype=float)))
     if not np.any(np.isfinite(path_jerk)):
         return None
     slope = np.diff(b) / (2.0 * ds)
