@@ -15,12 +15,17 @@ _BASIS = np.array([
 ])
 
 
+#: d^order/dt^order t^p = _FALLING[order][p] t^(p − order): p (p − 1) … (p − order + 1).
+_FALLING = tuple(tuple(float(np.prod(np.arange(p - order + 1, p + 1))) if order else 1.0
+                       for p in range(6)) for order in range(3))
+
+
 def _powers(t: np.ndarray, order: int) -> np.ndarray:
     """Rows d^order/dt^order of [1, t, …, t⁵] at t, shape (M, 6)."""
     out = np.zeros((t.shape[0], 6))
+    coef = _FALLING[order]
     for p in range(order, 6):
-        coef = float(np.prod(np.arange(p - order + 1, p + 1))) if order else 1.0
-        out[:, p] = coef * t ** (p - order)
+        out[:, p] = coef[p] * t ** (p - order)
     return out
 
 

@@ -45,7 +45,7 @@ def check_array(
         if not ok:
             want = "(" + ", ".join("any" if n is None else str(n) for n in shape) + ")"
             raise InvalidInput(name, f"an array of shape {want}", _describe(a))
-    if finite and not np.all(np.isfinite(a)):
+    if finite and not np.isfinite(a).all():
         raise InvalidInput(name, "finite numbers", "NaN or inf")
     return a
 

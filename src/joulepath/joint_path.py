@@ -45,7 +45,7 @@ def grid_with_breakpoints(s: np.ndarray, breakpoints: np.ndarray,
         width: half the bracket, as a fraction of the grid spacing.
     """
     s = np.asarray(s, dtype=float)
-    h = float(np.min(np.diff(s)))
+    h = float(np.diff(s).min())
     eps = width * h
     inner = [float(b) for b in np.asarray(breakpoints, dtype=float)
              if s[0] + 2 * eps < b < s[-1] - 2 * eps]
@@ -100,7 +100,7 @@ class JointPath:
 
     def __post_init__(self) -> None:
         s = check_array(self.s, "s", (None,))
-        if s.shape[0] < 2 or np.any(np.diff(s) <= 0):
+        if s.shape[0] < 2 or (np.diff(s) <= 0).any():
             raise InvalidInput("s", "at least two strictly increasing values", f"{s.shape[0]} "
                                "values, not strictly increasing" if s.shape[0] >= 2 else
                                f"{s.shape[0]} value(s)")
@@ -115,7 +115,7 @@ class JointPath:
         # from the sign of rounding noise. The TCP moves by less than that range times
         # the joint's lever arm (1.5e-6 rad: ~0.15 µm on a 0.1 m wrist).
         rest = resting_joints(q)
-        if np.any(rest):
+        if rest.any():
             q, dq, ddq = q.copy(), dq.copy(), ddq.copy()
             q[:, rest] = 0.5 * (q[:, rest].min(axis=0) + q[:, rest].max(axis=0))
             dq[:, rest] = 0.0
@@ -149,7 +149,7 @@ class JointPath:
             q, q', q'' at s, each (M, dof).
         """
         sq = check_array(np.atleast_1d(s), "s", (None,))
-        if np.any(sq < self.s[0] - 1e-9) or np.any(sq > self.s[-1] + 1e-9):
+        if (sq < self.s[0] - 1e-9).any() or (sq > self.s[-1] + 1e-9).any():
             raise InvalidInput("s", f"values in [{self.s[0]:.6g}, {self.s[-1]:.6g}]",
                                f"range [{sq.min():.6g}, {sq.max():.6g}]")
         sq = np.clip(sq, self.s[0], self.s[-1])
@@ -166,7 +166,7 @@ class JointPath:
         """
         ds = np.diff(self.s)
         sig = np.asarray(sigma, dtype=float)
-        if sig.ndim == 1 and np.all((sig >= 0.0) & (sig < 1.0)):
+        if sig.ndim == 1 and ((sig >= 0.0) & (sig < 1.0)).all():
             # the same fractions everywhere: one basis table for all intervals
             return quintic_hermite_inside(self.s, self.q, self.dq, self.ddq, sig)
         sg = np.broadcast_to(sigma, (ds.shape[0], np.shape(sigma)[-1]))
@@ -194,7 +194,7 @@ class JointPath:
         if w.shape[0] < 2:
             raise InvalidInput("q_waypoints", "at least two waypoints", f"{w.shape[0]}")
         chord = np.linalg.norm(np.diff(w, axis=0), axis=1)
-        if np.any(chord <= 1e-12):
+        if (chord <= 1e-12).any():
             k = int(np.argmax(chord <= 1e-12))
             raise InvalidInput("q_waypoints", "distinct consecutive waypoints",
                                f"waypoints {k} and {k + 1} equal")
@@ -313,7 +313,7 @@ class JointPath:
                       step: float) -> None:
         lo, hi = robot.limits.q_min, robot.limits.q_max
         out = (pred < lo) | (pred > hi)
-        if np.any(out):
+        if out.any():
             j = int(np.argmax(out))
             raise LimitViolation(robot.joint_names[j], "position", float(pred[j]),
                                  (float(lo[j]), float(hi[j])), s)
@@ -358,7 +358,7 @@ class _Tracker:
                               if k == 0 else None)
             except UnreachablePoint as e:
                 raise UnreachablePoint(self.p[k], e.reason, s=float(s[k])) from e
-            if k > 0 and np.max(np.abs(qk - pred)) > self.step:
+            if k > 0 and np.abs(qk - pred).max() > self.step:
                 JointPath._explain_jump(robot, pred, qk, float(s[k]), self.step)
             j = robot.task_jacobian(qk)
             JointPath._check_singularity(j, float(s[k]), self.sing)
@@ -445,7 +445,7 @@ class _Tracker:
                 hk = s[k] - s[k - 1]
                 start = q[k - 1] + dq[k - 1] * hk + 0.5 * ddq[k - 1] * hk * hk
             qk = optimum(k, start)
-            if k > 0 and np.max(np.abs(qk - start)) > self.step:
+            if k > 0 and np.abs(qk - start).max() > self.step:
                 JointPath._explain_jump(robot, start, qk, float(s[k]), self.step)
             robot.check_position(qk, float(s[k]))
             jac = robot.task_jacobian(qk)
@@ -459,7 +459,7 @@ class _Tracker:
             q[k] = qk
             dq[k] = np.linalg.solve(a, np.concatenate([self.x1[k], np.zeros(a.shape[0]
                                                                              - jac.shape[0])]))
-            eps = 1e-4 / max(float(np.max(np.abs(dq[k]))), 1e-12)
+            eps = 1e-4 / max(float(np.abs(dq[k]).max()), 1e-12)
             curv = (phi(qk + eps * dq[k]) - 2.0 * phi(qk) + phi(qk - eps * dq[k])) / eps**2
             ddq[k] = np.linalg.solve(a, np.concatenate(
                 [self.x2[k] - robot.task_drift(qk, dq[k]), -curv]))
@@ -500,14 +500,14 @@ class _Tracker:
         two_pi = 2.0 * math.pi
         # The first point's branch: the candidate equal to it modulo 2π.
         with np.errstate(invalid="ignore"):
-            gap = np.max(np.abs(wrap_angle(cand_all[0] - self.q[0])), axis=1)
+            gap = np.abs(wrap_angle(cand_all[0] - self.q[0])).max(axis=1)
         b = int(np.argmin(np.where(np.isnan(gap), np.inf, gap)))
         if not regular_all[0] or not gap[b] <= 1e-9:
             return 1
         cand, regular = cand_all[1:], regular_all[1:]
         qb = cand[:, b]
         bad = ~regular | np.isnan(qb).any(axis=1)
-        m = int(np.argmax(bad)) if np.any(bad) else qb.shape[0]   # points 1..m usable
+        m = int(np.argmax(bad)) if bad.any() else qb.shape[0]   # points 1..m usable
         if m == 0:
             return 1
         qb = qb[:m]
@@ -531,12 +531,12 @@ class _Tracker:
         alias = robot.nearest_aliases(cand[:m], pred[:, None, :])      # (m, K, dof)
         dist = np.linalg.norm(alias - pred[:, None, :], axis=2)
         best = np.argmin(np.where(np.isnan(dist), np.inf, dist), axis=1)
-        ok = (best == b) & np.all(alias[:, b] == qu, axis=1)
-        ok &= np.max(np.abs(qu - pred), axis=1) <= self.step
+        ok = (best == b) & (alias[:, b] == qu).all(axis=1)
+        ok &= np.abs(qu - pred).max(axis=1) <= self.step
         det = np.linalg.det(jac)
         ok &= self._regular(jac, det)
         ok &= det * np.concatenate([self.det[:1], det[:-1]]) >= 0
-        good = int(np.argmin(ok)) if not np.all(ok) else m
+        good = int(np.argmin(ok)) if not ok.all() else m
         self.q[1:good + 1] = qu[:good]
         self.dq[1:good + 1] = dq[:good]
         self.ddq[1:good + 1] = ddq[:good]

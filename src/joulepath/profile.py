@@ -10,6 +10,7 @@ handled without dividing by zero.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -32,14 +33,14 @@ class Profile:
     def __post_init__(self) -> None:
         s = check_array(self.s, "s", (None,))
         b = check_array(self.b, "b", (s.shape[0],))
-        if s.shape[0] < 2 or np.any(np.diff(s) <= 0):
+        if s.shape[0] < 2 or (np.diff(s) <= 0).any():
             raise InvalidInput("s", "at least two strictly increasing values", "otherwise")
-        if np.any(b < -1e-12):
+        if (b < -1e-12).any():
             k = int(np.argmin(b))
             raise InvalidInput("b", "ṡ² >= 0 everywhere", f"b = {b[k]:.3g} at s = {s[k]:.6g}")
         b = np.maximum(b, 0.0)
         stalls = (b[:-1] <= 0) & (b[1:] <= 0)
-        if np.any(stalls):
+        if stalls.any():
             k = int(np.argmax(stalls))
             raise InvalidInput("b", "no interval at standstill (the motion would never end)",
                                f"b = 0 on [{s[k]:.6g}, {s[k + 1]:.6g}]")
@@ -53,10 +54,12 @@ class Profile:
         """Number of grid points N."""
         return int(self.s.shape[0])
 
-    @property
+    @cached_property
     def ds(self) -> np.ndarray:
-        """Interval lengths, (N−1,) [m]."""
-        return np.diff(self.s)
+        """Interval lengths, (N−1,) [m] (read-only: computed once, the grid is fixed)."""
+        ds = np.diff(self.s)
+        ds.setflags(write=False)
+        return ds
 
     @property
     def sd(self) -> np.ndarray:
@@ -82,7 +85,7 @@ class Profile:
     @property
     def cycle_time(self) -> float:
         """Total duration T = ∫ ds/√b [s]."""
-        return float(np.sum(self.durations))
+        return float(self.durations.sum())
 
     def a_nodes(self, side: str = "right") -> np.ndarray:
         """Acceleration at the grid points taken from one side, (N,) [m/s²].

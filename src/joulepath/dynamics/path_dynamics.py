@@ -71,6 +71,11 @@ class PathDynamics:
         return self.path.n
 
     def _check(self, x: np.ndarray | float, name: str) -> np.ndarray:
+        """``x`` as a finite (N,) float array (the solvers' arrays as they are: not copied)."""
+        if isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == (self.n,):
+            if not np.isfinite(x).all():
+                raise InvalidInput(name, "finite numbers", "NaN or inf")
+            return x
         return check_array(np.broadcast_to(np.asarray(x, dtype=float), (self.n,)), name,
                            (self.n,))
 
@@ -128,6 +133,6 @@ class PathDynamics:
         return tau_r[:-1], tau_l[1:]
 
     def _same_grid(self, profile: Profile) -> None:
-        if profile.n != self.n or not np.allclose(profile.s, self.path.s, rtol=0, atol=1e-12):
+        if profile.n != self.n or not (np.abs(profile.s - self.path.s) <= 1e-12).all():
             raise InvalidInput("profile", f"a profile on the path's grid of {self.n} points",
                                f"a grid of {profile.n} points")

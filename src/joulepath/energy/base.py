@@ -85,7 +85,7 @@ class ObjectiveTerms:
         """F from the joint powers P (..., dof), (...) [W]."""
         out = np.asarray(joint_power) @ self.linear
         for joints, weight in self.groups:
-            out = out + weight * np.maximum(np.sum(joint_power[..., list(joints)], axis=-1),
+            out = out + weight * np.maximum(joint_power[..., list(joints)].sum(axis=-1),
                                             0.0)
         return np.asarray(out)
 
@@ -110,7 +110,7 @@ def checked_objective_terms(model: EnergyModel, robot: Robot) -> ObjectiveTerms 
     u = qd if terms.velocity else np.zeros_like(qd)
     got = terms.supply(tau * u + terms.resistance * tau**2 + terms.constant)
     want = model.supply_power(model.joint_power(tau, qd, robot))
-    if not np.allclose(got, want, rtol=1e-9, atol=1e-9 * float(np.max(np.abs(want)) + 1.0)):
+    if not np.allclose(got, want, rtol=1e-9, atol=1e-9 * float(np.abs(want).max() + 1.0)):
         raise ModelError(f"energy model '{model.name}': objective_terms() does not describe "
                          "its supply_power(joint_power()) (a subclass that changes the power "
                          "maps must override objective_terms too)")
@@ -201,7 +201,7 @@ class PerJointMechanical(EnergyModel):
 
     def supply_power(self, joint_power: np.ndarray) -> np.ndarray:
         """Σ_j f(P_j), (M,) [W]."""
-        return np.sum(self.joint_share(joint_power), axis=-1)
+        return self.joint_share(joint_power).sum(axis=-1)
 
     def objective_terms(self, robot: Robot) -> ObjectiveTerms:
         """f(P) = linear · P + hinge · max(P, 0) per joint, in the path domain."""
@@ -238,8 +238,8 @@ def profile_energy(dyn: PathDynamics, profile: Profile, model: EnergyModel) -> E
         w0 = model.joint_power(tau0, dq[:-1] * sd[:-1, None], robot)
         w1 = model.joint_power(tau1, dq[1:] * sd[1:, None], robot)
         h = 0.5 * profile.durations
-    total = float(np.sum(h * (model.supply_power(w0) + model.supply_power(w1))))
-    per_joint = np.sum(h[:, None] * (model.joint_share(w0) + model.joint_share(w1)), axis=0)
+    total = float((h * (model.supply_power(w0) + model.supply_power(w1))).sum())
+    per_joint = (h[:, None] * (model.joint_share(w0) + model.joint_share(w1))).sum(axis=0)
     return EnergyResult(model.name, total, per_joint)
 
 

@@ -74,8 +74,8 @@ class Electrical(EnergyModel):
     def supply_power(self, joint_power: np.ndarray) -> np.ndarray:
         """Power drawn from the supply, (M,) [W]."""
         if self.regeneration == "brake_resistor":
-            return np.sum(np.maximum(joint_power, 0.0), axis=-1)
-        net = np.sum(joint_power, axis=-1)
+            return np.maximum(joint_power, 0.0).sum(axis=-1)
+        net = joint_power.sum(axis=-1)
         if self.regeneration == "dc_bus":
             return np.maximum(net, 0.0)
         return np.maximum(net, 0.0) - self.efficiency * np.maximum(-net, 0.0)

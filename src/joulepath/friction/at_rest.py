@@ -65,7 +65,7 @@ def resting_joints(q: np.ndarray) -> np.ndarray:
     """
     q = np.asarray(q, dtype=float)
     span = np.ptp(q, axis=0) if q.shape[0] else np.zeros(q.shape[1])
-    largest = float(np.max(span, initial=0.0))
+    largest = float(span.max(initial=0.0))
     return np.asarray(span <= max(ANGLE_RESOLUTION, RELATIVE_RESOLUTION * largest))
 
 
@@ -124,7 +124,7 @@ def path_friction(robot: Any, dq: np.ndarray, ddq: np.ndarray | None, sd: np.nda
     sd = np.asarray(sd, dtype=float)
     qd = dq * sd[..., None]
     rest = sd <= 0.0
-    if one_sided and np.any(rest):
+    if one_sided and rest.any():
         direction = dq if ddq is None or side == 0 else dq + side * h * np.asarray(ddq)
         qd = np.where(rest[..., None], direction * CREEP_SPEED, qd)
     tau = np.asarray(robot.friction_torque(qd), dtype=float)

@@ -74,16 +74,16 @@ def verify(problem: Problem, profile: Profile) -> Verification:
         return Verification(False, [f"not verified at the controller rate: {e}"])
     checks = {
         "velocity": (np.abs(qd), np.abs(traj.qd), problem.velocity_bounds()),
-        "acceleration": (np.max(np.abs(node_qdd), axis=0), np.abs(traj.qdd), lim.qdd_max),
-        "torque": (np.max(np.abs(np.array(node_tau) + tau_f), axis=0), np.abs(traj.tau),
+        "acceleration": (np.abs(node_qdd).max(axis=0), np.abs(traj.qdd), lim.qdd_max),
+        "torque": (np.abs(np.array(node_tau) + tau_f).max(axis=0), np.abs(traj.tau),
                    lim.tau_max),
     }
     if problem.jerk_max is not None and traj.t.shape[0] > 3:
         jerk = np.abs(np.diff(traj.qdd, axis=0) / np.diff(traj.t)[:, None])
         checks["jerk"] = (np.zeros((1, robot.dof)), jerk, problem.jerk_max)
     for kind, (at_nodes, at_samples, limit) in checks.items():
-        u_nodes = np.max(at_nodes / limit, axis=0)
-        u_samples = np.max(at_samples / limit, axis=0)
+        u_nodes = (at_nodes / limit).max(axis=0)
+        u_samples = (at_samples / limit).max(axis=0)
         util[kind] = np.maximum(u_nodes, u_samples)
         for j in range(robot.dof):
             if u_nodes[j] > 1 + NODE_TOL:
@@ -95,7 +95,7 @@ def verify(problem: Problem, profile: Profile) -> Verification:
                 bad.append(f"{kind} of '{names[j]}' at {100 * u_samples[j]:.2f} % of its limit "
                            f"at t = {traj.t[min(i, traj.t.shape[0] - 1)]:.4g} s")
     out = (traj.q < lim.q_min - 1e-9) | (traj.q > lim.q_max + 1e-9)
-    if np.any(out):
+    if out.any():
         j = int(np.argmax(out.any(axis=0)))
         bad.append(f"position of '{names[j]}' leaves its range")
 
@@ -180,12 +180,12 @@ def path_box_check(problem: Problem, profile: Profile, s: np.ndarray, sd: np.nda
         over_n = v_node - hi_node * (1 + NODE_TOL)
         under_s = lo_s * (1 - SAMPLE_TOL) - sd
         over_s = sd - hi_s * (1 + SAMPLE_TOL)
-        worst = max(0.0, float(np.max(lo_node - v_node)), float(np.max(v_node - hi_node)),
-                    float(np.max(lo_s - sd)), float(np.max(sd - hi_s)))
+        worst = max(0.0, float((lo_node - v_node).max()), float((v_node - hi_node).max()),
+                    float((lo_s - sd).max()), float((sd - hi_s).max()))
         holds = True
         for arr, node, what in ((under_n, True, "below"), (over_n, True, "above"),
                                 (under_s, False, "below"), (over_s, False, "above")):
-            if np.any(arr > 0):
+            if (arr > 0).any():
                 i = int(np.argmax(arr))
                 v = v_node[i] if node else sd[i]
                 bad.append(f"TCP speed {v:.4g} m/s {what} the process speed band at "
@@ -204,8 +204,8 @@ def path_box_check(problem: Problem, profile: Profile, s: np.ndarray, sd: np.nda
     if np.isfinite(box.a_max):
         checks.append(("tcp_acceleration", np.abs(profile.a), np.abs(sdd), box.a_max, "m/s²"))
     for kind, at_nodes, at_samples, limit, unit in checks:
-        u_n = float(np.max(at_nodes, initial=0.0)) / limit
-        u_s = float(np.max(at_samples, initial=0.0)) / limit
+        u_n = float(at_nodes.max(initial=0.0)) / limit
+        u_s = float(at_samples.max(initial=0.0)) / limit
         out[kind] = max(u_n, u_s)
         label = kind.replace("_", " ")
         if u_n > 1 + NODE_TOL:

@@ -284,7 +284,7 @@ class Structure:
         nr = tj.size + aj.size
         self._row_tau = (slice(0, tj.size), slice(nr, nr + tj.size))
         self._row_inv_t = inv_t
-        self._tj_all = tj.size == problem.robot.dof and bool(np.all(tj == np.arange(tj.size)))
+        self._tj_all = tj.size == problem.robot.dof and bool((tj == np.arange(tj.size)).all())
         self.row_limits = np.concatenate([self.tau_max[tj], self.qdd_max[aj]] * 2)
         a_max = float(problem.a_max)
         if np.isfinite(a_max):
@@ -307,11 +307,11 @@ class Structure:
             np.array_equal(self.group_matrix, np.eye(dof)))
         self.time_domain = terms.domain == "time"
         self._linear = np.asarray(terms.linear, dtype=float)
-        self._has_linear = bool(np.any(self._linear != 0))
+        self._has_linear = bool((self._linear != 0).any())
         self._rho = np.asarray(terms.resistance, dtype=float)
-        self._has_rho = bool(np.any(self._rho != 0))
+        self._has_rho = bool((self._rho != 0).any())
         self._p0 = np.asarray(terms.constant, dtype=float)
-        self._has_p0 = bool(np.any(self._p0 != 0))
+        self._has_p0 = bool((self._p0 != 0).any())
         self._cyclic: tuple[np.ndarray, list[tuple[str, Any]]] | None = None
         # the last iterate's values, per thread (Structure.values)
         self._values_cache: dict[int, _Values] = {}
@@ -384,13 +384,13 @@ class Structure:
         lin = x = h = t = r = val = None
         if self._has_linear:
             lin = power @ self._linear
-            total += float(np.sum(w * (lin[0] + lin[1])))
+            total += float((w * (lin[0] + lin[1])).sum())
         if self.n_groups:
             x = power if self._groups_are_joints else power @ self.group_matrix
             h = w[:, None] * self.group_weight  # (M, G), the same at both ends
             t, r = _hinge_slack(h, x, mu)
             val = h * t - mu * np.log(t * r)  # one log: t, r ∈ (0, ∞) stay far from overflow
-            total += float(np.sum(val))
+            total += float(val.sum())
         rows = self._rows(sp, fric)
         out = _Values(np.array(b), mu, scale, sp, fric, parts, tau, u, power, dt, w, lin, x,
                       h, t, r, val, rows, total)
@@ -415,7 +415,7 @@ class Structure:
 
     def cycle_time(self, v: np.ndarray) -> float:
         """Cycle time of node speeds v (N,) [m/s] on this grid: Σ_k 2Δs_k/(v_k + v_{k+1}) [s]."""
-        return float(np.sum(2.0 * self.ds / (v[:-1] + v[1:])))
+        return float((2.0 * self.ds / (v[:-1] + v[1:])).sum())
 
     def row_values(self, b: np.ndarray) -> np.ndarray:
         """The limit rows' values (2, M, R) at b alone (as :meth:`values` computes them)."""
@@ -725,10 +725,10 @@ class _Eval:
         if w > 0 and n >= 3:
             a = (b[1:] - b[:-1]) / (2.0 * ds)
             da = a[1:] - a[:-1]
-            self.f += float(w * np.sum(da * da))
+            self.f += float(w * (da * da).sum())
             self.smooth = (w, da, st.smoothing_coefficients, (0.0, 0.0, 0.0))
         # Equalities: cyclic boundary (linear in b).
-        self.t_total = float(np.sum(tq.f))
+        self.t_total = float(tq.f.sum())
         self.time = tq
         ct = problem.cycle_time
         if problem.boundary == "cyclic":

@@ -184,14 +184,14 @@ class JerkBlock:
             self.lc = np.stack(cols_l, axis=2) / bnd  # (3, M, R)
             self.pc = np.stack(cols_p, axis=2) / bnd
             self.pc2 = np.stack(cols_p2, axis=2) / bnd
-            self.has_l = bool(np.any(self.lc != 0))
+            self.has_l = bool((self.lc != 0).any())
         else:
             self.lc = self.pc = self.pc2 = np.zeros((3, m, 0))
             self.has_l = False
         # the jump count's argument x = Δt_c σ_x, σ_x = the mean of 1/Δt_k and 1/Δt_{k+1}
         # where a second interval exists (the window rows), else 1/Δt_k; the same for
         # every column whose jump count depends on it (codes 1, 2), (3, M, 1)
-        two = np.any(self.sc2 != 0, axis=0, keepdims=True)
+        two = (self.sc2 != 0).any(axis=0, keepdims=True)
         self.sx = np.where(two, 0.5 * (self.sc + self.sc2), self.sc)
         self.dt_c = dt_c
         #: per column the jump count's code (0: c = 1; see :func:`_counts`), (R,)
@@ -209,7 +209,7 @@ class JerkBlock:
                                   if regular else cols))
         # which of the three nodes each coefficient block involves at all (P has no
         # b_{k+2} term, P_2 no b_k term): the products with zero blocks are skipped
-        self._nz = {name: tuple(i for i in range(3) if np.any(getattr(self, name)[i] != 0))
+        self._nz = {name: tuple(i for i in range(3) if (getattr(self, name)[i] != 0).any())
                     for name in ("pc", "pc2", "lc", "sc", "sc2", "sx")}
         #: which (anchor, column) entries are rows of :func:`jerk_rows` (others pad), (M, R)
         self.real = (np.stack(real, axis=1) if real else np.zeros((m, 0), dtype=bool))
@@ -325,11 +325,11 @@ class JerkBlock:
             sc = getattr(self, sn)[..., 0]  # (3, M), 0 where a node has no term
             dsw = sc * half
             hm += pbar[:, None] * dsw[None, :] + dsw[:, None] * pbar[None, :]
-            diag += np.sum(pbar * u1, axis=0) * (sc * quart)
+            diag += (pbar * u1).sum(axis=0) * (sc * quart)
         if self.has_l and self._by_code:
             sx = self.sx[..., 0]
             dsx = sx * half
-            sigma = np.sum(sx * w1, axis=0)
+            sigma = (sx * w1).sum(axis=0)
             a_bar = np.zeros((3, m))
             b_bar = np.zeros(m)
             c_bar = np.zeros(m)
@@ -337,7 +337,7 @@ class JerkBlock:
                 _, c1, c2 = _counts(code, self.dt_c * sigma)
                 gp, gpp = self.dt_c * c1, self.dt_c**2 * c2
                 lbar = gather("l", code)
-                lu = np.sum(lbar * u1, axis=0)
+                lu = (lbar * u1).sum(axis=0)
                 a_bar += gp * lbar
                 b_bar += lu * gpp
                 c_bar += lu * gp

@@ -120,7 +120,7 @@ def _solve(free: Problem, st: banded_ipm.Structure, v0: np.ndarray, lo: np.ndarr
     if res.success:
         util = inner.utilisation(np.maximum(res.v, 0.0) ** 2)
         util[cols] = 0.0
-        if not np.any(util > banded_ipm.INTERIOR_NEAR):
+        if not (util > banded_ipm.INTERIOR_NEAR).any():
             return res
     # another joint's interior rows came close (or the solve failed): the solver's loop
     again = banded_ipm.solve(free, st, res.v if res.success else v0, lo, hi,
@@ -145,7 +145,7 @@ class CycleTimeObjective(EnergyModel):
 
     def supply_power(self, joint_power: np.ndarray) -> np.ndarray:
         """Σ_j P_j, (M,) [W]."""
-        return np.asarray(np.sum(joint_power, axis=-1))
+        return np.asarray(joint_power.sum(axis=-1))
 
     def joint_share(self, joint_power: np.ndarray) -> np.ndarray:
         """P_j, (M, dof) [W]."""
@@ -247,7 +247,7 @@ class ScaledJerkRows:
                 u = np.abs(val) / p[-1]
                 if np.isnan(u).any():
                     return float("nan")
-                out = max(out, float(np.max(u, initial=0.0)))
+                out = max(out, float(u.max(initial=0.0)))
         return out
 
 
@@ -420,7 +420,7 @@ def smoothed_start(problem: Problem, profile: Profile, st: banded_ipm.Structure
                 fine_best = c._replace(slowed=fine)
         best = fine_best
     box = problem.path_box
-    if box is not None and np.any(box.b_lo > 0) and (box.has_band or not INDUSTRIAL_BAND_ONLY):
+    if box is not None and (box.b_lo > 0).any() and (box.has_band or not INDUSTRIAL_BAND_ONLY):
         # A process band's floor: a uniform slow-down leaves the band, and the start
         # clipped back into it has a corner at every node it touches. The industrial
         # baseline (S-curve ramps, nominal speed inside the band) meets every limit.
@@ -467,7 +467,7 @@ def _smoothed(base: np.ndarray, w: int, cyclic: bool) -> np.ndarray | None:
     if not cyclic:
         cand[[0, -1]] = 0.0
     inner = cand if cyclic else cand[1:-1]
-    return None if np.any(inner <= 0.0) else cand
+    return None if (inner <= 0.0).any() else cand
 
 
 #: Rest to rest, without a speed floor, also start from TOPP-RA's profile capped by
@@ -491,17 +491,17 @@ def _ramped(problem: Problem, b: np.ndarray) -> np.ndarray | None:
     from joulepath.timelaw.methods._industrial_grid import path_jerk_at, ramp_from_rest
 
     box = problem.path_box
-    if problem.jerk_max is None or (box is not None and np.any(box.b_lo > 0)):
+    if problem.jerk_max is None or (box is not None and (box.b_lo > 0).any()):
         return None
     s = problem.s
     ds = np.diff(s)
     path_jerk = path_jerk_at(np.asarray(problem.jerk_max, dtype=float),
                              np.abs(np.asarray(problem.path.dq, dtype=float)))
-    if not np.any(np.isfinite(path_jerk)):
+    if not np.isfinite(path_jerk).any():
         return None
     slope = np.diff(b) / (2.0 * ds)
-    up, down = float(np.max(slope, initial=0.0)), float(np.max(-slope, initial=0.0))
-    top = float(np.max(b))
+    up, down = float(slope.max(initial=0.0)), float((-slope).max(initial=0.0))
+    top = float(b.max())
     if not (top > 0 and up > 0 and down > 0):
         return None
     dt_c = float(problem.robot.sample_time)
@@ -520,11 +520,11 @@ def _inside(problem: Problem, st: banded_ipm.Structure, b: np.ndarray, *, strict
     from joulepath.timelaw.solvers._nlp import PathNLP
 
     lo, hi = PathNLP.speed_box(problem)
-    if floor and np.any(b < lo**2 * (1.0 - 1e-9)):
+    if floor and (b < lo**2 * (1.0 - 1e-9)).any():
         return False
-    if np.any(b > hi**2 * (1.0 + 1e-9)):
+    if (b > hi**2 * (1.0 + 1e-9)).any():
         return False
-    return not strict or float(np.max(np.abs(st.row_values(b)))) <= 0.99
+    return not strict or float(np.abs(st.row_values(b)).max()) <= 0.99
 
 
 #: Try the industrial law as a start (:func:`_industrial_start`) only where the path
@@ -588,7 +588,7 @@ def _industrial_start(problem: Problem) -> Profile | None:
 
     box = problem.path_box
     assert box is not None
-    speed = float(np.min(box.band_max)) if np.all(np.isfinite(box.band_max)) else None
+    speed = float(box.band_max.min()) if np.isfinite(box.band_max).all() else None
     try:
         sol = industrial.solve(problem.with_(cycle_time=CycleTime.free()), speed=speed)
     except (JoulepathError, ArithmeticError, ValueError):
@@ -670,7 +670,7 @@ def jerk_time_optimal(problem: Problem, profile: Profile
         joined = False
         if join:
             v_join = joined_start(start.b, lo, hi, profile.b)
-            joined = bool(np.any(v_join != v0))
+            joined = bool((v_join != v0).any())
             v0 = v_join
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             try:
@@ -734,7 +734,7 @@ def jerk_time_optimal(problem: Problem, profile: Profile
             scale = np.column_stack([_running(np.min, scale[:, j], TIGHTEN_SPREAD,
                                               TIGHTEN_SPREAD, False)
                                      for j in range(scale.shape[1])])
-        tightened = {int(j) for j in np.flatnonzero(np.any(scale < 1.0, axis=0))}
+        tightened = {int(j) for j in np.flatnonzero((scale < 1.0).any(axis=0))}
         if not tightened <= joints:
             joints |= tightened
         st = structure(scale)

@@ -374,7 +374,7 @@ def _indefinite_kkt(ab: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, scale: 
     tiny = 1e-13 * scale
     low = eigvals_banded(ab, lower=True, select="v", select_range=(-np.inf, tiny),
                          check_finite=False)
-    if not low.size or low.size > m or float(np.max(low)) > -tiny:
+    if not low.size or low.size > m or float(low.max()) > -tiny:
         return None
     kd, n = ab.shape[0] - 1, ab.shape[1]
     gb = np.zeros((3 * kd + 1, n))  # LAPACK general band storage with kd rows for fill
@@ -397,8 +397,8 @@ def _indefinite_kkt(ab: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, scale: 
     if _TRACE:
         print(f"    inertia: K negatives {low} schur {lam}")
     # neg(−schur) = pos(schur): with K's negatives they must number m, none near zero
-    if int(np.sum(lam > 0.0)) + low.size != m or \
-            float(np.min(np.abs(lam))) <= 1e-12 * float(np.max(np.abs(lam))):
+    if int((lam > 0.0).sum()) + low.size != m or \
+            float(np.abs(lam).min()) <= 1e-12 * float(np.abs(lam).max()):
         return None
 
     def solve(r1: np.ndarray, r2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -422,7 +422,7 @@ def _psd_lift(h00: np.ndarray, h01: np.ndarray, h11: np.ndarray
     out = [np.zeros_like(mid), np.zeros_like(mid), np.zeros_like(mid)]
     for lam in (mid - rad, mid + rad):
         neg = lam < 0
-        if not np.any(neg):
+        if not neg.any():
             continue
         # eigenvector (h01, λ − h00), or (λ − h11, h01), whichever is better scaled
         u0, u1 = h01, lam - h00
@@ -463,14 +463,14 @@ def _log_sum(x: np.ndarray) -> float:
     flat = x.ravel()
     k = flat.size // 8 * 8
     if k < 64:
-        return float(np.sum(np.log(flat)))
+        return float(np.log(flat).sum())
     p = flat[:k].reshape(8, -1)
     prod = p[0] * p[1]
     for i in range(2, 8):
         prod *= p[i]
-    if not (float(np.min(prod)) > 1e-280 and float(np.max(prod)) < 1e280):
-        return float(np.sum(np.log(flat)))
-    return float(np.sum(np.log(prod)) + np.sum(np.log(flat[k:])))
+    if not (float(prod.min()) > 1e-280 and float(prod.max()) < 1e280):
+        return float(np.log(flat).sum())
+    return float(np.log(prod).sum() + np.log(flat[k:]).sum())
 
 
 def _fix_rows(band: _Band, fixed: np.ndarray) -> None:
@@ -580,7 +580,7 @@ class _InteriorRows:
         if not self.joints.size:
             return np.zeros(0)
         val = self.a_coef * b[:-1, None, None] + self.b_coef * b[1:, None, None]
-        return np.asarray(np.max(np.abs(val), axis=(0, 1)))
+        return np.asarray(np.abs(val).max(axis=(0, 1)))
 
     def rows(self, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(g0, g1) of the rows of the joints at positions ``cols``, each (M, P·len(cols))."""
@@ -643,7 +643,7 @@ def _rsum(a: np.ndarray) -> np.ndarray:
 def _rows_t(n: int, rows: Q, w: np.ndarray, tail: _JerkTail | None) -> np.ndarray:
     """Jᵀ w of the limit rows for weights w (M, R), (N,)."""
     if tail is None:
-        return _grad(n, np.sum(w * rows.g0, axis=1), np.sum(w * rows.g1, axis=1))
+        return _grad(n, (w * rows.g0).sum(axis=1), (w * rows.g1).sum(axis=1))
     out = _grad(n, _rsum(w * rows.g0), _rsum(w * rows.g1))
     out[2:] += _rsum(w[:, tail.c0:] * tail.g2)[:-1]
     return out
@@ -664,11 +664,11 @@ def _rows_band(band: _Band, rows: Q, sig_sum: np.ndarray, curv: np.ndarray,
     """Add Jᵀ Σ J + Σ (z_U − z_L) ∇²r of the limit rows to the Newton matrix."""
     n = band.ab.shape[1]
     if tail is None:
-        band.add_intervals(np.sum(sig_sum * rows.g0**2, axis=1),
-                           np.sum(sig_sum * rows.g0 * rows.g1, axis=1),
-                           np.sum(sig_sum * rows.g1**2, axis=1))
-        band.add_intervals(np.sum(curv * rows.h00, axis=1), np.zeros(n - 1),
-                           np.sum(curv * rows.h11, axis=1))
+        band.add_intervals((sig_sum * rows.g0**2).sum(axis=1),
+                           (sig_sum * rows.g0 * rows.g1).sum(axis=1),
+                           (sig_sum * rows.g1**2).sum(axis=1))
+        band.add_intervals((curv * rows.h00).sum(axis=1), np.zeros(n - 1),
+                           (curv * rows.h11).sum(axis=1))
         return
     c0 = tail.c0
     sg0 = sig_sum * rows.g0
@@ -769,7 +769,7 @@ def solve(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.ndarray
                 # answer that violates them (see INTERIOR_NEEDS_NODE_ROWS).
                 res.success = False
                 res.message = (f"acceleration inside the intervals of "
-                               f"{[names[j] for j in bare]} at {float(np.max(util)):.3g} of "
+                               f"{[names[j] for j in bare]} at {float(util.max()):.3g} of "
                                f"the limit, whose node rows were screened out")
                 return res
         cols = np.union1d(cols, more)
@@ -956,16 +956,16 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         """(barrier objective, ℓ1 infeasibility) at a point."""
         dl_ = vv[free] - lo[free]
         du_ = hi[has_hi] - vv[has_hi]
-        if np.any(dl_ <= 0) or np.any(du_ <= 0) or np.any(ss <= 0):
+        if (dl_ <= 0).any() or (du_ <= 0).any() or (ss <= 0).any():
             if _TRACE:
-                print(f"      merit inf: lo {np.sum(dl_ <= 0)} hi {np.sum(du_ <= 0)} "
-                      f"slacks {np.sum(ss <= 0)} {np.argwhere(ss <= 0)[:3].tolist()}")
+                print(f"      merit inf: lo {(dl_ <= 0).sum()} hi {(du_ <= 0).sum()} "
+                      f"slacks {(ss <= 0).sum()} {np.argwhere(ss <= 0)[:3].tolist()}")
             return np.inf, np.inf
-        bar = e.f - mu * (np.sum(np.log(dl_)) + np.sum(np.log(du_)) + _log_sum(ss))
+        bar = e.f - mu * (np.log(dl_).sum() + np.log(du_).sum() + _log_sum(ss))
         # Σ|c − s| with c = (1 − r, 1 + r), without stacking c: |1 − r − s₀| + |1 + r − s₁|
         rf = e.row_f
-        inf = float(np.sum(np.abs((1.0 - ss[0]) - rf)) + np.sum(np.abs((1.0 - ss[1]) + rf))
-                    + np.sum(np.abs(e.e)))
+        inf = float(np.abs((1.0 - ss[0]) - rf).sum() + np.abs((1.0 - ss[1]) + rf).sum()
+                    + np.abs(e.e).sum())
         if e.c_t is not None:
             if e.c_t <= 0:
                 if _TRACE:
@@ -988,17 +988,17 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         if ev.c_t is not None:
             grad_l -= z_t * ev.g_t
         grad_l[fixed] = 0.0
-        primal = max(float(np.max(np.abs(c - s), initial=0.0)),
-                     float(np.max(np.abs(ev.e), initial=0.0)),
+        primal = max(float(np.abs(c - s).max(initial=0.0)),
+                     float(np.abs(ev.e).max(initial=0.0)),
                      abs(ev.c_t - s_t) if ev.c_t is not None else 0.0)
-        comp = max(float(np.max(np.abs(s * z - mu), initial=0.0)),
-                   float(np.max(np.abs(dl * zl - mu)[free], initial=0.0)),
-                   float(np.max(np.abs(du * zu - mu)[has_hi], initial=0.0)))
-        sd = max(1.0, (np.sum(z) + np.sum(zl) + np.sum(zu) + np.sum(np.abs(y)))
+        comp = max(float(np.abs(s * z - mu).max(initial=0.0)),
+                   float(np.abs(dl * zl - mu)[free].max(initial=0.0)),
+                   float(np.abs(du * zu - mu)[has_hi].max(initial=0.0)))
+        sd = max(1.0, (z.sum() + zl.sum() + zu.sum() + np.abs(y).sum())
                  / max(1, z.size + 2 * n + y.size) / 100.0)
-        err = max(float(np.max(np.abs(grad_l))) / sd, primal, comp / sd)
+        err = max(float(np.abs(grad_l).max()) / sd, primal, comp / sd)
         last_err = err
-        last_parts = (float(np.max(np.abs(grad_l))) / sd, primal, comp / sd)
+        last_parts = (float(np.abs(grad_l).max()) / sd, primal, comp / sd)
         at_min = mu <= mu_min * 1.0001
         acceptable = acceptable + 1 if at_min and err <= opt.acceptable_tol else 0
         if at_min and err <= opt.tol:
@@ -1130,7 +1130,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         rhs[fixed] = 0.0
         bmat = np.array(border).reshape(len(border), n)
         bmat[:, fixed] = 0.0
-        if not np.all(np.isfinite(band.ab)) or not np.all(np.isfinite(rhs)):
+        if not np.isfinite(band.ab).all() or not np.isfinite(rhs).all():
             message = "non-finite Newton system"
             break
         scale_diag = float(np.mean(np.abs(band.ab[0]))) + 1e-300
@@ -1162,7 +1162,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                     # K indefinite, but perhaps not on the bordering rows' null space:
                     # then the unmodified Newton step (see _indefinite_kkt)
                     inertia = _indefinite_kkt(ab, bmat, np.array(dvals),
-                                              float(np.max(np.abs(ab))))
+                                              float(np.abs(ab).max()))
                     if inertia is not None:
                         break
                 if lifts:
@@ -1205,12 +1205,12 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 # τ / max(−dx/x) over the shrinking entries (x > 0): one quotient pass and
                 # one reduction, no masked division or fill (the (2, M, R) slacks and
                 # duals: 9 calls an iteration, 6 % of the jerk-limited solve)
-                worst = -float(np.min(dx / x, initial=0.0))
+                worst = -float((dx / x).min(initial=0.0))
                 return 1.0 if worst <= 0.0 else float(min(1.0, tau / worst))
             neg = dx < 0
-            if not np.any(neg):
+            if not neg.any():
                 return 1.0
-            return float(min(1.0, np.min(-tau * x[neg] / dx[neg])))
+            return float(min(1.0, (-tau * x[neg] / dx[neg]).min()))
 
         mu_r: float | np.ndarray = mu
         mu_l: float | np.ndarray = mu
@@ -1293,7 +1293,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             bar0, inf0 = merit_parts(ev, v, s, s_t)
         merit_here = None
         dbar = float((gf - np.where(free, mu / dl, 0.0) + np.where(has_hi, mu / du, 0.0)) @ dv
-                     - np.sum(mu / s * ds_) - (mu / s_t * dst if ev.c_t is not None else 0.0))
+                     - (mu / s * ds_).sum() - (mu / s_t * dst if ev.c_t is not None else 0.0))
         if inf0 > 1e-14:
             nu_need = dbar / (0.5 * inf0)
             if nu < nu_need:
@@ -1304,7 +1304,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
         if exact:
             # the slack and box barriers' part of dbar, replaced by their exact change
             lin_bar = float((np.where(has_hi, mu / du, 0.0) - np.where(free, mu / dl, 0.0)) @ dv
-                            - np.sum(mu / s * ds_))
+                            - (mu / s * ds_).sum())
             ratios = (ds_.ravel() / s.ravel(), ddl[free] / dl[free], ddu[has_hi] / du[has_hi])
 
         alpha = a_p
@@ -1327,7 +1327,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                     er = evaluate(vr, None, True)
                     f_t = trial_rows(vt)
                     sr = st_ + np.stack([f_t - er.row_f, er.row_f - f_t])
-                    if np.all(sr > 0):
+                    if (sr > 0).all():
                         vt, st_, restored = vr, sr, er
                 et = restored if restored is not None else evaluate(vt, None, True)
                 restore = False
@@ -1350,13 +1350,13 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 sr = st_ + np.stack([f_t - er.row_f, er.row_f - f_t])
                 if _TRACE:
                     print(f"      restore: c_t -> {er.c_t:.3e} target {stt:.3e} slacks <= 0 "
-                          f"{np.sum(sr <= 0)} min {np.min(st_, initial=np.inf):.2e}")
-                if opt.restore_reset and not np.all(sr > 0) and er.c_t is not None \
+                          f"{(sr <= 0).sum()} min {st_.min(initial=np.inf):.2e}")
+                if opt.restore_reset and not (sr > 0).all() and er.c_t is not None \
                         and er.c_t > 0:
                     # the few rows the scaling pushed past their slack: reset those slacks
                     # (Options.restore_reset); the merit function charges what they miss
                     sr = np.where(sr > 0, sr, _slack_reset(er, mu, nu))
-                if np.all(sr > 0):
+                if (sr > 0).all():
                     vt, st_, et_ = vr, sr, er
             if not equality:
                 et = et_ if et_ is not None else evaluate(vt, None, True)
@@ -1383,11 +1383,11 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
                 corr, _ = kkt_solve(np.zeros(n), -e_t)
                 corr[fixed] = 0.0
                 vs = vt + corr
-                if np.all(vs[free] > lo[free]) and np.all(vs[has_hi] < hi[has_hi]):
+                if (vs[free] > lo[free]).all() and (vs[has_hi] < hi[has_hi]).all():
                     es = evaluate(vs, None, True)
                     jd_s = _rows_jv(rows, alpha * dv + corr, ev.tail)
                     ss_ = s + np.stack([-jd_s, jd_s]) + alpha * (c - s)
-                    if np.all(ss_ > 0):
+                    if (ss_ > 0).all():
                         bs, is_ = merit_parts(es, vs, ss_, stt)
                         if bs + nu * is_ <= phi0 + armijo:
                             vt, st_, et = vs, ss_, es
@@ -1691,7 +1691,7 @@ def _edge_search(problem: Problem, structure: Structure, res: Result, lo: np.nda
             def returning(vv: np.ndarray, it: int, nodes: np.ndarray = nodes,
                           back: np.ndarray = v[nodes] - lo[nodes]) -> bool:
                 return it == EDGE_PROBE and bool(
-                    np.all(vv[nodes] - lo[nodes] > EDGE_RETURN * back))
+                    (vv[nodes] - lo[nodes] > EDGE_RETURN * back).all())
 
             trial = _exact(solve(problem, structure, start, lo, hi, smoothing=smoothing,
                                  sense=0.0, options=EDGE_OPTIONS, abort=returning))
@@ -1780,7 +1780,7 @@ def scaled_start(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarra
     ct = problem.cycle_time
     v0 = np.asarray(v0, dtype=float)
     moving = (v0 > 0) & (hi > lo)
-    if ct.kind == "fixed" or not np.any(moving):
+    if ct.kind == "fixed" or not moving.any():
         return v0
     try:
         st = Structure(problem)
@@ -1788,9 +1788,8 @@ def scaled_start(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarra
         return v0
     b0 = v0 * v0
     with np.errstate(divide="ignore", invalid="ignore"):
-        x_hi = float(np.min(np.log(hi[moving] / v0[moving])))
-        x_lo = float(np.max(np.log(np.maximum(lo[moving], 0.0) / v0[moving]),
-                            initial=-np.inf))
+        x_hi = float(np.log(hi[moving] / v0[moving]).min())
+        x_lo = float(np.log(np.maximum(lo[moving], 0.0) / v0[moving]).max(initial=-np.inf))
     x_lo = max(x_lo, np.log(1e-3))
     x_hi = min(x_hi, np.log(1e3))
     if ct.kind == "max" and ct.value is not None:
@@ -1807,9 +1806,9 @@ def scaled_start(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarra
         if st.jerk is not None and st.jerk.r:
             # the jerk rows too (they grow like λ² … λ³ with the scale)
             jr = st.jerk.values(b0 * np.exp(2.0 * x))
-            if float(np.max(np.abs(jr))) > SCALED_START_ROWS:
+            if float(np.abs(jr).max()) > SCALED_START_ROWS:
                 return False
-        return not r.size or float(np.max(np.abs(r))) <= SCALED_START_ROWS
+        return not r.size or float(np.abs(r).max()) <= SCALED_START_ROWS
 
     if not rows_ok(x_lo):
         return v0
