@@ -24,7 +24,7 @@ bench/SOLVER_NOTES.md round 5).
 * limit rows get slacks and duals (primal-dual, infeasible start) that are eliminated
   per row;
 * what is left is a symmetric pentadiagonal matrix in b (tridiagonal plus the smoothing
-  term's second differences), factorised by :func:`scipy.linalg.cholesky_banded` in O(N),
+  term's second differences), factorised by LAPACK's banded Cholesky (dpbtrf) in O(N),
   bordered by the few dense rows of the cycle time and the cyclic boundary, which are
   solved through their Schur complement.
 
@@ -51,8 +51,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded, eigvals_banded
-from scipy.linalg.lapack import dgbtrf, dgbtrs
+from scipy.linalg import LinAlgError, eigvals_banded
+from scipy.linalg.lapack import dgbtrf, dgbtrs, dpbtrf, dpbtrs
 
 from joulepath.timelaw.problem import Problem
 from joulepath.timelaw.solvers._banded_eval import Q as Q
@@ -305,6 +305,32 @@ def _hinge_dual_step(ev: _Eval, zh: np.ndarray, db: np.ndarray, mu: float) -> np
     return ev.hinge_dual_step(zh, db, mu)
 
 
+def _cholesky_banded(ab: np.ndarray) -> np.ndarray:
+    """L of K = L Lᵀ for K in lower band storage ab, (kd + 1, n) (LAPACK's dpbtrf).
+
+    :func:`scipy.linalg.cholesky_banded`'s routine, called directly: its array-API
+    and batching wrappers cost more than the factorisation on the grids of a cell
+    program (~3000 factorisations and solves per optimisation of the bench cycle).
+
+    Raises:
+        LinAlgError: K is not positive definite.
+    """
+    chol, info = dpbtrf(ab, lower=1)
+    if info > 0:
+        raise LinAlgError(f"{info}-th leading minor not positive definite")
+    if info < 0:
+        raise ValueError(f"illegal value in {-info}-th argument of dpbtrf")
+    return np.asarray(chol)
+
+
+def _cho_solve_banded(chol: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """K⁻¹ rhs for K = L Lᵀ, L from :func:`_cholesky_banded` (LAPACK's dpbtrs), (n,) or (n, k)."""
+    x, info = dpbtrs(chol, rhs, lower=1)
+    if info != 0:
+        raise ValueError(f"illegal value in {-info}-th argument of dpbtrs")
+    return np.asarray(x)
+
+
 def _bordered_solve(chol: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, r1: np.ndarray,
                     r2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Solve [[K, Bᵀ], [B, −D]] [x; w] = [r1; r2] for a banded K = L Lᵀ.
@@ -312,10 +338,10 @@ def _bordered_solve(chol: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, r1: n
     The few bordering rows B (cycle time, cyclic boundary) go through their Schur
     complement: two banded solves and one tiny dense one.
     """
-    x1 = cho_solve_banded((chol, True), r1, check_finite=False)
+    x1 = _cho_solve_banded(chol, r1)
     if not bmat.shape[0]:
         return x1, np.zeros(0)
-    kb = cho_solve_banded((chol, True), bmat.T, check_finite=False)
+    kb = _cho_solve_banded(chol, bmat.T)
     schur = bmat @ kb + np.diag(dvals)
     w = np.linalg.solve(schur, bmat @ x1 - r2)
     return x1 - kb @ w, w
@@ -1155,7 +1181,7 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             if delta > 0:
                 ab[0, free] += delta
             try:
-                chol = cholesky_banded(ab, lower=True, check_finite=False)
+                chol = _cholesky_banded(ab)
                 break
             except LinAlgError:
                 if INERTIA_STEP and lift is None and delta == 0 and border:
