@@ -10,6 +10,11 @@ table (medians of wall clock, the ratio, the batch's median CPU time, the larges
 difference of q, q', q'') and writes
 bench/results/bench_joint_path.json.
 
+Second table: ``JointPath.from_waypoints`` through three joint waypoints (an air move's
+shape candidate, priced hundreds of times per program) on 40 and 300 points, its closed
+form natural spline against SciPy's ``CubicSpline(..., bc_type="natural")`` set up and
+evaluated (q, q', q'') on the same points.
+
 Run: .venv/bin/python bench/bench_joint_path.py [--quick]
 """
 
@@ -56,6 +61,34 @@ def median_time(fn: Any, repeats: int) -> tuple[float, float, JointPath]:
     return statistics.median(walls), statistics.median(cpus), out
 
 
+def waypoint_rows(repeats: int) -> list[dict[str, Any]]:
+    """from_waypoints (3 waypoints, closed form) against SciPy's natural CubicSpline."""
+    from scipy.interpolate import CubicSpline
+
+    rng = np.random.default_rng(0)
+    w = rng.normal(size=(3, 6))
+    u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w, axis=0), axis=1))])
+    rows = []
+    print(f"\n{'waypoints':9} {'N':>5} {'scipy µs':>9} {'ours µs':>8} {'speed-up':>9} "
+          f"{'max rel Δ':>10}")
+    for n in (40, 300):
+        s = np.linspace(0.0, u[-1], n)
+
+        def scipy_path(grid: np.ndarray = s) -> JointPath:
+            sp = CubicSpline(u, w, axis=0, bc_type="natural")
+            return JointPath(grid, sp(grid), sp(grid, 1), sp(grid, 2))
+
+        t_ref, _, ref = median_time(scipy_path, repeats)
+        t_new, _, got = median_time(lambda k=n: JointPath.from_waypoints(w, n=k), repeats)
+        rel = max(float(np.abs(getattr(got, f) - getattr(ref, f)).max()
+                        / np.abs(getattr(ref, f)).max()) for f in ("q", "dq", "ddq"))
+        rows.append({"waypoints": 3, "n": n, "scipy_s": t_ref, "ours_s": t_new,
+                     "speedup": t_ref / t_new, "max_rel_diff": rel})
+        print(f"{3:9d} {n:5d} {1e6 * t_ref:9.1f} {1e6 * t_new:8.1f} {t_ref / t_new:8.1f}× "
+              f"{rel:10.1e}", flush=True)
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
@@ -84,9 +117,11 @@ def main() -> None:
             print(f"{name:5} {n:5d} {1e3 * t_old:13.1f} {1e3 * t_new:9.2f} "
                   f"{t_old / t_new:8.0f}× {1e3 * c_new:12.2f} {diff['q']:9.1e} {diff['dq']:9.1e} "
                   f"{diff['ddq']:9.1e}", flush=True)
+    waypoints = waypoint_rows(5 if args.quick else 200)
     OUT.mkdir(parents=True, exist_ok=True)
     out = {"bench": "joint_path", "machine": platform.processor() or platform.machine(),
-           "note": "medians; wall clock on a shared machine", "rows": rows}
+           "note": "medians; wall clock on a shared machine", "rows": rows,
+           "waypoints": waypoints}
     (OUT / "bench_joint_path.json").write_text(json.dumps(out, indent=2))
     print(f"\nwrote {OUT / 'bench_joint_path.json'}")
 

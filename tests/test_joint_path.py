@@ -184,3 +184,21 @@ def test_default_orientation_is_tool_down(irb6: Robot, thesis_circle: Circle) ->
     for q in jp.q[::7]:
         np.testing.assert_allclose(robot.fk(q)[:3, :3], TOOL_DOWN, atol=1e-10)
         assert robot.fk(q)[2, 2] == pytest.approx(-1.0)  # tool z axis points down
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_three_waypoints_give_scipys_natural_spline(seed: int) -> None:
+    """The closed form through three waypoints against SciPy's natural CubicSpline."""
+    from scipy.interpolate import CubicSpline
+
+    rng = np.random.default_rng(seed)
+    w = rng.normal(size=(3, 6)) * rng.uniform(0.01, 3.0)
+    jp = JointPath.from_waypoints(w, n=77)
+    u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w, axis=0), axis=1))])
+    ref = CubicSpline(u, w, axis=0, bc_type="natural")
+    for order, got in enumerate((jp.q, jp.dq, jp.ddq)):
+        want = ref(jp.s, order)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
+    # through the waypoints, zero curvature at both ends
+    np.testing.assert_allclose(jp.q[[0, -1]], w[[0, -1]], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(jp.ddq[[0, -1]], 0.0, atol=1e-12 * np.abs(jp.ddq).max())

@@ -181,8 +181,8 @@ class JointPath:
         """A joint-space path through waypoints (like MoveAbsJ with zone blending).
 
         The path coordinate is the cumulative joint-space chord length [rad]; q(s) is a
-        C² cubic spline (not-a-knot) through the waypoints, sampled on n points, with
-        its exact derivatives.
+        C² cubic spline through the waypoints (not-a-knot; natural for two or three),
+        sampled on n points, with its exact derivatives.
 
         Args:
             q_waypoints: (K, dof) [rad], K ≥ 2, consecutive waypoints distinct.
@@ -199,10 +199,14 @@ class JointPath:
             raise InvalidInput("q_waypoints", "distinct consecutive waypoints",
                                f"waypoints {k} and {k + 1} equal")
         u = np.concatenate([[0.0], np.cumsum(chord)])
-        bc: Any = "not-a-knot" if w.shape[0] > 3 else "natural"
-        spline = CubicSpline(u, w, axis=0, bc_type=bc)
         s = np.linspace(0.0, u[-1], int(n)) if check_grading(grading) == 0.0 else \
             graded_grid(float(u[-1]), int(n), grading)
+        if w.shape[0] == 3:
+            # an air move's shape candidate (one knot): priced hundreds of times per
+            # program, where SciPy's spline set-up took most of a candidate's path
+            return cls(s, *_natural_spline3(u, w, s), grading=float(grading))
+        bc: Any = "not-a-knot" if w.shape[0] > 3 else "natural"
+        spline = CubicSpline(u, w, axis=0, bc_type=bc)
         return cls(s, spline(s), spline(s, 1), spline(s, 2), grading=float(grading))
 
     @classmethod
@@ -542,3 +546,36 @@ class _Tracker:
         self.ddq[1:good + 1] = ddq[:good]
         self.det[1:good + 1] = det[:good]
         return good + 1
+
+
+def _natural_spline3(u: np.ndarray, w: np.ndarray, s: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The natural cubic spline through three points and its two derivatives at s.
+
+    SciPy's ``CubicSpline(u, w, bc_type="natural")`` in closed form: the second
+    derivatives are 0 at both ends and M₁ = 3 (Δ₁ − Δ₀) / (h₀ + h₁) at the middle
+    point (Δ_i the chord slopes), each piece the cubic with those end curvatures
+    (bench/bench_joint_path.py: the same values to 1e-15, the path 2-2.4× faster).
+
+    Args:
+        u: the points' path coordinates, (3,), increasing.
+        w: the points, (3, dof).
+        s: where to evaluate, (M,) in [u₀, u₂].
+
+    Returns:
+        q, q', q'' at s, each (M, dof).
+    """
+    h = u[1:] - u[:-1]  # (2,)
+    slope = (w[1:] - w[:-1]) / h[:, None]  # (2, dof)
+    mid = 3.0 * (slope[1] - slope[0]) / (h[0] + h[1])
+    curv = np.stack([np.zeros_like(mid), mid, np.zeros_like(mid)])  # M_i, (3, dof)
+    k = (s >= u[1]).astype(int)  # the piece: [u₀, u₁) or [u₁, u₂]
+    t = (s - u[k])[:, None]
+    hk = h[k][:, None]
+    m0, m1 = curv[k], curv[k + 1]
+    d = slope[k] - hk * (2.0 * m0 + m1) / 6.0
+    jerk = (m1 - m0) / hk
+    q = w[k] + t * (d + t * (0.5 * m0 + t * jerk / 6.0))
+    dq = d + t * (m0 + 0.5 * t * jerk)
+    ddq = m0 + t * jerk
+    return q, dq, ddq

@@ -1,7 +1,7 @@
 """The shape of an air move: its joint path is free, so choose the one that costs least.
 
 The controller's MoveJ runs the straight line in joint space. Here the path is a C²
-cubic spline (:meth:`JointPath.from_waypoints`, not-a-knot) through the start, ``knots``
+cubic spline (:meth:`JointPath.from_waypoints`) through the start, ``knots``
 interior waypoints and the target; waypoint k sits at the fraction u_k = k / (knots + 1)
 of the straight line plus an offset x_k (dof,) [rad] — the unknowns (joints left out by
 ``joints`` keep offset 0). Each candidate is priced by the energy-optimal time law at the
