@@ -259,8 +259,8 @@ def joint_move_caps(move: ResolvedMove) -> tuple[float, float]:
     lim = move.robot.limits
     unit = np.abs(np.asarray(path.dq[0]))  # D_j / L, constant along the line
     moving = unit > 1e-12
-    v = float(np.min(lim.qd_max[moving] / unit[moving]))
-    a = float(np.min(lim.qdd_max[moving] / unit[moving]))
+    v = float((lim.qd_max[moving] / unit[moving]).min())
+    a = float((lim.qdd_max[moving] / unit[moving]).min())
     if move.speed is not None and math.isfinite(move.speed):
         v = min(v, move.speed / tcp_speed_factor(move))
     return v, a
@@ -270,7 +270,7 @@ def tcp_speed_factor(move: ResolvedMove) -> float:
     """Largest TCP speed per unit path speed along the move, max |dp/ds| [m/rad]."""
     jac = np.array([move.robot.jacobian(q)[:3] for q in move.path.q])  # (N, 3, dof)
     dp = np.einsum("nij,nj->ni", jac, np.asarray(move.path.dq))
-    return float(np.max(np.linalg.norm(dp, axis=1)))
+    return float(np.linalg.norm(dp, axis=1).max())
 
 
 def baseline(resolved: ResolvedProgram, model: EnergyModel, *,
@@ -362,7 +362,7 @@ def _controller_law(mv: ResolvedMove, prob: Problem) -> tuple[Solution, float | 
         return industrial.solve(timed, speed=None if duration else v, acceleration=acc), acc
     fastest = mv.speed is None or not math.isfinite(mv.speed)  # vmax
     speed = mv.speed
-    w_max = float(np.max(prob.path_box.omega_rate)) if (
+    w_max = float(prob.path_box.omega_rate.max()) if (
         prob.path_box is not None and prob.path_box.orientation_speed is not None
         and prob.path_box.omega_rate.size) else 0.0
     if w_max > 0 and not fastest:
@@ -408,7 +408,7 @@ def _blend_through(cap: np.ndarray, move: ResolvedMove) -> np.ndarray:
     assert fb is not None
     s = np.asarray(move.path.s)
     out = cap.copy()
-    top = float(np.max(cap[np.isfinite(cap)])) if np.any(np.isfinite(cap)) else 1e12
+    top = float(cap[np.isfinite(cap)].max()) if np.isfinite(cap).any() else 1e12
     for a, b in fb.blends:
         ia = int(np.argmin(np.abs(s - a)))
         ib = int(np.argmin(np.abs(s - b)))
@@ -523,7 +523,7 @@ def flyby_problem(move: ResolvedMove, model: EnergyModel, b_ctrl: np.ndarray,
             kept |= on
         else:
             hi[on] = v_ori
-    if np.any(lo > 0) or np.any(kept):
+    if (lo > 0).any() or kept.any():
         # a floor somewhere needs one everywhere inside (a law's time is ∫ ds/√b)
         lo = np.maximum(lo, FLYBY_MIN_FLOOR**2)
     # the kept parts' law is the controller's, node by node (lo = hi: fixed speeds)
@@ -570,7 +570,7 @@ def flyby_law(move: ResolvedMove, control: Problem,
          else part_factors(move, scale))
     caps = np.asarray(control.path_box.b_hi) * k**2
     prob = control.with_(path_box=PathBox(np.zeros(caps.shape[0]), caps))
-    top = float(np.sqrt(np.max(caps[np.isfinite(caps)])))
+    top = float(np.sqrt(caps[np.isfinite(caps)].max()))
     t0 = perf_counter()
     try:
         if prob.jerk_max is not None:
@@ -578,11 +578,11 @@ def flyby_law(move: ResolvedMove, control: Problem,
         else:
             planner = Planner(prob, "trapezoid", None)
             finite = fb.accel[np.isfinite(fb.accel)]
-            ramp = float(np.max(finite)) if finite.size else 1.0
+            ramp = float(finite.max()) if finite.size else 1.0
             acc = np.where(np.isfinite(fb.accel), fb.accel, 1e3 * ramp)
             planner.up = np.minimum(planner.up, acc)
             planner.dn = np.minimum(planner.dn, acc)
-            plan, _ = planner.settle(top, float(np.max(acc)))
+            plan, _ = planner.settle(top, float(acc.max()))
     except (PlanInfeasible, NotConverged) as e:
         raise StepInfeasible(move.source, "the controller-like law through the fly-by "
                              f"failed: {getattr(e, 'reason', e)}") from e
@@ -611,7 +611,7 @@ def _scurve_law(prob: Problem, accel: np.ndarray, top: float) -> tuple[Planner, 
         PlanInfeasible, NotConverged: no ramp gave a law within the limits.
     """
     finite = accel[np.isfinite(accel)]
-    ramp = float(np.max(finite)) if finite.size else 1.0
+    ramp = float(finite.max()) if finite.size else 1.0
     best: tuple[float, Planner, Any] | None = None
     error: Exception | None = None
     for f in SCURVE_RAMP_FRACTIONS:
@@ -664,7 +664,7 @@ def flyby_baseline(move: ResolvedMove, model: EnergyModel,
     # under "programmed" a corner between two process parts keeps v_tcp as the
     # controller's corner path does (the process parts' own caps stop at the blends)
     corner = _process_corners(np.full(n, np.inf), move, rates[0])
-    if prog.path_box is not None and np.any(np.isfinite(corner)):
+    if prog.path_box is not None and np.isfinite(corner).any():
         prog = prog.with_(path_box=dataclasses.replace(
             prog.path_box, b_hi=np.minimum(prog.path_box.b_hi, corner)))
     prog = with_jerk(prog, jerk)

@@ -34,9 +34,9 @@ def inside(path: JointPath, frac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     dq, ddq = path.inside(frac)
     ds = np.diff(path.s)
-    noise = 1e3 * np.finfo(float).eps * (1.0 + float(np.max(np.abs(path.q)))) / ds**2
-    tiny = noise > 1e-6 * (1.0 + float(np.max(np.abs(path.ddq))))
-    if np.any(tiny):
+    noise = 1e3 * np.finfo(float).eps * (1.0 + float(np.abs(path.q).max())) / ds**2
+    tiny = noise > 1e-6 * (1.0 + float(np.abs(path.ddq).max()))
+    if tiny.any():
         w = np.asarray(frac, dtype=float)[None, :, None]
         for arr, node in ((dq, path.dq), (ddq, path.ddq)):
             lin = node[:-1, None, :] * (1.0 - w) + node[1:, None, :] * w
@@ -75,7 +75,7 @@ def spread_min(pos: np.ndarray, x: np.ndarray, radius: np.ndarray) -> np.ndarray
     tables = [np.full(m, np.inf) for _ in range(top + 1)]
     for lev in range(top + 1):
         sel = level == lev
-        if np.any(sel):
+        if sel.any():
             np.minimum.at(tables[lev], lo[sel], x[sel])
             np.minimum.at(tables[lev], hi[sel] - (1 << lev) + 1, x[sel])
     for lev in range(top, 0, -1):
@@ -100,7 +100,7 @@ def path_jerk_at(jerk_lim: np.ndarray, speed: np.ndarray) -> np.ndarray:
     """
     with np.errstate(divide="ignore"):
         per = np.where(speed > 1e-12, jerk_lim / np.maximum(speed, 1e-300), math.inf)
-    return np.asarray(np.min(per, axis=1))
+    return np.asarray(per.min(axis=1))
 
 
 def ramp_from_rest(ds: np.ndarray, target: float, acc: np.ndarray, jerk: np.ndarray,
@@ -142,8 +142,8 @@ def ramp_from_rest(ds: np.ndarray, target: float, acc: np.ndarray, jerk: np.ndar
     b, t = 0.0, 0.0
     top = math.sqrt(target)
     steps = np.asarray(jerk, dtype=float) * dt_c
-    step = float(np.min(steps))
-    h_max = float(np.max(ds)) if m else 0.0
+    step = float(steps.min())
+    h_max = float(ds.max()) if m else 0.0
     # ramp-down at the top speed: a falls by δ = J Δt_c / ⌈Δt_c ṡ / Δs⌉ per node (the
     # jumps a window can hold), b gains Δs a² / δ on the coarsest intervals
     quad = h_max * max(math.ceil(dt_c * top / h_max), 1) / step if m else 0.0

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -101,7 +102,7 @@ class Plan:
 def runs(mask: np.ndarray, s: np.ndarray) -> list[tuple[float, float]]:
     """Maximal runs of True in a node mask (N,), as (s_start, s_end) pairs [m]."""
     out: list[tuple[float, float]] = []
-    if not np.any(mask):
+    if not mask.any():
         return out
     m = np.concatenate([[False], mask, [False]]).astype(int)
     starts = np.flatnonzero(np.diff(m) == 1)
@@ -200,11 +201,11 @@ def _moving_average(s: np.ndarray, b: np.ndarray, tau: float) -> np.ndarray:
     lo, hi = grid[i - 1], grid[i]
     t = lo + (hi - lo) * np.clip((target - sig[i - 1]) / np.maximum(sig[i] - sig[i - 1],
                                                                        1e-300), 0.0, 1.0)
-    tol = 1e-14 * max(float(np.max(np.abs(s))), 1.0)
+    tol = 1e-14 * max(float(np.abs(s).max()), 1.0)
     for _ in range(40):
         err = sigma(t) - target
         done = np.abs(err) <= tol
-        if np.all(done):
+        if done.all():
             break
         lo = np.where(err < 0, t, lo)
         hi = np.where(err < 0, hi, t)
@@ -267,7 +268,7 @@ class Planner:
                                                                       np.ndarray]] = {}
         self.jerk_joint = np.zeros(self.n - 1, dtype=int)  # the joint that asked for it
         inner = self.cap[1:-1] if self.rest and self.n > 2 else self.cap
-        if np.min(inner) < max(self.delta2, 1e-12):
+        if inner.min() < max(self.delta2, 1e-12):
             k = int(np.argmin(inner)) + (1 if self.rest and self.n > 2 else 0)
             if self.delta2 > 0 and self.cap[k] > 1e-12:
                 raise PlanInfeasible(
@@ -307,11 +308,11 @@ class Planner:
             b_vel = np.where(adq > 1e-12, (vmax / np.maximum(adq, 1e-300)) ** 2, np.inf)
             b_acc = np.where(addq > 1e-12, self.qdd_lim / np.maximum(addq, 1e-300), np.inf)
             # q'' b inside the intervals next to a node, at constant speed.
-            inner = np.min(np.where(np.abs(self.in_ddq) > 1e-12,
+            inner = np.where(np.abs(self.in_ddq) > 1e-12,
                                     self.qdd_lim / np.maximum(np.abs(self.in_ddq), 1e-300),
-                                    np.inf), axis=1)  # (N − 1, dof)
+                                    np.inf).min(axis=1)  # (N − 1, dof)
             # and |q'| √b inside them (b lies between its two node values there).
-            fast = np.max(np.abs(self.in_dq), axis=1)  # (N − 1, dof)
+            fast = np.abs(self.in_dq).max(axis=1)  # (N − 1, dof)
             inner_v = np.where(fast > 1e-12, (vmax / np.maximum(fast, 1e-300)) ** 2, np.inf)
         for cap, cap_in in ((b_acc, inner), (b_vel, inner_v)):
             cap[:-1] = np.minimum(cap[:-1], cap_in)
@@ -333,7 +334,7 @@ class Planner:
             scan = np.arange(self.n)
         else:
             peak = peak + np.abs(self.c) * (u_top**2)[:, None] + np.abs(self.g)
-            scan = np.flatnonzero(np.any(peak * (1.0 + 1e-9) >= self.tau_lim, axis=1))
+            scan = np.flatnonzero((peak * (1.0 + 1e-9) >= self.tau_lim).any(axis=1))
         b_tau = np.full((self.n, dof), _B_CEILING)
         u_s = u[scan]
         tau = self._static_torque(np.repeat(u_s[:, :, None], dof, axis=2),
@@ -405,7 +406,7 @@ class Planner:
         def holds(b: np.ndarray, rows: np.ndarray, j: int) -> np.ndarray:
             """Whether joint j's windows of nodes ``rows`` meet its limit at b, (R,)."""
             ends = np.minimum(starts[rows] + (np.sqrt(b) * self.dt_c)[:, None], x[-1])
-            step = np.max(np.abs(np.interp(ends, x, q2[:, j]) - q2[idx[rows], j]), axis=1)
+            step = np.abs(np.interp(ends, x, q2[:, j]) - q2[idx[rows], j]).max(axis=1)
             return np.asarray(b * step <= jerk_lim[j] * self.dt_c)
 
         out = np.full((self.n, self.robot.dof), _B_CEILING)
@@ -441,7 +442,7 @@ class Planner:
         lo = np.full(self.n, -np.inf)
         hi = np.full(self.n, np.inf)
         for p, r, lim in ((self.dq, r_acc, self.qdd_lim), (self.m, r_tau, self.tau_lim)):
-            eps = 1e-12 * max(float(np.max(np.abs(p))), 1e-300)
+            eps = 1e-12 * max(float(np.abs(p).max()), 1e-300)
             fits = np.abs(r) <= lim
             with np.errstate(divide="ignore", invalid="ignore"):
                 a1 = (-lim - r) / p
@@ -468,7 +469,7 @@ class Planner:
         sg = INTERIOR[None, :, None]
         b_in = (1.0 - sg) * b[:-1, None, None] + sg * b[1:, None, None]
         r, p, lim = self.in_ddq * b_in, self.in_dq, self.qdd_lim
-        eps = 1e-12 * max(float(np.max(np.abs(p))), 1e-300)
+        eps = 1e-12 * max(float(np.abs(p).max()), 1e-300)
         with np.errstate(divide="ignore", invalid="ignore"):
             a1, a2 = (-lim - r) / p, (lim - r) / p
         fits = np.abs(r) <= lim
@@ -495,22 +496,23 @@ class Planner:
             return self.jerk * self.jerk_scale
         return min(acc / DEFAULT_JERK_TIME, self.path_jerk) * self.jerk_scale
 
-    @property
+    @cached_property
     def node_jerk(self) -> np.ndarray:
         """min_j J_j / |q'_j| at each node and inside its intervals, (N,) [m/s³].
 
         The path jerk the joint jerk limits allow through q' s⃛ at each place (inf
-        without limits); the rest-end ramps use it.
+        without limits); the rest-end ramps use it. Computed once (the path and limits
+        are the planner's own): every build of the law asks for it.
         """
         if self.jerk_lim is None:
             return np.full(self.n, math.inf)
         fast = np.abs(self.dq).copy()
-        inner = np.max(np.abs(self.in_dq), axis=1)  # (N − 1, dof)
+        inner = np.abs(self.in_dq).max(axis=1)  # (N − 1, dof)
         fast[:-1] = np.maximum(fast[:-1], inner)
         fast[1:] = np.maximum(fast[1:], inner)
         return path_jerk_at(self.jerk_lim, fast)
 
-    @property
+    @cached_property
     def path_jerk(self) -> float:
         """min_j J_j / max_s |q'_j| [m/s³] (inf without jerk limits or motion).
 
@@ -520,8 +522,8 @@ class Planner:
         """
         if self.jerk_lim is None:
             return math.inf
-        fast = np.maximum(np.max(np.abs(self.dq), axis=0),
-                          np.max(np.abs(self.in_dq), axis=(0, 1)))
+        fast = np.maximum(np.abs(self.dq).max(axis=0),
+                          np.abs(self.in_dq).max(axis=(0, 1)))
         return float(path_jerk_at(self.jerk_lim, fast[None, :])[0])
 
     def build(self, v: float, acc: float, *, local: bool = True, caps: bool = True) -> Plan:
@@ -576,16 +578,16 @@ class Planner:
         they do not. Within the last Δt_c of the held end ramp the law is its chord
         to rest (constant deceleration, no jump in the last sample window).
         """
-        peak = float(np.max(b))
+        peak = float(b.max())
         if peak <= 0:
             return b
         lo, hi = 0.0, peak
         for attempt in range(40):
             target = peak if attempt == 0 else 0.5 * (lo + hi)
             fwd, bwd = self._ramps(target, up, dn, jerk)
-            i_up = int(np.argmax(~np.isfinite(fwd))) if not np.all(np.isfinite(fwd)) else self.n
+            i_up = int(np.argmax(~np.isfinite(fwd))) if not np.isfinite(fwd).all() else self.n
             i_dn = self.n - 1 - (int(np.argmax(~np.isfinite(bwd[::-1])))
-                                 if not np.all(np.isfinite(bwd)) else self.n)
+                                 if not np.isfinite(bwd).all() else self.n)
             if i_up - 1 <= i_dn + 1:
                 if attempt == 0:
                     break
@@ -664,7 +666,7 @@ class Planner:
             w: caps on b at the nodes, (N,) [m²/s²].
             tau: the averaging window [s].
         """
-        radius = tau * np.sqrt(np.maximum(w, 0.0)) + float(np.max(self.ds))
+        radius = tau * np.sqrt(np.maximum(w, 0.0)) + float(self.ds.max())
         return spread_min(self.s, w, radius)
 
     def _interval_reach(self, plan: Plan) -> np.ndarray:
@@ -675,14 +677,14 @@ class Planner:
         corrections only slow the law, so the next build's stretches are no longer.
         """
         v = np.sqrt(np.maximum(plan.b, 0.0))
-        return plan.tau * np.maximum(v[:-1], v[1:]) + 2 * float(np.max(self.ds))
+        return plan.tau * np.maximum(v[:-1], v[1:]) + 2 * float(self.ds.max())
 
     def _swing(self, b: np.ndarray, tau: float) -> float:
         """max_t |a(t) − a(t − τ)| of a constant-acceleration-per-interval law [m/s²]."""
         law = _TimeLaw(self.s, b)
         eps = 1e-9 * tau
         t = np.concatenate([law.t, law.t + tau]) + eps
-        return float(np.max(np.abs(law.acceleration(t) - law.acceleration(t - tau))))
+        return float(np.abs(law.acceleration(t) - law.acceleration(t - tau)).max())
 
     def sampled_jerk(self, b: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -761,10 +763,10 @@ class Planner:
             return False
         s_up, s_dn = self.ramp_extent
         in_ramp = (s_lo[hot] <= s_up) | (s_hi[hot] >= s_dn)
-        if np.any(in_ramp):
+        if in_ramp.any():
             # A rest-end ramp (or the s-curve where they meet): soften both uniformly,
             # which keeps them consistent (local caps would make them cross).
-            self.jerk_scale *= JERK_TARGET / float(np.max(worst[hot][in_ramp]))
+            self.jerk_scale *= JERK_TARGET / float(worst[hot][in_ramp].max())
             joint = int(np.argmax(ratio[hot[in_ramp][int(np.argmax(worst[hot][in_ramp]))]]))
             ends = (self.s[:-1] <= s_up) | (self.s[1:] >= s_dn)
             self.jerk_soft |= ends
@@ -789,7 +791,7 @@ class Planner:
         names = self.robot.joint_names
         for i, lo, hi in zip(hot, k_lo, k_hi, strict=True):
             nodes = np.arange(int(lo), int(hi) + 1)
-            if np.max(speed_ratio[i]) > 1.0 and np.all(plan.b[nodes] > 0):
+            if speed_ratio[i].max() > 1.0 and (plan.b[nodes] > 0).all():
                 g = JERK_TARGET / worst[i]
                 self.cap[nodes] = np.minimum(self.cap[nodes], plan.b[nodes] * g ** (2 / 3))
                 name = names[int(np.argmax(ratio[i]))]
@@ -800,7 +802,7 @@ class Planner:
     def correct(self, plan: Plan) -> bool:
         """Cap the path acceleration where the law breaks a limit; True if it did."""
         over, under, a_lo, a_hi = self.violations(plan.b)
-        if not (np.any(over) or np.any(under)):
+        if not (over.any() or under.any()):
             return self.rest and self._correct_jerk(plan)
         if self.rest and self.delta2 > 0 and self.n > 3:
             # b = δ² at the second (last but one) node is forced: its interval's
@@ -849,7 +851,7 @@ class Planner:
         """The worst limit the law still breaks (joint and place), or ""."""
         over, under, a_lo, a_hi = self.violations(plan.b)
         bad = over | under
-        if np.any(bad):
+        if bad.any():
             a = np.diff(plan.b) / (2.0 * self.ds)
             excess = np.where(over, a - a_hi, np.where(under, a_lo - a, 0.0))
             k = int(np.argmax(excess))
@@ -865,9 +867,9 @@ class Planner:
         a = np.diff(plan.b)
         bad = over | under
         # the ramps: the run of accelerating intervals from the start, decelerating at the end
-        start = int(np.argmax(a <= 0)) if np.any(a <= 0) else a.shape[0]
-        end = a.shape[0] - (int(np.argmax(a[::-1] >= 0)) if np.any(a >= 0) else a.shape[0])
-        return not (np.any(bad[:max(start, 1)]) or np.any(bad[min(end, a.shape[0] - 1):]))
+        start = int(np.argmax(a <= 0)) if (a <= 0).any() else a.shape[0]
+        end = a.shape[0] - (int(np.argmax(a[::-1] >= 0)) if (a >= 0).any() else a.shape[0])
+        return not (bad[:max(start, 1)].any() or bad[min(end, a.shape[0] - 1):].any())
 
     def default_acceleration(self, v: float) -> float:
         """Largest uniform ramp acceleration ≤ the default cap whose ramps fit [m/s²]."""
@@ -898,12 +900,12 @@ class Planner:
     def top_speed(self) -> float:
         """A programmed speed above every cap inside the path [m/s]."""
         inner = self.cap[1:-1] if self.rest and self.n > 2 else self.cap
-        return math.sqrt(float(np.max(inner)))
+        return math.sqrt(float(inner.max()))
 
     def constant_speed(self) -> float:
         """The fastest speed no cap reduces anywhere inside the path [m/s]."""
         inner = self.cap[1:-1] if self.rest and self.n > 2 else self.cap
-        return math.sqrt(float(np.min(inner)))
+        return math.sqrt(float(inner.min()))
 
     def binding_note(self) -> str:
         """What holds the law back, in words.
@@ -916,7 +918,7 @@ class Planner:
         k = int(np.argmin(inner)) + off
         note = (f"the speed is held lowest by the {self.cap_cause[k]} at s = "
                 f"{self.s[k]:.4g} m ({math.sqrt(float(self.cap[k])):.4g} m/s)")
-        if np.any(self.jerk_soft):
+        if self.jerk_soft.any():
             i = int(np.argmax(self.jerk_soft))
             name = self.robot.joint_names[int(self.jerk_joint[i])]
             note += f"; ramps softened for the jerk limit of '{name}' from s = {self.s[i]:.4g} m"
@@ -947,7 +949,7 @@ class Planner:
         if t_max < target:
             box = self.problem.path_box
             floor = ("the process speed band's minimum" if box is not None
-                     and np.any(box.b_lo > self.delta2) else
+                     and (box.b_lo > self.delta2).any() else
                      f"min_speed {self.problem.min_speed:.4g} m/s")
             raise PlanInfeasible(
                 f"cycle time {target:.6g} s is too long for the industrial time law at "

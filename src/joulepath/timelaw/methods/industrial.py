@@ -229,7 +229,7 @@ def _check_band(problem: Problem, v: float | None) -> None:
     low = box.band_min > v * (1 + 1e-12)
     high = box.band_max < v * (1 - 1e-12)
     bad = low | high
-    if np.any(bad):
+    if bad.any():
         k = int(np.argmax(bad))
         where = box.labels[k] if box.labels else "path"
         raise InvalidValue("industrial.speed", f"the programmed speed {v:.4g} m/s is outside "
@@ -362,7 +362,7 @@ def _info(planner: Planner, v: float, v_req: float | None, acc: float, plan: Pla
     slow = b < nominal * (1 - 1e-6) - 1e-15
     slowdowns = runs(slow, s)
     causes: list[str] = []
-    reach = plan.tau * math.sqrt(float(b.max())) + float(np.max(planner.ds))
+    reach = plan.tau * math.sqrt(float(b.max())) + float(planner.ds.max())
     for lo, hi in slowdowns:
         # The binding cap: one below the nominal law in the run, else (s-curve: the law is
         # kept below caps eroded over the averaging reach) one below v² near the run.
