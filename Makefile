@@ -11,7 +11,10 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(STAMP): $(BIN)/python pyproject.toml
+# setup.py builds the optional compiled kernels (src/**/*.c; a C compiler is needed for
+# them, else the same arithmetic runs in NumPy): a changed kernel is rebuilt here.
+NATIVE_SRC := $(wildcard src/joulepath/*/*/*.c)
+$(STAMP): $(BIN)/python pyproject.toml setup.py $(NATIVE_SRC)
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
@@ -67,7 +70,9 @@ test-kernels: $(STAMP)
 	done; \
 	off=$$($(BIN)/python -c "$$NPY_LOWER"); \
 	echo "make: numerics tests with numpy's SIMD kernels one level lower (NPY_DISABLE_CPU_FEATURES=$$off)"; \
-	NPY_DISABLE_CPU_FEATURES="$$off" $(PYTEST) $(NUMERICS) tests
+	NPY_DISABLE_CPU_FEATURES="$$off" $(PYTEST) $(NUMERICS) tests || exit 1; \
+	echo "make: the jerk tests on the NumPy kernels (JOULEPATH_NO_NATIVE=1: as without a C compiler)"; \
+	JOULEPATH_NO_NATIVE=1 $(PYTEST) -k "jerk and not native" tests
 
 # numpy's own SIMD kernels (sums, exp, log) round differently per CPU as well (AVX-512 vs
 # AVX2: a fly-by's fast solve and a jerk-limited round stalled on one and not the other):
@@ -122,3 +127,4 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) $(LOWEST) site build dist src/*.egg-info
+	rm -f src/joulepath/timelaw/solvers/_jerk_native.*.so

@@ -31,11 +31,18 @@ tests/test_jerk_fast.py).
 
 Derivatives with respect to a node at rest (√b = 0, a fixed boundary node) are set to
 0: such a node is not an unknown.
+
+The values, the gradients and the weighted Hessian sum run compiled where the optional
+extension ``_jerk_native`` was built at install time (``_jerk_native.c``: the same
+operations in the same order, so the same bits; ``bench/bench_jerk_native.py`` measures
+it); without it, or with ``JOULEPATH_NO_NATIVE=1``, they run in NumPy (:data:`NATIVE`).
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -43,7 +50,26 @@ import numpy as np
 if TYPE_CHECKING:
     from joulepath.timelaw.problem import Problem
 
-__all__ = ["JerkBlock", "JerkValues"]
+__all__ = ["NATIVE", "JerkBlock", "JerkValues"]
+
+#: The extension's version this module was written for (``_jerk_native.VERSION``): a build
+#: left over from another version is not used.
+NATIVE_VERSION = 5
+
+
+def _load_native() -> ModuleType | None:
+    """The compiled jerk rows, or None (not built, stale, or ``JOULEPATH_NO_NATIVE`` set)."""
+    if os.environ.get("JOULEPATH_NO_NATIVE", "") not in ("", "0"):
+        return None
+    try:
+        from joulepath.timelaw.solvers import _jerk_native  # type: ignore[attr-defined]
+    except ImportError:
+        return None
+    return _jerk_native if getattr(_jerk_native, "VERSION", None) == NATIVE_VERSION else None
+
+
+#: The compiled kernels in use (None: NumPy). Tests set it to None to compare both.
+NATIVE: ModuleType | None = _load_native()
 
 
 @dataclass
@@ -79,6 +105,25 @@ def _counts(code: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
         f10 = f4 * f4 * f2
         return 1.0 + whole + f10 * f2, 12.0 * f10 * f, 132.0 * f10
     raise ValueError(f"unknown jump-count code {code}")
+
+
+def _column_view(a: np.ndarray) -> tuple[np.ndarray, int, int]:
+    """(base, ld, off) of an (M, R) float64 array: a[k, j] = base.flat[k ld + off + j].
+
+    An array whose rows are contiguous and evenly spaced inside a C-contiguous owner (a
+    column slice of the solver's (M, L) duals) is read in place; any other layout is
+    copied to a contiguous one (ld = R, off = 0).
+    """
+    m, r = a.shape
+    base = a.base
+    if (a.dtype == np.float64 and isinstance(base, np.ndarray) and base.dtype == np.float64
+            and base.flags.c_contiguous and a.strides[1] == 8 and a.strides[0] % 8 == 0
+            and a.strides[0] >= 8 * r):
+        gap = a.__array_interface__["data"][0] - base.__array_interface__["data"][0]
+        ld = a.strides[0] // 8
+        if gap % 8 == 0 and gap >= 0 and gap // 8 + (m - 1) * ld + r <= base.size:
+            return base, int(ld), int(gap // 8)
+    return np.ascontiguousarray(a, dtype=float), r, 0
 
 
 class JerkBlock:
@@ -234,6 +279,17 @@ class JerkBlock:
         # than over the trailing short one
         self._agg_coef = (np.ascontiguousarray(np.stack(blocks).transpose(2, 0, 1))
                           if blocks else np.zeros((r, 0, m)))
+        # for the compiled kernels: contiguous float64 blocks, and the aggregate's row of
+        # each (term, node) (−1: none)
+        self._c = {name: np.ascontiguousarray(getattr(self, name), dtype=float)
+                   for name in ("pc", "pc2", "lc", "sc", "sc2", "sx")}
+        self._codes64 = np.ascontiguousarray(self.codes, dtype=np.int64)
+        slots = np.full((4, 3), -1, dtype=np.int64)
+        for (kind, key, i), k in self._agg.items():
+            slots[key if kind == "p" else 1 + key, i] = k
+        self._slots = slots
+        # (M, R, K): each anchor's coefficients together, for the compiled aggregation
+        self._agg_coef_mrk = np.ascontiguousarray(self._agg_coef.transpose(2, 0, 1))
 
     def _nodes(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(u, √u) at every anchor, (3, M, 1) each (the node after the last is 0)."""
@@ -274,8 +330,43 @@ class JerkBlock:
             out += c[i] * u[i]
         return np.asarray(out)
 
+    def _native_rows(self, b: np.ndarray, gradients: bool) -> JerkValues:
+        """:meth:`values` / :meth:`evaluate` without the Hessian, compiled."""
+        assert NATIVE is not None
+        m, r = self.n - 1, self.r
+        c = self._c
+        f = np.empty((m, r))
+        g = (np.empty((m, r)), np.empty((m, r)), np.empty((m, r))) if gradients else (f, f, f)
+        NATIVE.rows(1 if gradients else 0, np.ascontiguousarray(b, dtype=float), c["pc"],
+                    c["pc2"], c["lc"], c["sc"], c["sc2"], c["sx"], self._codes64, self.dt_c,
+                    int(self.has_l), m, r, f, *g, r, 0)
+        return JerkValues(f, g if gradients else None)
+
+    def _native_hessian(self, b: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`hessian_sum`, compiled.
+
+        ``weights`` may be a column slice of a larger C-ordered block (the solver's
+        duals of every row): the kernel reads it in place. −¼ w⁻³ per node comes from
+        NumPy, whose power rounds differently from libm's.
+        """
+        assert NATIVE is not None
+        m = self.n - 1
+        b = np.ascontiguousarray(b, dtype=float)
+        with np.errstate(divide="ignore"):
+            bp = np.maximum(b, 0.0)
+            iw = np.where(bp > 0, 1.0 / np.sqrt(bp), 0.0)
+        quart = -0.25 * iw**3
+        base, ld, off = _column_view(weights)
+        h = np.empty((6, m))
+        NATIVE.hessian(b, self._agg_coef_mrk, base, ld, off, self._slots, self._c["sc"],
+                       self._c["sc2"], self._c["sx"], quart, self.dt_c, int(self.has_l), m,
+                       self._agg_coef.shape[1], self.r, h)
+        return h[0], h[1], h[2], h[3], h[4], h[5]
+
     def values(self, b: np.ndarray) -> np.ndarray:
         """The rows' values r at b (N,), (M, R)."""
+        if NATIVE is not None and self.r:
+            return self._native_rows(b, False).f
         u, w = self._nodes(b)
         out = self._dot("pc", u) * self._dot("sc", w) + \
             self._dot("pc2", u) * self._dot("sc2", w)
@@ -298,6 +389,8 @@ class JerkBlock:
         instead of six (M, R) arrays.
         """
         m = self.n - 1
+        if NATIVE is not None and self.r:
+            return self._native_hessian(b, weights)
         u, w = self._nodes(b)
         u1, w1 = u[..., 0], w[..., 0]  # (3, M)
         with np.errstate(divide="ignore"):
@@ -362,6 +455,8 @@ class JerkBlock:
         Zero blocks of the coefficients (:attr:`_nz`) are skipped; the S factors are
         (M, 1) columns shared by every row.
         """
+        if NATIVE is not None and self.r and not hessian:
+            return self._native_rows(b, True)
         u, w = self._nodes(b)
         with np.errstate(divide="ignore"):
             iw = np.where(w > 0, 1.0 / w, 0.0)  # (3, M, 1)
