@@ -1,16 +1,20 @@
 """The compiled jerk rows (``_jerk_native.c``) against their NumPy original.
 
-The C kernels do the NumPy code's operations in the same order (no FMA contraction), so
-the oracle is exact: the same bits for the values, the gradients and the dual-weighted
-Hessian sum, on every row family and boundary, and hence the same solve. The NumPy code
-itself is checked against :func:`joulepath.timelaw.jerk.jerk_rows` and finite differences
-in tests/test_jerk_fast.py.
+The jerk block's kernels do the NumPy code's operations in the same order (no FMA
+contraction), so there the oracle is exact: the same bits for the values, the gradients
+and the dual-weighted Hessian sum, on every row family and boundary. The row block's
+Newton kernels (Jᵀw, J dv, the band) sum each row left to right where NumPy calls BLAS
+(whose order depends on the BLAS kernel): J dv is the same bits, the sums agree to
+round-off, and whole solves agree within the solver's tolerance. The NumPy code itself
+is checked against :func:`joulepath.timelaw.jerk.jerk_rows` and finite differences in
+tests/test_jerk_fast.py.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -21,7 +25,8 @@ from joulepath.path import Circle
 from joulepath.robots import irb1600
 from joulepath.timelaw import CycleTime, Problem
 from joulepath.timelaw.methods import energy_optimal, time_optimal
-from joulepath.timelaw.solvers import _banded_jerk
+from joulepath.timelaw.solvers import _banded_jerk, banded_ipm
+from joulepath.timelaw.solvers._banded_eval import Q, _Band
 from joulepath.timelaw.solvers._banded_jerk import JerkBlock, _column_view
 
 NATIVE = _banded_jerk.NATIVE
@@ -85,9 +90,9 @@ def test_native_rows_give_numpys_bits(circle: Problem, monkeypatch: pytest.Monke
         if boundary == "rest":
             v[[0, -1]] = 0.0
         b = v**2
-        f_nat, f_np = sw.both(lambda b=b: block.values(b))
+        f_nat, f_np = sw.both(partial(block.values, b))
         assert np.array_equal(f_nat, f_np)
-        e_nat, e_np = sw.both(lambda b=b: block.evaluate(b, hessian=False))
+        e_nat, e_np = sw.both(partial(block.evaluate, b, hessian=False))
         assert np.array_equal(e_nat.f, e_np.f)
         assert e_nat.g is not None and e_np.g is not None
         for g_nat, g_np in zip(e_nat.g, e_np.g, strict=True):
@@ -95,7 +100,7 @@ def test_native_rows_give_numpys_bits(circle: Problem, monkeypatch: pytest.Monke
         # the duals as the solver passes them: a column slice of every row's duals
         duals = rng.standard_normal((p.path.n - 1, 4 + block.r))
         for wts in (duals[:, 4:], np.ascontiguousarray(duals[:, 4:]), duals[:, 4:].T.T):
-            h_nat, h_np = sw.both(lambda b=b, wts=wts: block.hessian_sum(b, wts))
+            h_nat, h_np = sw.both(partial(block.hessian_sum, b, wts))
             for x, y in zip(h_nat, h_np, strict=True):
                 assert np.array_equal(x, y)
 
@@ -132,20 +137,62 @@ def test_native_rows_refuse_buffers_of_the_wrong_size(circle: Problem) -> None:
 
 
 @needs_native
+@pytest.mark.parametrize("c0", [4, 0])
+def test_native_newton_rows_are_numpys(circle: Problem, monkeypatch: pytest.MonkeyPatch,
+                                       c0: int) -> None:
+    # the row block as the solver holds it: c0 limit rows, then the jerk rows with their
+    # third-node gradient g2; random weights, steps, slacks' Σ and curvature
+    block = JerkBlock(circle)
+    m, rj = circle.path.n - 1, block.r
+    r = c0 + rj
+    rng = np.random.default_rng(5)
+    b = rng.uniform(0.01, 0.2, m + 1)
+    rows = Q(rng.standard_normal((m, r)), rng.standard_normal((m, r)),
+             rng.standard_normal((m, r)), rng.standard_normal((m, c0)), 0.0,
+             rng.standard_normal((m, c0)))
+    tail = banded_ipm._JerkTail(c0, rng.standard_normal((m, rj)), block, b)
+    w, dv = rng.standard_normal((m, r)), rng.standard_normal(m + 1)
+    sig, curv = rng.uniform(0.0, 3.0, (m, r)), rng.standard_normal((m, r))
+    sw = _Switch(monkeypatch)
+    jv_nat, jv_np = sw.both(partial(banded_ipm._rows_jv, rows, dv, tail))
+    assert np.array_equal(jv_nat, jv_np)
+    jt_nat, jt_np = sw.both(partial(banded_ipm._rows_t, m + 1, rows, w, tail))
+    # two orders of summing r products: each within r ε Σ|terms| of the exact sum
+    eps = np.finfo(float).eps
+    terms = float((np.abs(w) * (np.abs(rows.g0) + np.abs(rows.g1))).sum(axis=1).max()
+                  + (np.abs(w[:, c0:]) * np.abs(tail.g2)).sum(axis=1).max())
+    assert np.abs(jt_nat - jt_np).max() <= 2 * (r + 2) * eps * terms
+
+    def band() -> np.ndarray:
+        out = _Band(m + 1)
+        out.ab += 1.0  # the band holds the objective's part already
+        banded_ipm._rows_band(out, rows, sig, curv, tail)
+        return out.ab
+
+    ab_nat, ab_np = sw.both(band)
+    # each entry: 1 + sums of r products Σ g g of size ≤ 3 · 4² and the curvature terms
+    bound = 1.0 + 2 * (np.abs(sig) * (np.abs(rows.g0) + np.abs(rows.g1) + np.abs(
+        np.hstack([np.zeros((m, c0)), tail.g2]))) ** 2).sum(axis=1).max()
+    bound += float(np.abs(np.stack(block.hessian_sum(b, curv[:, c0:]))).max())
+    assert np.abs(ab_nat - ab_np).max() <= 4 * (r + 8) * eps * bound
+
+
+@needs_native
 @pytest.mark.parametrize("boundary", ["cyclic", "rest"])
 def test_native_solves_are_numpys(circle: Problem, monkeypatch: pytest.MonkeyPatch,
                                   boundary: str) -> None:
     # the whole jerk-limited solves, time-optimal and energy-optimal at 1.3 T_min: the
-    # same iterates, so the same profile to the bit
+    # row sums round differently (see the module docstring), so the answers agree
+    # within the solvers' tolerances (1e-8 on the scaled optimality error), not bits
     p = circle.with_(boundary=boundary)
     sw = _Switch(monkeypatch)
     t_nat, t_np = sw.both(lambda: time_optimal.solve(p.with_(cycle_time=CycleTime.free())))
     assert t_nat.ok and t_np.ok
-    assert t_nat.profile is not None and t_np.profile is not None
-    assert np.array_equal(t_nat.profile.b, t_np.profile.b)
-    fixed = p.with_(cycle_time=CycleTime.fixed(1.3 * t_nat.cycle_time))
+    assert t_nat.cycle_time == pytest.approx(t_np.cycle_time, rel=1e-8)
+    fixed = p.with_(cycle_time=CycleTime.fixed(1.3 * t_np.cycle_time))
     e_nat, e_np = sw.both(lambda: energy_optimal.solve(fixed))
     assert e_nat.ok and e_np.ok and e_nat.info.get("backend") == "fast"
+    assert e_nat.energy == pytest.approx(e_np.energy, rel=1e-8)
     assert e_nat.profile is not None and e_np.profile is not None
-    assert np.array_equal(e_nat.profile.b, e_np.profile.b)
-    assert e_nat.energy == e_np.energy
+    np.testing.assert_allclose(np.sqrt(e_nat.profile.b), np.sqrt(e_np.profile.b), rtol=1e-4,
+                               atol=1e-6)

@@ -54,7 +54,7 @@ __all__ = ["NATIVE", "JerkBlock", "JerkValues"]
 
 #: The extension's version this module was written for (``_jerk_native.VERSION``): a build
 #: left over from another version is not used.
-NATIVE_VERSION = 5
+NATIVE_VERSION = 6
 
 
 def _load_native() -> ModuleType | None:
@@ -342,8 +342,8 @@ class JerkBlock:
                     int(self.has_l), m, r, f, *g, r, 0)
         return JerkValues(f, g if gradients else None)
 
-    def _native_hessian(self, b: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, ...]:
-        """:meth:`hessian_sum`, compiled.
+    def _native_hessian(self, b: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """:meth:`hessian_sum`, compiled, as one (6, M) array.
 
         ``weights`` may be a column slice of a larger C-ordered block (the solver's
         duals of every row): the kernel reads it in place. −¼ w⁻³ per node comes from
@@ -361,7 +361,7 @@ class JerkBlock:
         NATIVE.hessian(b, self._agg_coef_mrk, base, ld, off, self._slots, self._c["sc"],
                        self._c["sc2"], self._c["sx"], quart, self.dt_c, int(self.has_l), m,
                        self._agg_coef.shape[1], self.r, h)
-        return h[0], h[1], h[2], h[3], h[4], h[5]
+        return h
 
     def values(self, b: np.ndarray) -> np.ndarray:
         """The rows' values r at b (N,), (M, R)."""
@@ -390,7 +390,8 @@ class JerkBlock:
         """
         m = self.n - 1
         if NATIVE is not None and self.r:
-            return self._native_hessian(b, weights)
+            h = self._native_hessian(b, weights)
+            return h[0], h[1], h[2], h[3], h[4], h[5]
         u, w = self._nodes(b)
         u1, w1 = u[..., 0], w[..., 0]  # (3, M)
         with np.errstate(divide="ignore"):

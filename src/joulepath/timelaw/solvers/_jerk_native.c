@@ -14,7 +14,7 @@
 #include <string.h>
 
 /* Bumped whenever a signature or a result changes: the Python side ignores a stale build. */
-#define JERK_NATIVE_VERSION 5
+#define JERK_NATIVE_VERSION 6
 
 typedef struct {
     Py_buffer buf;
@@ -338,9 +338,203 @@ static PyObject *hessian(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* ------------------------------------------------------------------------------------
+ * The row block with its jerk tail in the Newton iteration (banded_ipm._rows_t, _rows_jv,
+ * _rows_band where jerk rows are written). The rows are (M, R): the first c0 columns the
+ * limit rows, the last R − c0 the jerk rows, whose third node's gradient is g2
+ * (M, R − c0). _rows_jv's products are NumPy's to the bit; the sums over a row (NumPy
+ * takes them as a BLAS matrix-vector product, whose order depends on the BLAS kernel)
+ * run here left to right.
+ */
+
+/* rows_t(w, g0, g1, g2, c0, m, r, out): out (N,) = Jᵀ w. */
+static PyObject *rows_t(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_ssize_t c0, m, r;
+    Buf in[4] = {0}, out[1] = {0};
+    if (!PyArg_ParseTuple(args, "y*y*y*y*nnnw*", &in[0].buf, &in[1].buf, &in[2].buf,
+                          &in[3].buf, &c0, &m, &r, &out[0].buf))
+        return NULL;
+    for (int i = 0; i < 4; i++) in[i].held = 1;
+    out[0].held = 1;
+    int ok = m >= 1 && c0 >= 0 && r >= c0;
+    if (!ok) PyErr_SetString(PyExc_ValueError, "_jerk_native: bad m, r or c0");
+    const char *names[4] = {"w", "g0", "g1", "g2"};
+    Py_ssize_t sizes[4] = {m * r, m * r, m * r, m * (r - c0)};
+    for (int i = 0; ok && i < 4; i++) ok = need(&in[i], sizes[i], 8, names[i]);
+    ok = ok && need(&out[0], m + 1, 8, "out");
+    if (!ok) {
+        release(in, 4);
+        release(out, 1);
+        return NULL;
+    }
+    const double *w = in[0].buf.buf, *g0 = in[1].buf.buf, *g1 = in[2].buf.buf,
+                 *g2 = in[3].buf.buf;
+    double *o = out[0].buf.buf;
+    Py_ssize_t rj = r - c0;
+    Py_BEGIN_ALLOW_THREADS
+    /* as _grad: out = 0; out[:-1] += Σ w g0; out[1:] += Σ w g1; then out[2:] += Σ w g2 */
+    for (Py_ssize_t i = 0; i <= m; i++) o[i] = 0.0;
+    for (Py_ssize_t k = 0; k < m; k++) {
+        const double *wk = w + k * r, *a = g0 + k * r;
+        double acc = 0.0;
+        for (Py_ssize_t j = 0; j < r; j++) acc = acc + wk[j] * a[j];
+        o[k] = o[k] + acc;
+    }
+    for (Py_ssize_t k = 0; k < m; k++) {
+        const double *wk = w + k * r, *a = g1 + k * r;
+        double acc = 0.0;
+        for (Py_ssize_t j = 0; j < r; j++) acc = acc + wk[j] * a[j];
+        o[k + 1] = o[k + 1] + acc;
+    }
+    for (Py_ssize_t k = 0; k + 1 < m; k++) {
+        const double *wk = w + k * r + c0, *a = g2 + k * rj;
+        double acc = 0.0;
+        for (Py_ssize_t j = 0; j < rj; j++) acc = acc + wk[j] * a[j];
+        o[k + 2] = o[k + 2] + acc;
+    }
+    Py_END_ALLOW_THREADS
+    release(in, 4);
+    release(out, 1);
+    Py_RETURN_NONE;
+}
+
+/* rows_jv(g0, g1, g2, dv, c0, m, r, out): out (M, R) = J dv (NumPy's bits). */
+static PyObject *rows_jv(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_ssize_t c0, m, r;
+    Buf in[4] = {0}, out[1] = {0};
+    if (!PyArg_ParseTuple(args, "y*y*y*y*nnnw*", &in[0].buf, &in[1].buf, &in[2].buf,
+                          &in[3].buf, &c0, &m, &r, &out[0].buf))
+        return NULL;
+    for (int i = 0; i < 4; i++) in[i].held = 1;
+    out[0].held = 1;
+    int ok = m >= 1 && c0 >= 0 && r >= c0;
+    if (!ok) PyErr_SetString(PyExc_ValueError, "_jerk_native: bad m, r or c0");
+    const char *names[4] = {"g0", "g1", "g2", "dv"};
+    Py_ssize_t sizes[4] = {m * r, m * r, m * (r - c0), m + 1};
+    for (int i = 0; ok && i < 4; i++) ok = need(&in[i], sizes[i], 8, names[i]);
+    ok = ok && need(&out[0], m * r, 8, "out");
+    if (!ok) {
+        release(in, 4);
+        release(out, 1);
+        return NULL;
+    }
+    const double *g0 = in[0].buf.buf, *g1 = in[1].buf.buf, *g2 = in[2].buf.buf,
+                 *dv = in[3].buf.buf;
+    double *o = out[0].buf.buf;
+    Py_ssize_t rj = r - c0;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t k = 0; k < m; k++) {
+        double d0 = dv[k], d1 = dv[k + 1], d2 = k + 1 < m ? dv[k + 2] : 0.0;
+        const double *a = g0 + k * r, *b = g1 + k * r, *c = g2 + k * rj;
+        double *ok_ = o + k * r;
+        for (Py_ssize_t j = 0; j < c0; j++) ok_[j] = a[j] * d0 + b[j] * d1;
+        for (Py_ssize_t j = 0; j < rj; j++)
+            ok_[c0 + j] = (a[c0 + j] * d0 + b[c0 + j] * d1) + c[j] * d2;
+    }
+    Py_END_ALLOW_THREADS
+    release(in, 4);
+    release(out, 1);
+    Py_RETURN_NONE;
+}
+
+/* rows_band(sig, curv, g0, g1, h00, h11, g2, hs, c0, m, r, ab): Jᵀ Σ J + Σ (z_U − z_L) ∇²r of
+ * the rows added to the Newton matrix ab (3, N) (LAPACK lower band storage), in
+ * _rows_band's order of additions; hs (6, M) the jerk rows' dual-weighted Hessian sum
+ * (JerkBlock.hessian_sum of curv's jerk columns), h00, h11 (M, c0) the limit rows'. */
+static PyObject *rows_band(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_ssize_t c0, m, r;
+    Buf in[8] = {0}, out[1] = {0};
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*nnnw*", &in[0].buf, &in[1].buf, &in[2].buf,
+                          &in[3].buf, &in[4].buf, &in[5].buf, &in[6].buf, &in[7].buf, &c0, &m,
+                          &r, &out[0].buf))
+        return NULL;
+    for (int i = 0; i < 8; i++) in[i].held = 1;
+    out[0].held = 1;
+    int ok = m >= 1 && c0 >= 0 && r >= c0;
+    if (!ok) PyErr_SetString(PyExc_ValueError, "_jerk_native: bad m, r or c0");
+    const char *names[8] = {"sig", "curv", "g0", "g1", "h00", "h11", "g2", "hs"};
+    Py_ssize_t sizes[8] = {m * r, m * r, m * r, m * r, m * c0, m * c0, m * (r - c0), 6 * m};
+    for (int i = 0; ok && i < 8; i++) ok = need(&in[i], sizes[i], 8, names[i]);
+    ok = ok && need(&out[0], 3 * (m + 1), 8, "ab");
+    double *scr = ok ? PyMem_RawMalloc((size_t)(8 * m) * sizeof(double)) : NULL;
+    if (ok && scr == NULL) {
+        PyErr_NoMemory();
+        ok = 0;
+    }
+    if (!ok) {
+        release(in, 8);
+        release(out, 1);
+        return NULL;
+    }
+    const double *sig = in[0].buf.buf, *curv = in[1].buf.buf, *g0 = in[2].buf.buf,
+                 *g1 = in[3].buf.buf, *h00 = in[4].buf.buf, *h11 = in[5].buf.buf,
+                 *g2 = in[6].buf.buf, *hs = in[7].buf.buf;
+    double *ab = out[0].buf.buf;
+    Py_ssize_t rj = r - c0, n = m + 1;
+    double *a00 = scr, *a01 = a00 + m, *a11 = a01 + m, *c00 = a11 + m, *c11 = c00 + m,
+           *t02 = c11 + m, *t12 = t02 + m, *t22 = t12 + m;
+    double *ab0 = ab, *ab1 = ab + n, *ab2 = ab + 2 * n;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t k = 0; k < m; k++) {
+        const double *sk = sig + k * r, *ck = curv + k * r, *x = g0 + k * r, *y = g1 + k * r;
+        const double *hx = h00 + k * c0, *hy = h11 + k * c0, *z = g2 + k * rj;
+        double s00 = 0.0, s01 = 0.0, s11 = 0.0, q00 = 0.0, q11 = 0.0;
+        for (Py_ssize_t j = 0; j < r; j++) {
+            double sg0 = sk[j] * x[j];
+            s00 = s00 + sg0 * x[j];
+            s01 = s01 + sg0 * y[j];
+            s11 = s11 + sk[j] * (y[j] * y[j]);
+        }
+        for (Py_ssize_t j = 0; j < c0; j++) {
+            q00 = q00 + ck[j] * hx[j];
+            q11 = q11 + ck[j] * hy[j];
+        }
+        double s02 = 0.0, s12 = 0.0, s22 = 0.0;
+        for (Py_ssize_t j = 0; j < rj; j++) {
+            double sg2 = sk[c0 + j] * z[j];
+            s02 = s02 + sg2 * x[c0 + j];
+            s12 = s12 + sg2 * y[c0 + j];
+            s22 = s22 + sg2 * z[j];
+        }
+        a00[k] = s00;
+        a01[k] = s01;
+        a11[k] = s11;
+        c00[k] = q00;
+        c11[k] = q11;
+        t02[k] = s02 + hs[2 * m + k];
+        t12[k] = s12 + hs[4 * m + k];
+        t22[k] = s22 + hs[5 * m + k];
+    }
+    /* band.add_intervals(a00, a01, a11); add_intervals(c00, 0, c11);
+     * add_intervals(hs00, hs01, hs11); then the third-node entries */
+    for (Py_ssize_t k = 0; k < m; k++) ab0[k] = ab0[k] + a00[k];
+    for (Py_ssize_t k = 0; k < m; k++) ab0[k + 1] = ab0[k + 1] + a11[k];
+    for (Py_ssize_t k = 0; k < m; k++) ab1[k] = ab1[k] + a01[k];
+    for (Py_ssize_t k = 0; k < m; k++) ab0[k] = ab0[k] + c00[k];
+    for (Py_ssize_t k = 0; k < m; k++) ab0[k + 1] = ab0[k + 1] + c11[k];
+    for (Py_ssize_t k = 0; k < m; k++) ab1[k] = ab1[k] + 0.0;
+    for (Py_ssize_t k = 0; k < m; k++) ab0[k] = ab0[k] + hs[k];
+    for (Py_ssize_t k = 0; k < m; k++) ab0[k + 1] = ab0[k + 1] + hs[3 * m + k];
+    for (Py_ssize_t k = 0; k < m; k++) ab1[k] = ab1[k] + hs[m + k];
+    for (Py_ssize_t k = 0; k + 1 < m; k++) ab2[k] = ab2[k] + t02[k];
+    for (Py_ssize_t k = 0; k + 1 < m; k++) ab1[k + 1] = ab1[k + 1] + t12[k];
+    for (Py_ssize_t k = 0; k + 1 < m; k++) ab0[k + 2] = ab0[k + 2] + t22[k];
+    Py_END_ALLOW_THREADS
+    PyMem_RawFree(scr);
+    release(in, 8);
+    release(out, 1);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"rows", rows, METH_VARARGS, "The jerk rows' values (and gradients) at b."},
     {"hessian", hessian, METH_VARARGS, "Σ_r w_r ∇²r_r per anchor from the aggregated rows."},
+    {"rows_t", rows_t, METH_VARARGS, "Jᵀ w of the row block with its jerk tail."},
+    {"rows_jv", rows_jv, METH_VARARGS, "J dv of the row block with its jerk tail."},
+    {"rows_band", rows_band, METH_VARARGS, "The row block's part of the Newton matrix."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -55,6 +55,7 @@ from scipy.linalg import LinAlgError, eigvals_banded
 from scipy.linalg.lapack import dgbtrf, dgbtrs, dpbtrf, dpbtrs
 
 from joulepath.timelaw.problem import Problem
+from joulepath.timelaw.solvers import _banded_jerk
 from joulepath.timelaw.solvers._banded_eval import Q as Q
 from joulepath.timelaw.solvers._banded_eval import Structure as Structure
 from joulepath.timelaw.solvers._banded_eval import Unsupported as Unsupported
@@ -666,10 +667,33 @@ def _rsum(a: np.ndarray) -> np.ndarray:
     return np.asarray(a @ np.ones(a.shape[-1]))
 
 
+#: The row block's Newton kernels (Jᵀw, J dv, the band) compiled where jerk rows are
+#: written and ``_banded_jerk.NATIVE`` is there (bench/bench_jerk_native.py switches it).
+NATIVE_ROWS = True
+
+
+def _native_rows() -> Any:
+    """The compiled kernels for the row block with a jerk tail, or None."""
+    return _banded_jerk.NATIVE if NATIVE_ROWS else None
+
+
+def _c(a: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """A C-contiguous float64 array of a (broadcast to ``shape`` first), for the kernels."""
+    if shape is not None:
+        a = np.broadcast_to(a, shape)
+    return np.ascontiguousarray(a, dtype=float)
+
+
 def _rows_t(n: int, rows: Q, w: np.ndarray, tail: _JerkTail | None) -> np.ndarray:
     """Jᵀ w of the limit rows for weights w (M, R), (N,)."""
     if tail is None:
         return _grad(n, (w * rows.g0).sum(axis=1), (w * rows.g1).sum(axis=1))
+    native = _native_rows()
+    if native is not None:
+        m, r = w.shape
+        out = np.empty(n)
+        native.rows_t(_c(w), _c(rows.g0), _c(rows.g1), _c(tail.g2), tail.c0, m, r, out)
+        return out
     out = _grad(n, _rsum(w * rows.g0), _rsum(w * rows.g1))
     out[2:] += _rsum(w[:, tail.c0:] * tail.g2)[:-1]
     return out
@@ -677,6 +701,12 @@ def _rows_t(n: int, rows: Q, w: np.ndarray, tail: _JerkTail | None) -> np.ndarra
 
 def _rows_jv(rows: Q, dv: np.ndarray, tail: _JerkTail | None) -> np.ndarray:
     """J dv of the limit rows for a step dv (N,), (M, R)."""
+    native = _native_rows()
+    if tail is not None and native is not None:
+        m, r = np.shape(rows.f)
+        out = np.empty((m, r))
+        native.rows_jv(_c(rows.g0), _c(rows.g1), _c(tail.g2), _c(dv), tail.c0, m, r, out)
+        return out
     jd = rows.g0 * dv[:-1, None] + rows.g1 * dv[1:, None]
     if tail is not None:
         d2 = np.zeros(dv.shape[0] - 1)
@@ -697,6 +727,14 @@ def _rows_band(band: _Band, rows: Q, sig_sum: np.ndarray, curv: np.ndarray,
                            (curv * rows.h11).sum(axis=1))
         return
     c0 = tail.c0
+    native = _native_rows()
+    if native is not None and tail.block.r:
+        m, r = sig_sum.shape
+        hs = tail.block._native_hessian(tail.b, curv[:, c0:])
+        native.rows_band(_c(sig_sum), _c(curv), _c(rows.g0), _c(rows.g1),
+                         _c(rows.h00, (m, c0)), _c(rows.h11, (m, c0)), _c(tail.g2), hs, c0,
+                         m, r, band.ab)
+        return
     sg0 = sig_sum * rows.g0
     band.add_intervals(_rsum(sg0 * rows.g0), _rsum(sg0 * rows.g1),
                        _rsum(sig_sum * rows.g1**2))
