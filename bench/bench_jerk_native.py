@@ -8,7 +8,9 @@ the robot's jerk limits. Two tables, both paths in one run, medians:
 * the whole solves with verification — time-optimal with jerk, energy-optimal with jerk
   at T = 1.25 T_min(jerk) — alternated NumPy / compiled, CPU time of the process, with
   toppra's raw TOPP-RA timed in the same run for the ratios of issue 17. The answers
-  must be the same bits (the kernels do NumPy's operations in its order).
+  agree to round-off: the kernels of the jerk block do NumPy's operations in its order
+  (the same bits), the row block's band sums left to right where NumPy calls BLAS, so
+  the plans move by ~1e-14 relative; the table prints the largest relative difference.
 
 Writes bench/results/bench_jerk_native.json.
 
@@ -77,7 +79,7 @@ def solves(n: int, rounds: int) -> dict[str, Any]:
     cases = {"time-optimal with jerk": lambda: time_optimal.solve(free),
              "energy-optimal with jerk, 1.25 T_min": lambda: energy_optimal.solve(fixed)}
     cpu: dict[tuple[str, str], list[float]] = {}
-    answers: dict[tuple[str, str], set[str]] = {}
+    answers: dict[tuple[str, str], set[float]] = {}
     tp: list[float] = []
     for _ in range(rounds):
         t0 = time.process_time()
@@ -90,7 +92,7 @@ def solves(n: int, rounds: int) -> dict[str, Any]:
                 sol = fn()
                 cpu.setdefault((case, label), []).append(time.process_time() - t0)
                 value = sol.cycle_time if case.startswith("time") else sol.energy
-                answers.setdefault((case, label), set()).add(repr(value))
+                answers.setdefault((case, label), set()).add(float(value))
         _banded_jerk.NATIVE = NATIVE
     t_tp = statistics.median(tp)
     print(f"\ntoppra raw (v + a, no jerk): {t_tp * 1e3:.1f} ms CPU (median of {rounds})")
@@ -98,15 +100,16 @@ def solves(n: int, rounds: int) -> dict[str, Any]:
                            "T_min_s": t_min, "cases": []}
     for case in cases:
         med = {lab: statistics.median(cpu[(case, lab)]) for lab in ("numpy", "native")}
-        same = answers[(case, "numpy")] == answers[(case, "native")]
+        values = answers[(case, "numpy")] | answers[(case, "native")]
+        rel = (max(values) - min(values)) / min(values)
         out["cases"].append({"case": case, **{f"{lab}_cpu_s": med[lab] for lab in med},
                              **{f"{lab}_cpu_s_all": cpu[(case, lab)] for lab in med},
                              "answers": {lab: sorted(answers[(case, lab)]) for lab in med},
-                             "same_bits": same, "speed_up": med["numpy"] / med["native"],
+                             "relative_difference": rel, "speed_up": med["numpy"] / med["native"],
                              "native_over_toppra_raw": med["native"] / t_tp})
         print(f"{case:40} numpy {med['numpy']:.3f} s  compiled {med['native']:.3f} s  "
               f"×{med['numpy'] / med['native']:.2f}  ({med['native'] / t_tp:.1f}× toppra raw)"
-              f"  same answer: {same} {sorted(answers[(case, 'native')])}", flush=True)
+              f"  answers apart by {rel:.1e} (relative)", flush=True)
     return out
 
 
