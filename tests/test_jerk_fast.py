@@ -64,7 +64,9 @@ def test_jerk_block_is_jerk_rows_with_exact_derivatives(circle: Problem, boundar
                                        enumerate(block.kinds) if key[1] == j]))
         want = np.sort(np.concatenate([np.asarray(r.expr) / r.bound for r in rows
                                        if r.joint == j]))
-        np.testing.assert_allclose(mine, want, rtol=1e-12, atol=1e-12)
+        # the same formula in another order: round-off of the row's largest terms
+        np.testing.assert_allclose(mine, want, rtol=1e-12,
+                                   atol=1e-14 * float(np.max(np.abs(want))))
     # derivatives in b = v² by central differences, at an inner anchor
     b = v**2
     ev = block.evaluate(b)
@@ -296,3 +298,58 @@ def test_the_plain_jerk_rows_already_meet_the_sampled_check() -> None:
     ver = verify(p, profile)
     assert ver.passed, ver.violations
     assert float(np.max(ver.utilisation["jerk"])) > 0.99  # the jerk limits bind
+
+
+@pytest.mark.parametrize("n", [60, 240])
+def test_node_rates_are_the_trajectorys_rate_of_acceleration_at_the_interval_ends(
+        n: int) -> None:
+    # Oracle: q̈(t) = q'(s) s̈ + q''(s) ṡ² of the executed law (Profile.state_at, exact
+    # constant s̈ per interval) on the path's C² quintic interpolant, differentiated by a
+    # central difference just inside each end of the first and the last interval, which
+    # start and end at rest. There the 3 q'' ṡ a term dominates (a is large), and
+    # node_rates agrees within a few per cent (its third derivative is the interval's
+    # difference quotient of q''; mid-path, where ṡ³ q''' dominates, the interpolant's
+    # own q''' varies by 3x inside an interval at N = 60, so no such check is made
+    # there); the secant Δq̈/Δt, which the rows used before, misses the moving end by
+    # about half (the rate there is twice the secant).
+    from joulepath.timelaw.jerk import node_rates
+
+    robot = irb1600(simplified=True)
+    c = Circle(center=(0.60, 0.0, 0.13), radius=0.15, start=(0.75, 0.0, 0.13))
+    jp = JointPath.from_cartesian(robot, c, n=n)
+    v = 0.2 + 0.05 * np.sin(np.linspace(0.0, 3.0, n))
+    v[[0, -1]] = 0.0
+    prof = Profile(jp.s, v**2)
+    ds = np.diff(jp.s)
+    b = v**2
+    a = (b[1:] - b[:-1]) / (2.0 * ds)
+    times = prof.times
+
+    def rate(t: float) -> np.ndarray:
+        h = 1e-6 * (times[1] - times[0])
+        s, sd, sdd = prof.state_at(np.array([t - h, t + h]))
+        _, dq, ddq = jp.interpolate(s)
+        qdd = dq * sdd[:, None] + ddq * sd[:, None] ** 2
+        return np.asarray((qdd[1] - qdd[0]) / (2.0 * h))
+
+    tol = 0.05 if n == 60 else 0.015
+    for j in range(jp.dof):
+        start, end = node_rates(jp.ddq[:, j], a, b, v, ds)
+        acc_r = jp.dq[:-1, j] * a + jp.ddq[:-1, j] * b[:-1]
+        acc_l = jp.dq[1:, j] * a + jp.ddq[1:, j] * b[1:]
+        secant = (acc_l - acc_r) * (v[:-1] + v[1:]) / (2.0 * ds)
+        for k in (0, n - 2):
+            eps = 1e-3 * (times[k + 1] - times[k])
+            for resting, mine, t in ((k == 0, start[k], times[k] + eps),
+                                     (k == n - 2, end[k], times[k + 1] - eps)):
+                want = rate(t)[j]
+                if resting:
+                    # ṡ = 0 at the rest end: no rate (the oracle's ṡ(eps) ≈ 0)
+                    assert mine == 0.0
+                    assert abs(want) <= 1e-2 * max(abs(start[k]), abs(end[k]), 1e-9)
+                    continue
+                assert abs(mine - want) <= tol * abs(want) + 1e-9, (j, k, mine, want)
+        # the secant at the moving end of each rest interval: about half the rate
+        for k, moving in ((0, end[0]), (n - 2, start[n - 2])):
+            if abs(moving) > 1e-6:
+                assert abs(secant[k] - moving) >= 0.3 * abs(moving)

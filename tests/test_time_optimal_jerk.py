@@ -356,16 +356,21 @@ def _program_move(tmp_path: Any, name: str, n: int) -> Problem:
     return move.problem.with_(cycle_time=CycleTime.free())
 
 
+@pytest.mark.parametrize("one_sided", [False, True])
 def test_a_program_fly_by_is_answered_by_the_banded_stage_at_ipopts_minimum_time(
-        tmp_path: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+        tmp_path: Any, monkeypatch: pytest.MonkeyPatch, one_sided: bool) -> None:
     # pick_place_program's first fly-by (air0 + the kept process1, lo = hi on its 30
-    # nodes), parts of 30 points: from the uniform slow-down the first barrier level
-    # needs more than the solver's 25 iterations, the error falling all the way. The
-    # old budget (and the start clipped into the box alone) stagnated there and IPOPT
-    # answered. Oracle: IPOPT's post-pass from the same TOPP-RA profile (T within 1e-6
-    # or faster), the independent verification, the kept nodes exactly at their law.
+    # nodes), parts of 30 points: with the secant rows (one_sided False) the first
+    # barrier level needs more than the solver's 25 iterations from the uniform
+    # slow-down, the error falling all the way; the old budget (and the start clipped
+    # into the box alone) stagnated there and IPOPT answered. With the rates at the
+    # nodes (the default) the rows differ and the old settings converge too. Oracle in
+    # both: IPOPT's post-pass from the same TOPP-RA profile on the same rows (T within
+    # 1e-6 or faster), the independent verification, the kept nodes exactly at their law.
+    from joulepath.timelaw import jerk
     from joulepath.timelaw.methods import topp
 
+    monkeypatch.setattr(jerk, "ONE_SIDED_RATES", one_sided)
     pr = _program_move(tmp_path, "air0+process1", 30)
     box = pr.path_box
     assert box is not None
@@ -382,7 +387,8 @@ def test_a_program_fly_by_is_answered_by_the_banded_stage_at_ipopts_minimum_time
         m.setattr(_time_ipm, "MU_BUDGET", None)
         m.setattr(_time_ipm, "JOIN_START", False)
         old, old_info = _time_ipm.jerk_time_optimal(pr, plain.profile)
-    assert old is None and "25 iterations at mu" in old_info["jerk"]
+    if not one_sided:
+        assert old is None and "25 iterations at mu" in old_info["jerk"]
     fast, info = _time_ipm.jerk_time_optimal(pr, plain.profile)
     assert fast is not None, info["jerk"]
     ver = verify(pr, fast)

@@ -16,15 +16,18 @@ after a jump; with x = Δt_c / Δt (intervals of about one length) such a window
 either ⌊x⌋ or ⌊x⌋ + 1 jumps. So per joint and inner node k+1 (anchor interval k):
 
 * ``window_low``: |Δt_c r̄ + c_lo(x̄) j_{k+1}| ≤ J Δt_c and ``window_high``:
-  |Δt_c r̄ + c_hi(x̄) j_{k+1}| ≤ J Δt_c, with r̄ = (r_k + r_{k+1})/2 and x̄ the mean x of
-  the two intervals around the node, c_lo ≤ ⌊x⌋ and c_hi ≥ ⌊x⌋ + 1 continuous
+  |Δt_c r̄ + c_hi(x̄) j_{k+1}| ≤ J Δt_c, with r̄ the mean of the two intervals' rates
+  at node k+1 (:func:`node_rates`, :data:`ONE_SIDED_RATES`; before 2026-12-25 the mean
+  of their secants (r_k + r_{k+1})/2) and x̄ the mean x of the two intervals around the
+  node, c_lo ≤ ⌊x⌋ and c_hi ≥ ⌊x⌋ + 1 continuous
   (:func:`window_low`, :func:`window_high`); by convexity every count in between, so
   every window, is bounded. For intervals longer than Δt_c (x < 1) they are the
   interval row |r| ≤ J and the one-jump row |j + Δt_c r| ≤ J Δt_c; for short intervals
   (fine grids, fast motion: N = 1000 on the thesis circle at 1.25 T_min has x ≈ 3…4)
   they count the 3–5 jumps a window holds, which the rows before did not (they bounded
   |q̈⁺_{k+1} − q̈⁺_k| ≤ J Δt_k per interval and underestimated the samples by up to 1.7×);
-* ``interval``: the last interval's rate |r| ≤ J (no jump after it inside the path).
+* ``interval``: the last interval's rate |r| ≤ J (no jump after it inside the path;
+  where it ends at rest, its rate at the moving start).
 
 The model is exact where r and j are the same over the intervals a window spans (the
 pairing with the mean rate of the two intervals around the node keeps the error second
@@ -57,8 +60,8 @@ from joulepath.profile import Profile
 from joulepath.timelaw.problem import Problem
 from joulepath.trajectory import sample_trajectory
 
-__all__ = ["JerkRow", "jerk_rows", "jerk_utilisation", "sampled_jerk_ratio", "screen",
-           "tighten", "window_high", "window_low"]
+__all__ = ["JerkRow", "jerk_rows", "jerk_utilisation", "node_rates", "sampled_jerk_ratio",
+           "screen", "tighten", "window_high", "window_low"]
 
 #: Sampled jerk above this fraction of the limit triggers a tightening round: just
 #: inside what the verification accepts (1 + SAMPLE_TOL = 1.005), so that the safety net
@@ -69,6 +72,10 @@ TIGHTEN_ABOVE = 1.004
 TIGHTEN_TARGET = 0.99
 #: Most tightening rounds (NLP re-solves) a method spends on the sampled jerk.
 ROUNDS = 8
+#: The window rows and a rest end's interval row take each interval's rate of q̈ at
+#: the node (:func:`node_rates`) instead of its secant over the interval (False: the
+#: secant, the rows before 2026-12-25; bench/bench_jerk_rates.py compares the two).
+ONE_SIDED_RATES = True
 
 
 @dataclass(frozen=True)
@@ -136,11 +143,17 @@ def jerk_rows(problem: Problem, v: Any, jerk_max: np.ndarray | None = None,
         if n == 2:
             rows.append(JerkRow("interval", j, rate, lim[:-1], nodes[:-1]))
         else:
+            start, end = node_rates(ddq, a, b, v, ds, const)
             # the last interval has no jump after it inside the path: its rate alone
-            rows.append(JerkRow("interval", j, rate[-1:], lim[-2:-1], nodes[-2:-1]))
+            # (at a rest end its largest one, at the moving start)
+            last = start[-1:] if ONE_SIDED_RATES and problem.boundary == "rest" \
+                else rate[-1:]
+            rows.append(JerkRow("interval", j, last, lim[-2:-1], nodes[-2:-1]))
             jump = acc_r[1:] - acc_l[:-1]                            # j_{k+1}, k = 0..N−3
-            # Δt_c times the mean rate of the two intervals around node k+1
-            d_rate = 0.5 * dt_c * (rate[:-1] + rate[1:])
+            # Δt_c times the mean rate of the two intervals around node k+1: each
+            # interval's rate at that node (ONE_SIDED_RATES), else its secant
+            d_rate = 0.5 * dt_c * ((end[:-1] + start[1:]) if ONE_SIDED_RATES
+                                   else (rate[:-1] + rate[1:]))
             x_mid = 0.5 * (x[:-1] + x[1:])
             pair = np.minimum(np.minimum(lim[:-2], lim[1:-1]), lim[2:]) * dt_c
             rows.append(JerkRow("window_low", j, d_rate + window_low(x_mid) * jump, pair,
@@ -152,6 +165,37 @@ def jerk_rows(problem: Problem, v: Any, jerk_max: np.ndarray | None = None,
                 [acc_r[0], acc_l[-1]])
             rows.append(JerkRow("rest", j, ends, lim[[0, -1]] * dt_c, np.array([0, n - 1])))
     return rows
+
+
+def node_rates(ddq: np.ndarray, a: Any, b: Any, v: Any, ds: np.ndarray,
+               const: Any = np.asarray) -> tuple[Any, Any]:
+    r"""The rate of q̈ at the start and at the end of every interval, (N − 1,) each.
+
+    Inside interval k the path acceleration a_k is constant, so
+    d q̈/dt = ṡ (3 q'' a_k + q''' ṡ²): at the ends
+
+        ṡ_k (3 q''_k a_k + q'''_k b_k),   ṡ_{k+1} (3 q''_{k+1} a_k + q'''_k b_{k+1}),
+
+    with q'''_k = (q''_{k+1} − q''_k)/Δs_k. Where speed and curvature change little
+    along an interval both are its secant Δq̈_k/Δt_k; in an interval that starts or ends
+    at rest the moving end's rate is at least twice the secant (the q''ṡ² term is
+    quadratic in time there), and where q'' changes fast along the path the ends differ
+    from the secant by the q''' term. The secant rows missed both: on COPP's 7-DOF suite
+    case 0 the first and last intervals sampled 2.0–2.5× the limit and the tightening
+    rounds slowed the law by 3.7 % (docs/jerk.md, "Rates at the nodes").
+
+    Args:
+        ddq: q'' of one joint at the nodes, (N,).
+        a: path acceleration per interval, (N − 1,) (numpy or CasADi).
+        b: ṡ² at the nodes, (N,).
+        v: ṡ at the nodes, (N,).
+        ds: interval lengths, (N − 1,) [m].
+        const: how a numpy constant enters the arithmetic (``ca.DM`` for CasADi).
+    """
+    d3 = np.diff(ddq, axis=0) / ds.reshape((-1,) + (1,) * (np.ndim(ddq) - 1))
+    start = v[:-1] * (const(3.0 * ddq[:-1]) * a + const(d3) * b[:-1])
+    end = v[1:] * (const(3.0 * ddq[1:]) * a + const(d3) * b[1:])
+    return start, end
 
 
 def window_low(x: Any, symbolic: bool = False) -> Any:

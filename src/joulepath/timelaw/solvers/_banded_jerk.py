@@ -10,15 +10,19 @@ written in u = (b_k, b_{k+1}, b_{k+2}), w = √u as
     r = \big((P·u)(S·w) + (P_2·u)(S_2·w) + (L·u)\, G(Δt_c\, S_x·w)\big) / J_{row},
 
 with three coefficients per vector: the accelerations q̈⁺_k = q'_k a_k + q''_k b_k and
-q̈⁻_{k+1} = q'_{k+1} a_k + q''_{k+1} b_{k+1} are linear in b (P, P_2, L), the inverse
-interval times 1/Δt_k = (ṡ_k + ṡ_{k+1})/(2Δs_k) linear in √b (S, S_2, S_x), and G is the
-jump count of the family. Per joint the families are
+q̈⁻_{k+1} = q'_{k+1} a_k + q''_{k+1} b_{k+1} are linear in b (L), and so are the rates'
+factors 3 q'' a + q''' b (P, P_2; :func:`~joulepath.timelaw.jerk.node_rates`), the speed
+ṡ_{k+1} they multiply and the inverse interval times 1/Δt_k = (ṡ_k + ṡ_{k+1})/(2Δs_k)
+linear in √b (S, S_2; S_x), and G is the jump count of the family. Per joint the
+families are
 
 * ``window_low`` / ``window_high`` (node k+1, anchors k = 0 … M−2): P·u S·w + P_2·u S_2·w
-  = Δt_c (r_k + r_{k+1})/2, L·u = the jump j_{k+1}, G = c_lo or c_hi
+  = Δt_c times the mean of the two intervals' rates at node k+1 (with
+  ``jerk.ONE_SIDED_RATES`` off: their secants, S = 1/Δt), L·u = the jump j_{k+1}, G = c_lo or c_hi
   (:func:`~joulepath.timelaw.jerk.window_low`, :func:`~joulepath.timelaw.jerk.window_high`)
   of x̄ = Δt_c (1/Δt_k + 1/Δt_{k+1})/2; at the last anchor ``window_low``'s column holds
-  the last interval's rate r_{M−1} (the family ``interval`` of jerk_rows);
+  the last interval's rate (the family ``interval`` of jerk_rows: the secant r_{M−1},
+  at a rest end the rate at its start);
 * ``rest`` (rest to rest only; anchors 0 and M−1): L = q̈⁺_0 and q̈⁻_N, G = 1.
 
 A family with fewer anchors than M is padded with zero rows (value 0 within |r| ≤ 1, so
@@ -46,6 +50,8 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from joulepath.timelaw import jerk
 
 if TYPE_CHECKING:
     from joulepath.timelaw.problem import Problem
@@ -162,6 +168,16 @@ class JerkBlock:
         s_k[0], s_k[1] = inv, inv
         s_k1 = np.zeros((3, m))
         s_k1[1, :-1], s_k1[2, :-1] = inv[1:], inv[1:]
+        # the rates' speed factors S, S_2: the secants' 1/Δt (as x̄ keeps them), or with
+        # each interval's rate at node k+1 (jerk.node_rates) ṡ_{k+1} for both, and the last
+        # interval's rate at its start (ṡ_{M−1}) where the path ends at rest
+        one_sided = jerk.ONE_SIDED_RATES and m > 1
+        rest = problem.boundary == "rest"
+        r_k, r_k1 = s_k, s_k1
+        if one_sided:
+            r_k, r_k1 = np.zeros((3, m)), np.zeros((3, m))
+            r_k[1], r_k1[1, :-1] = 1.0, 1.0
+            r_k[:, -1] = (1.0, 0.0, 0.0) if rest else s_k[:, -1]
         codes: list[int] = []
         real: list[np.ndarray] = []
         last = np.zeros(m, dtype=bool)
@@ -186,13 +202,30 @@ class JerkBlock:
             pair = np.concatenate([np.minimum(np.minimum(lim[:-2], lim[1:-1]), lim[2:]),
                                    [1.0]]) * dt_c
             rate_k = (acc_l - acc_r) * np.where(pad, 0.5 * dt_c, 1.0)
+            rate_k1 = 0.5 * dt_c * (acc_l1 - acc_r1) * pad
+            if one_sided:
+                # P of ṡ_{k+1}(3 q''_{k+1} a_k + q'''_k b_{k+1}) and of ṡ_{k+1}(3 q''_{k+1}
+                # a_{k+1} + q'''_{k+1} b_{k+1}) over anchor k's nodes (jerk.node_rates)
+                d3 = np.diff(ddq) / ds
+                end = np.zeros((3, m))
+                end[0], end[1] = -3.0 * ddq[1:] * inv, 3.0 * ddq[1:] * inv + d3
+                start1 = np.zeros((3, m))
+                start1[1, :-1] = -3.0 * ddq[1:-1] * inv[1:] + d3[1:]
+                start1[2, :-1] = 3.0 * ddq[1:-1] * inv[1:]
+                last_col = acc_l[:, -1] - acc_r[:, -1]
+                if rest:
+                    last_col = np.array([-3.0 * ddq[-2] * inv[-1] + d3[-1],
+                                         3.0 * ddq[-2] * inv[-1], 0.0])
+                rate_k = 0.5 * dt_c * end * pad
+                rate_k[:, -1] = last_col
+                rate_k1 = 0.5 * dt_c * start1 * pad
             # window_low; at the last anchor the last interval's rate (kind interval)
             for kind, code in (("window_low", 1), ("window_high", 2)):
                 if kind == "window_high" and n <= 2:
                     continue
                 cols_l.append(jump)
                 cols_p.append(rate_k if kind == "window_low" else rate_k * pad)
-                cols_p2.append(0.5 * dt_c * (acc_l1 - acc_r1) * pad)
+                cols_p2.append(rate_k1)
                 bounds.append(np.where(pad, pair, lim[:-1] if kind == "window_low" else big))
                 self.kinds.append((kind, j))
                 codes.append(code)
@@ -222,8 +255,8 @@ class JerkBlock:
         # family without a rate term has P = P_2 = 0, so its S does not matter), so they
         # are kept as (3, M, 1) and every S·w is an (M, 1) vector: bench/SOLVER_NOTES.md
         # (ipmspeed) — the jerk rows were a third of an iteration's work at N = 1000.
-        self.sc = s_k[..., None]
-        self.sc2 = s_k1[..., None]
+        self.sc = r_k[..., None]
+        self.sc2 = r_k1[..., None]
         if r:
             bnd = np.stack(bounds, axis=1)  # (M, R)
             self.lc = np.stack(cols_l, axis=2) / bnd  # (3, M, R)
@@ -236,8 +269,8 @@ class JerkBlock:
         # the jump count's argument x = Δt_c σ_x, σ_x = the mean of 1/Δt_k and 1/Δt_{k+1}
         # where a second interval exists (the window rows), else 1/Δt_k; the same for
         # every column whose jump count depends on it (codes 1, 2), (3, M, 1)
-        two = (self.sc2 != 0).any(axis=0, keepdims=True)
-        self.sx = np.where(two, 0.5 * (self.sc + self.sc2), self.sc)
+        two = (s_k1 != 0).any(axis=0, keepdims=True)[..., None]
+        self.sx = np.where(two, 0.5 * (s_k + s_k1)[..., None], s_k[..., None])
         self.dt_c = dt_c
         #: per column the jump count's code (0: c = 1; see :func:`_counts`), (R,)
         self.codes = np.array(codes, dtype=int)

@@ -210,7 +210,13 @@ class ScaledJerkRows:
         acc_l = jp.dq[1:] * a[:, None] + jp.ddq[1:] * b[1:, None]
         rate = (acc_l - acc_r) * inv_dt[:, None]
         jump = acc_r[1:] - acc_l[:-1]
-        d_rate = 0.5 * dt_c * (rate[:-1] + rate[1:])
+        if jerk.ONE_SIDED_RATES and jp.n > 2:
+            start, end = jerk.node_rates(jp.ddq, a[:, None], b[:, None], v[:, None], ds)
+            d_rate = 0.5 * dt_c * (end[:-1] + start[1:])
+            if problem.boundary == "rest":
+                rate = np.vstack([rate[:-1], start[-1:]])  # the interval row's
+        else:
+            d_rate = 0.5 * dt_c * (rate[:-1] + rate[1:])
         x_mid = 0.5 * (x[:-1] + x[1:])
         parts: dict[str, list[tuple[np.ndarray, ...]]] = {
             "interval": [], "window_low": [], "window_high": [], "rest": []}
