@@ -19,6 +19,7 @@ from joulepath.path import Circle, ConstantOrientation
 from joulepath.robot import Robot
 from joulepath.robots import irb1600
 from joulepath.run import RunResult, example_result
+from joulepath.timelaw import Problem
 
 
 @pytest.fixture(scope="session")
@@ -48,6 +49,14 @@ def irb3() -> Robot:
 @pytest.fixture(scope="session")
 def thesis_circle() -> Circle:
     return Circle(center=THESIS_CENTER, radius=0.15, start=THESIS_START)
+
+
+@pytest.fixture(scope="session")
+def jerk_circle(irb3: Robot, thesis_joint_path: Callable[[int], JointPath]) -> Problem:
+    """The thesis circle on the 3-DOF IRB 1600 at N = 40, cyclic, δ = 0.01 m/s, with the
+    robot's jerk estimates (the jerk tests' small problem; immutable, shared)."""
+    return Problem.from_path(irb3, thesis_joint_path(40), boundary="cyclic",
+                             min_speed=0.01, jerk_max=irb3.limits.jerk)
 
 
 @pytest.fixture(scope="session")

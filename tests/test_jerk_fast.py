@@ -34,12 +34,8 @@ from joulepath.timelaw.verify import verify
 
 
 @pytest.fixture(scope="module")
-def circle() -> Problem:
-    robot = irb1600(simplified=True)
-    c = Circle(center=(0.60, 0.0, 0.13), radius=0.15, start=(0.75, 0.0, 0.13))
-    jp = JointPath.from_cartesian(robot, c, n=40)
-    return Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
-                             jerk_max=robot.limits.jerk)
+def circle(jerk_circle: Problem) -> Problem:
+    return jerk_circle
 
 
 @pytest.mark.parametrize(("boundary", "speed"), [("cyclic", 0.3), ("rest", 0.3),

@@ -20,9 +20,6 @@ from typing import Any
 import numpy as np
 import pytest
 
-from joulepath import JointPath
-from joulepath.path import Circle
-from joulepath.robots import irb1600
 from joulepath.timelaw import CycleTime, Problem
 from joulepath.timelaw.methods import energy_optimal, time_optimal
 from joulepath.timelaw.solvers import _banded_jerk, banded_ipm
@@ -34,12 +31,8 @@ needs_native = pytest.mark.skipif(NATIVE is None, reason="JOULEPATH_NO_NATIVE is
 
 
 @pytest.fixture(scope="module")
-def circle() -> Problem:
-    robot = irb1600(simplified=True)
-    c = Circle(center=(0.60, 0.0, 0.13), radius=0.15, start=(0.75, 0.0, 0.13))
-    jp = JointPath.from_cartesian(robot, c, n=40)
-    return Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
-                             jerk_max=robot.limits.jerk)
+def circle(jerk_circle: Problem) -> Problem:
+    return jerk_circle
 
 
 class _Switch:

@@ -105,12 +105,8 @@ def test_rest_to_rest_start_ramps_from_the_rests_near_the_double_s_time() -> Non
 
 
 @pytest.fixture(scope="module")
-def circle() -> Problem:
-    robot = irb1600(simplified=True)
-    c = Circle(center=(0.60, 0.0, 0.13), radius=0.15, start=(0.75, 0.0, 0.13))
-    jp = JointPath.from_cartesian(robot, c, n=40)
-    return Problem.from_path(robot, jp, boundary="cyclic", min_speed=0.01,
-                             jerk_max=robot.limits.jerk, cycle_time=CycleTime.free())
+def circle(jerk_circle: Problem) -> Problem:
+    return jerk_circle.with_(cycle_time=CycleTime.free())
 
 
 def test_default_method_matches_the_ipopt_post_pass(circle: Problem,
