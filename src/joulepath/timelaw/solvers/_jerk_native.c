@@ -347,27 +347,38 @@ static PyObject *hessian(PyObject *self, PyObject *args) {
  * run here left to right.
  */
 
+/* The arguments of rows_t and rows_jv: four inputs, c0, m, r, one output; their sizes
+ * checked (jv: rows_jv's layout, else rows_t's). Returns 0 with the exception set and
+ * every buffer released on bad input. */
+static int parse_rows(PyObject *args, Buf in[4], Buf out[1], Py_ssize_t *c0, Py_ssize_t *m,
+                      Py_ssize_t *r, int jv) {
+    if (!PyArg_ParseTuple(args, "y*y*y*y*nnnw*", &in[0].buf, &in[1].buf, &in[2].buf,
+                          &in[3].buf, c0, m, r, &out[0].buf))
+        return 0;
+    for (int i = 0; i < 4; i++) in[i].held = 1;
+    out[0].held = 1;
+    Py_ssize_t mm = *m, rr = *r, cc = *c0;
+    int ok = mm >= 1 && cc >= 0 && rr >= cc;
+    if (!ok) PyErr_SetString(PyExc_ValueError, "_jerk_native: bad m, r or c0");
+    const char *names_t[4] = {"w", "g0", "g1", "g2"}, *names_jv[4] = {"g0", "g1", "g2", "dv"};
+    Py_ssize_t sizes_t[4] = {mm * rr, mm * rr, mm * rr, mm * (rr - cc)},
+               sizes_jv[4] = {mm * rr, mm * rr, mm * (rr - cc), mm + 1};
+    for (int i = 0; ok && i < 4; i++)
+        ok = need(&in[i], jv ? sizes_jv[i] : sizes_t[i], 8, jv ? names_jv[i] : names_t[i]);
+    ok = ok && need(&out[0], jv ? mm * rr : mm + 1, 8, "out");
+    if (!ok) {
+        release(in, 4);
+        release(out, 1);
+    }
+    return ok;
+}
+
 /* rows_t(w, g0, g1, g2, c0, m, r, out): out (N,) = Jᵀ w. */
 static PyObject *rows_t(PyObject *self, PyObject *args) {
     (void)self;
     Py_ssize_t c0, m, r;
     Buf in[4] = {0}, out[1] = {0};
-    if (!PyArg_ParseTuple(args, "y*y*y*y*nnnw*", &in[0].buf, &in[1].buf, &in[2].buf,
-                          &in[3].buf, &c0, &m, &r, &out[0].buf))
-        return NULL;
-    for (int i = 0; i < 4; i++) in[i].held = 1;
-    out[0].held = 1;
-    int ok = m >= 1 && c0 >= 0 && r >= c0;
-    if (!ok) PyErr_SetString(PyExc_ValueError, "_jerk_native: bad m, r or c0");
-    const char *names[4] = {"w", "g0", "g1", "g2"};
-    Py_ssize_t sizes[4] = {m * r, m * r, m * r, m * (r - c0)};
-    for (int i = 0; ok && i < 4; i++) ok = need(&in[i], sizes[i], 8, names[i]);
-    ok = ok && need(&out[0], m + 1, 8, "out");
-    if (!ok) {
-        release(in, 4);
-        release(out, 1);
-        return NULL;
-    }
+    if (!parse_rows(args, in, out, &c0, &m, &r, 0)) return NULL;
     const double *w = in[0].buf.buf, *g0 = in[1].buf.buf, *g1 = in[2].buf.buf,
                  *g2 = in[3].buf.buf;
     double *o = out[0].buf.buf;
@@ -404,22 +415,7 @@ static PyObject *rows_jv(PyObject *self, PyObject *args) {
     (void)self;
     Py_ssize_t c0, m, r;
     Buf in[4] = {0}, out[1] = {0};
-    if (!PyArg_ParseTuple(args, "y*y*y*y*nnnw*", &in[0].buf, &in[1].buf, &in[2].buf,
-                          &in[3].buf, &c0, &m, &r, &out[0].buf))
-        return NULL;
-    for (int i = 0; i < 4; i++) in[i].held = 1;
-    out[0].held = 1;
-    int ok = m >= 1 && c0 >= 0 && r >= c0;
-    if (!ok) PyErr_SetString(PyExc_ValueError, "_jerk_native: bad m, r or c0");
-    const char *names[4] = {"g0", "g1", "g2", "dv"};
-    Py_ssize_t sizes[4] = {m * r, m * r, m * (r - c0), m + 1};
-    for (int i = 0; ok && i < 4; i++) ok = need(&in[i], sizes[i], 8, names[i]);
-    ok = ok && need(&out[0], m * r, 8, "out");
-    if (!ok) {
-        release(in, 4);
-        release(out, 1);
-        return NULL;
-    }
+    if (!parse_rows(args, in, out, &c0, &m, &r, 1)) return NULL;
     const double *g0 = in[0].buf.buf, *g1 = in[1].buf.buf, *g2 = in[2].buf.buf,
                  *dv = in[3].buf.buf;
     double *o = out[0].buf.buf;
