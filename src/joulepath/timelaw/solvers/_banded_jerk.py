@@ -113,6 +113,33 @@ def _counts(code: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     raise ValueError(f"unknown jump-count code {code}")
 
 
+def _node_rate_factors(ddq: np.ndarray, ds: np.ndarray, rest: bool
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """P and P_2 of the rates at the nodes (:func:`joulepath.timelaw.jerk.node_rates`).
+
+    Over anchor k's nodes (b_k, b_{k+1}, b_{k+2}), (3, M) each: the factor
+    3 q''_{k+1} a_k + q'''_k b_{k+1} of interval k's rate at its end, and
+    3 q''_{k+1} a_{k+1} + q'''_{k+1} b_{k+1} of interval k+1's at its start (both multiply
+    ṡ_{k+1}); with ``rest`` the last interval's factor at its start, (3,), else None.
+
+    Args:
+        ddq: one joint's q'' at the nodes, (N,).
+        ds: interval lengths, (M,) [m].
+        rest: whether the path ends at rest.
+    """
+    m = ds.shape[0]
+    inv = 0.5 / ds
+    d3 = np.diff(ddq) / ds
+    end = np.zeros((3, m))
+    end[0], end[1] = -3.0 * ddq[1:] * inv, 3.0 * ddq[1:] * inv + d3
+    start1 = np.zeros((3, m))
+    start1[1, :-1] = -3.0 * ddq[1:-1] * inv[1:] + d3[1:]
+    start1[2, :-1] = 3.0 * ddq[1:-1] * inv[1:]
+    last = (np.array([-3.0 * ddq[-2] * inv[-1] + d3[-1], 3.0 * ddq[-2] * inv[-1], 0.0])
+            if rest else None)
+    return end, start1, last
+
+
 def _column_view(a: np.ndarray) -> tuple[np.ndarray, int, int]:
     """(base, ld, off) of an (M, R) float64 array: a[k, j] = base.flat[k ld + off + j].
 
@@ -204,20 +231,9 @@ class JerkBlock:
             rate_k = (acc_l - acc_r) * np.where(pad, 0.5 * dt_c, 1.0)
             rate_k1 = 0.5 * dt_c * (acc_l1 - acc_r1) * pad
             if one_sided:
-                # P of ṡ_{k+1}(3 q''_{k+1} a_k + q'''_k b_{k+1}) and of ṡ_{k+1}(3 q''_{k+1}
-                # a_{k+1} + q'''_{k+1} b_{k+1}) over anchor k's nodes (jerk.node_rates)
-                d3 = np.diff(ddq) / ds
-                end = np.zeros((3, m))
-                end[0], end[1] = -3.0 * ddq[1:] * inv, 3.0 * ddq[1:] * inv + d3
-                start1 = np.zeros((3, m))
-                start1[1, :-1] = -3.0 * ddq[1:-1] * inv[1:] + d3[1:]
-                start1[2, :-1] = 3.0 * ddq[1:-1] * inv[1:]
-                last_col = acc_l[:, -1] - acc_r[:, -1]
-                if rest:
-                    last_col = np.array([-3.0 * ddq[-2] * inv[-1] + d3[-1],
-                                         3.0 * ddq[-2] * inv[-1], 0.0])
+                end, start1, last_col = _node_rate_factors(ddq, ds, rest)
                 rate_k = 0.5 * dt_c * end * pad
-                rate_k[:, -1] = last_col
+                rate_k[:, -1] = acc_l[:, -1] - acc_r[:, -1] if last_col is None else last_col
                 rate_k1 = 0.5 * dt_c * start1 * pad
             # window_low; at the last anchor the last interval's rate (kind interval)
             for kind, code in (("window_low", 1), ("window_high", 2)):
