@@ -178,6 +178,13 @@ TIME_OPTIMAL_START = True
 #: back to IPOPT instead.
 FLOOR_MU_MIN: float | None = 1e-10
 
+#: Where the screened rows' solve stops at its error floor and every row is written
+#: again, that solve ends at :data:`FLOOR_MU_MIN` at once (the floor retry's call)
+#: instead of first at the default μ_min, where it stopped at the same floor: 6-DOF
+#: thesis circle without jerk, N = 1000 at 1.05-2 T_min, one solve of 3-4 fewer
+#: (docs/benchmarks.md). False: the default solve, then the retry.
+FLOOR_WITH_EVERY_ROW = True
+
 #: In a Pareto front (a :class:`Reuse`), start a point at the stage that answered its
 #: neighbour when that was the floor retry (see :func:`_hinted`).
 USE_FLOOR_HINT = True
@@ -780,6 +787,7 @@ def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     out = _Attempt(structure=st)
     options: banded_ipm.Options | None = None
     retried = ""
+    floor_tried = False
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         while True:
             out.rounds += 1
@@ -820,35 +828,63 @@ def _attempt(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                     - st.limit_rows):
                 break
             st = banded_ipm.Structure(problem)  # every row, from the same start
+            if FLOOR_WITH_EVERY_ROW and not floor_tried and res is not None \
+                    and _at_floor(res):
+                # The screened solve stopped at its error floor, which is the |P| kinks'
+                # (FLOOR_MU_MIN), not the rows': every row's solve at the default μ_min
+                # would stop there too, so it ends at FLOOR_MU_MIN at once, as the
+                # floor retry after it would (the same call); only if that fails is the
+                # default solve tried (and then not retried).
+                floor_tried = True
+                retried += _floor_retry(problem, st, v0, lo, hi, smoothing, options, out)
+                if out.success:
+                    break
     assert out.res is not None
-    if (FLOOR_MU_MIN is not None and not out.res.success and out.res.state
-            and out.res.message == "converged to the acceptable tolerance only"):
-        # The error floor of an optimum on the kinks of |P| (see FLOOR_MU_MIN): solve
-        # again from the same start, the barrier ending at FLOOR_MU_MIN (a restart from
-        # the acceptable point re-initialises the binding rows' slacks at 1e-2, 1e-2 of
-        # primal infeasibility, and crawled: measured, not used).
-        fixed = problem.cycle_time.kind == "fixed"
-        base = options or (banded_ipm.FIRST_OPTIONS if fixed else banded_ipm.Options())
-        options = dataclasses.replace(base, mu_min=FLOOR_MU_MIN)
-        eq_options = dataclasses.replace(banded_ipm.EQUALITY_OPTIONS, mu_min=FLOOR_MU_MIN)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            try:
-                res2, senses = banded_ipm.solve_time_law(
-                    problem, out.structure or st, v0, lo, hi, smoothing=smoothing,
-                    options=options, equality_options=eq_options)
-                out.iterations += res2.iterations
-                out.ipm_time += res2.solve_time
-                out.rounds += 1
-                if res2.success:
-                    out.res, out.senses = res2, senses
-                    out.floor = (options, eq_options)
-                    retried += (f" (ended at mu_min {FLOOR_MU_MIN:g}: the error stayed at "
-                                f"its floor at the default mu_min)")
-            except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
-                retried += (f" (the mu_min {FLOOR_MU_MIN:g} retry failed: "
-                            f"{type(e).__name__}: {e})")
+    if not floor_tried and _at_floor(out.res):
+        retried += _floor_retry(problem, out.structure or st, v0, lo, hi, smoothing,
+                                options, out)
     out.message = f"{out.res.message}{retried}"
     return out
+
+
+def _at_floor(res: banded_ipm.Result) -> bool:
+    """Whether a solve stopped at its error floor (the acceptable tolerance only)."""
+    return (FLOOR_MU_MIN is not None and not res.success and bool(res.state)
+            and res.message == "converged to the acceptable tolerance only")
+
+
+def _floor_retry(problem: Problem, st: banded_ipm.Structure, v0: np.ndarray,
+                 lo: np.ndarray, hi: np.ndarray, smoothing: float,
+                 options: banded_ipm.Options | None, out: _Attempt) -> str:
+    """The solve from v0 with the barrier ending at :data:`FLOOR_MU_MIN` (see there).
+
+    The error floor of an optimum on the kinks of |P|: solved again from the same start
+    (a restart from the acceptable point re-initialises the binding rows' slacks at
+    1e-2, 1e-2 of primal infeasibility, and crawled: measured, not used). Its work is
+    counted in ``out``, and on success its result, structure and settings replace
+    ``out``'s. Returns what the attempt's message adds.
+    """
+    assert FLOOR_MU_MIN is not None
+    fixed = problem.cycle_time.kind == "fixed"
+    base = options or (banded_ipm.FIRST_OPTIONS if fixed else banded_ipm.Options())
+    floor_options = dataclasses.replace(base, mu_min=FLOOR_MU_MIN)
+    eq_options = dataclasses.replace(banded_ipm.EQUALITY_OPTIONS, mu_min=FLOOR_MU_MIN)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        try:
+            res, senses = banded_ipm.solve_time_law(
+                problem, st, v0, lo, hi, smoothing=smoothing, options=floor_options,
+                equality_options=eq_options)
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as e:
+            return f" (the mu_min {FLOOR_MU_MIN:g} retry failed: {type(e).__name__}: {e})"
+    out.iterations += res.iterations
+    out.ipm_time += res.solve_time
+    out.rounds += 1
+    if not res.success:
+        return ""
+    out.res, out.senses, out.structure = res, senses, st
+    out.floor = (floor_options, eq_options)
+    return (f" (ended at mu_min {FLOOR_MU_MIN:g}: the error stayed at its floor at the "
+            f"default mu_min)")
 
 
 def _hinted(problem: Problem, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
