@@ -333,16 +333,24 @@ def _cho_solve_banded(chol: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 
 
 def _bordered_solve(chol: np.ndarray, bmat: np.ndarray, dvals: np.ndarray, r1: np.ndarray,
-                    r2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                    r2: np.ndarray, kb_cache: list[np.ndarray] | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
     """Solve [[K, Bᵀ], [B, −D]] [x; w] = [r1; r2] for a banded K = L Lᵀ.
 
     The few bordering rows B (cycle time, cyclic boundary) go through their Schur
-    complement: two banded solves and one tiny dense one.
+    complement: two banded solves and one tiny dense one. ``kb_cache``: a list kept
+    with the factorisation; K⁻¹Bᵀ is solved once per factorisation and kept there
+    (the refinement and the corrector solve with the same K: the same bits).
     """
     x1 = _cho_solve_banded(chol, r1)
     if not bmat.shape[0]:
         return x1, np.zeros(0)
-    kb = _cho_solve_banded(chol, bmat.T)
+    if kb_cache:
+        kb = kb_cache[0]
+    else:
+        kb = _cho_solve_banded(chol, bmat.T)
+        if kb_cache is not None:
+            kb_cache.append(kb)
     schur = bmat @ kb + np.diag(dvals)
     w = np.linalg.solve(schur, bmat @ x1 - r2)
     return x1 - kb @ w, w
@@ -1245,16 +1253,19 @@ def _solve_rows(problem: Problem, structure: Structure, v0: np.ndarray, lo: np.n
             break
         delta_last = delta
 
+        kb_cache: list[np.ndarray] = []  # K⁻¹Bᵀ of this factorisation, once solved
+
         def kkt_solve(r1: np.ndarray, r2v: np.ndarray, chol: np.ndarray | None = chol,
                       ab: np.ndarray = ab, bmat: np.ndarray = bmat,
-                      dvals: list[float] = dvals, inertia: Any = inertia
+                      dvals: list[float] = dvals, inertia: Any = inertia,
+                      kb_cache: list[np.ndarray] = kb_cache
                       ) -> tuple[np.ndarray, np.ndarray]:
             d_arr = np.array(dvals)
 
             def once(q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                 if chol is None:
                     return inertia(q1, q2)
-                return _bordered_solve(chol, bmat, d_arr, q1, q2)
+                return _bordered_solve(chol, bmat, d_arr, q1, q2, kb_cache)
 
             return _refined(once, ab, bmat, d_arr, r1, r2v)
 
