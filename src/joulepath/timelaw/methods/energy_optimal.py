@@ -181,8 +181,9 @@ FLOOR_MU_MIN: float | None = 1e-10
 #: Where the screened rows' solve stops at its error floor and every row is written
 #: again, that solve ends at :data:`FLOOR_MU_MIN` at once (the floor retry's call)
 #: instead of first at the default μ_min, where it stopped at the same floor: 6-DOF
-#: thesis circle without jerk, N = 1000 at 1.05-2 T_min, one solve of 3-4 fewer
-#: (docs/benchmarks.md). False: the default solve, then the retry.
+#: thesis circle without jerk at 1.15-1.5 T_min (N = 250, 1000), one whole solve fewer,
+#: -35 … -41 % iterations, the same energies (bench/check_floor_every_row.py,
+#: docs/benchmarks.md). False: the default solve, then the retry.
 FLOOR_WITH_EVERY_ROW = True
 
 #: In a Pareto front (a :class:`Reuse`), start a point at the stage that answered its
