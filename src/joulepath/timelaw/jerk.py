@@ -61,7 +61,7 @@ from joulepath.timelaw.problem import Problem
 from joulepath.trajectory import sample_trajectory
 
 __all__ = ["JerkRow", "jerk_rows", "jerk_utilisation", "node_rates", "sampled_jerk_ratio",
-           "screen", "tighten", "window_high", "window_low"]
+           "screen", "tighten", "window_high", "window_low", "window_rates"]
 
 #: Sampled jerk above this fraction of the limit triggers a tightening round: just
 #: inside what the verification accepts (1 + SAMPLE_TOL = 1.005), so that the safety net
@@ -143,17 +143,13 @@ def jerk_rows(problem: Problem, v: Any, jerk_max: np.ndarray | None = None,
         if n == 2:
             rows.append(JerkRow("interval", j, rate, lim[:-1], nodes[:-1]))
         else:
-            start, end = node_rates(ddq, a, b, v, ds, const)
-            # the last interval has no jump after it inside the path: its rate alone
-            # (at a rest end its largest one, at the moving start)
-            last = start[-1:] if ONE_SIDED_RATES and problem.boundary == "rest" \
-                else rate[-1:]
+            # the last interval has no jump after it inside the path: its rate alone (at
+            # a rest end its largest one); the window rows take Δt_c times the mean rate
+            # of the two intervals around node k+1
+            last, d_rate = window_rates(ddq, a, b, v, ds, rate, dt_c,
+                                        problem.boundary == "rest", const)
             rows.append(JerkRow("interval", j, last, lim[-2:-1], nodes[-2:-1]))
             jump = acc_r[1:] - acc_l[:-1]                            # j_{k+1}, k = 0..N−3
-            # Δt_c times the mean rate of the two intervals around node k+1: each
-            # interval's rate at that node (ONE_SIDED_RATES), else its secant
-            d_rate = 0.5 * dt_c * ((end[:-1] + start[1:]) if ONE_SIDED_RATES
-                                   else (rate[:-1] + rate[1:]))
             x_mid = 0.5 * (x[:-1] + x[1:])
             pair = np.minimum(np.minimum(lim[:-2], lim[1:-1]), lim[2:]) * dt_c
             rows.append(JerkRow("window_low", j, d_rate + window_low(x_mid) * jump, pair,
@@ -196,6 +192,32 @@ def node_rates(ddq: np.ndarray, a: Any, b: Any, v: Any, ds: np.ndarray,
     start = v[:-1] * (const(3.0 * ddq[:-1]) * a + const(d3) * b[:-1])
     end = v[1:] * (const(3.0 * ddq[1:]) * a + const(d3) * b[1:])
     return start, end
+
+
+def window_rates(ddq: np.ndarray, a: Any, b: Any, v: Any, ds: np.ndarray, rate: Any,
+                 dt_c: float, rest: bool, const: Any = np.asarray) -> tuple[Any, Any]:
+    """The rate terms of one joint's rows (N ≥ 3): interval row and window rows.
+
+    The last interval's interval row, (1,), and Δt_c times the mean of the two
+    intervals' rates at every inner node, the window rows', (N − 2,): the rates at the
+    node (:func:`node_rates`; at a rest end the last interval's at its moving start) or,
+    with :data:`ONE_SIDED_RATES` off, the secants.
+
+    Args:
+        ddq: q'' of the joint at the nodes, (N,).
+        a: path acceleration per interval, (N − 1,).
+        b: ṡ² at the nodes, (N,).
+        v: ṡ at the nodes, (N,).
+        ds: interval lengths, (N − 1,) [m].
+        rate: the secants Δq̈_k/Δt_k, (N − 1,).
+        dt_c: the controller period [s].
+        rest: whether the path ends at rest.
+        const: as in :func:`node_rates`.
+    """
+    if not ONE_SIDED_RATES:
+        return rate[-1:], 0.5 * dt_c * (rate[:-1] + rate[1:])
+    start, end = node_rates(ddq, a, b, v, ds, const)
+    return (start[-1:] if rest else rate[-1:]), 0.5 * dt_c * (end[:-1] + start[1:])
 
 
 def window_low(x: Any, symbolic: bool = False) -> Any:

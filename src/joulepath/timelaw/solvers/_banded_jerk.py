@@ -228,13 +228,14 @@ class JerkBlock:
             big = np.full(m, 1.0)
             pair = np.concatenate([np.minimum(np.minimum(lim[:-2], lim[1:-1]), lim[2:]),
                                    [1.0]]) * dt_c
-            rate_k = (acc_l - acc_r) * np.where(pad, 0.5 * dt_c, 1.0)
-            rate_k1 = 0.5 * dt_c * (acc_l1 - acc_r1) * pad
             if one_sided:
                 end, start1, last_col = _node_rate_factors(ddq, ds, rest)
                 rate_k = 0.5 * dt_c * end * pad
                 rate_k[:, -1] = acc_l[:, -1] - acc_r[:, -1] if last_col is None else last_col
                 rate_k1 = 0.5 * dt_c * start1 * pad
+            else:
+                rate_k = (acc_l - acc_r) * np.where(pad, 0.5 * dt_c, 1.0)
+                rate_k1 = 0.5 * dt_c * (acc_l1 - acc_r1) * pad
             # window_low; at the last anchor the last interval's rate (kind interval)
             for kind, code in (("window_low", 1), ("window_high", 2)):
                 if kind == "window_high" and n <= 2:

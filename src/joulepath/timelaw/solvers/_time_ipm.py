@@ -210,11 +210,10 @@ class ScaledJerkRows:
         acc_l = jp.dq[1:] * a[:, None] + jp.ddq[1:] * b[1:, None]
         rate = (acc_l - acc_r) * inv_dt[:, None]
         jump = acc_r[1:] - acc_l[:-1]
-        if jerk.ONE_SIDED_RATES and jp.n > 2:
-            start, end = jerk.node_rates(jp.ddq, a[:, None], b[:, None], v[:, None], ds)
-            d_rate = 0.5 * dt_c * (end[:-1] + start[1:])
-            if problem.boundary == "rest":
-                rate = np.vstack([rate[:-1], start[-1:]])  # the interval row's
+        if jp.n > 2:
+            last, d_rate = jerk.window_rates(jp.ddq, a[:, None], b[:, None], v[:, None], ds,
+                                             rate, dt_c, problem.boundary == "rest")
+            rate = np.vstack([rate[:-1], last])  # the interval row's (last interval)
         else:
             d_rate = 0.5 * dt_c * (rate[:-1] + rate[1:])
         x_mid = 0.5 * (x[:-1] + x[1:])
